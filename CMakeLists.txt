@@ -1,8 +1,8 @@
 cmake_minimum_required(VERSION 3.20)
 project(sbvh_openmp LANGUAGES CXX)
 
-# One build folder per compiler (build/gcc, build/clang); inside it every variant's builder is
-# compiled from its own source folder, everything else once.
+# One build folder per compiler (build/gcc, build/clang). Inside it the builder (base/sbvh) is
+# compiled once per variant, from its own patched copy; everything else once.
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -20,17 +20,33 @@ if(SBVH_SANITIZE_THREAD)
   add_link_options(-fsanitize=thread)
 endif()
 
-# Variants to build: "NoOpenMP" compiles base/sbvh itself; any other name compiles
-# ${SBVH_VARIANT_ROOT}/<name>/base/sbvh, a patched copy made by scripts/variants.py.
-set(SBVH_VARIANTS "NoOpenMP;TaskingOnly;Tasks;Taskloop;ParallelFor;NoTaskingFor;NoTaskingTasks;NoTaskingTaskloop"
-    CACHE STRING "Builder variants to compile")
-set(SBVH_VARIANT_ROOT "${CMAKE_SOURCE_DIR}/build/variants" CACHE PATH "Where patched copies of base/sbvh live")
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+# The variants come from the registry, patches/series.* (scripts/sbvhlib/variants.py), which
+# also prepares each one's patched copy of base/sbvh under SBVH_VARIANT_ROOT. SBVH_VARIANTS
+# picks some of them (empty: all); SBVH_EXTRA_SERIES adds NAME=SERIES variants whose series
+# files live elsewhere (the race check's canary).
+set(SBVH_VARIANTS "" CACHE STRING "Builder variants to compile (empty: every series in patches/)")
+set(SBVH_EXTRA_SERIES "" CACHE STRING "NAME=SERIES variants from series files outside patches/")
+set(SBVH_VARIANT_ROOT "${CMAKE_BINARY_DIR}/variants" CACHE PATH "Where the patched copies of base/sbvh go")
+execute_process(
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/variants.py cmake --out ${SBVH_VARIANT_ROOT}
+          --only ${SBVH_VARIANTS} --extra ${SBVH_EXTRA_SERIES}
+  OUTPUT_VARIABLE SBVH_VARIANT_TABLE OUTPUT_STRIP_TRAILING_WHITESPACE
+  ERROR_VARIABLE variants_error RESULT_VARIABLE variants_result)
+if(NOT variants_result EQUAL 0)
+  message(FATAL_ERROR "scripts/variants.py could not prepare the variants:\n${variants_error}")
+endif()
+# Re-run this when the builder, a series or a patch changes, so the patched copies follow.
+file(GLOB variant_inputs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/base/sbvh/* ${CMAKE_SOURCE_DIR}/patches/*)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${variant_inputs})
 
 find_package(glm REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenCL REQUIRED)
+find_package(OpenMP REQUIRED)
 find_package(PkgConfig REQUIRED)
 # OpenImageIO's CMake config drags in opencv's include folder; pkg-config does not.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)

@@ -1,60 +1,70 @@
-# Everything no patch touches is built once per compiler; base/sbvh once per variant.
-file(GLOB SCENE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene/*.cpp)
+# The libraries, bottom up; dependencies point one way: app -> render, scene, builder -> core
+# -> util. Only the builder (sbvh/) is compiled per variant, from the registry's patched copy.
+# Every library's headers are included as "<folder>/<file>.h" from base/.
+set(SBVH_BASE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# util: small helpers with one home each (atomic files, hashes, timing).
+add_library(sbvh_util STATIC util/atomic_file.cpp util/hash.cpp)
+target_include_directories(sbvh_util PUBLIC ${SBVH_BASE})
+
+# core: what every layer shares and no patch changes: bounds, triangle, tree, SAH, tree walk
+# and hashes, ray/box and watertight ray/triangle intersection, the tree verifier, and the
+# builder's interface (core/build.h).
+file(GLOB CORE_SOURCES CONFIGURE_DEPENDS core/*.cpp)
+add_library(sbvh_core STATIC ${CORE_SOURCES})
+target_link_libraries(sbvh_core PUBLIC sbvh_util glm::glm)
+
+# scene: glTF loading and writing, procedural generators.
+file(GLOB SCENE_SOURCES CONFIGURE_DEPENDS scene/*.cpp)
 add_library(sbvh_scene STATIC ${SCENE_SOURCES})
-target_include_directories(sbvh_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sbvh_scene PUBLIC glm::glm PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+target_link_libraries(sbvh_scene PUBLIC sbvh_core PRIVATE sbvh_util TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 
-file(GLOB RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp)
-if(RENDER_SOURCES)
-  add_library(sbvh_render STATIC ${RENDER_SOURCES})
-  target_include_directories(sbvh_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(sbvh_render PUBLIC glm::glm OpenCL::OpenCL PkgConfig::OIIO Threads::Threads)
-  target_compile_definitions(sbvh_render PRIVATE SBVH_KERNEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/render/kernels")
-else()
-  add_library(sbvh_render INTERFACE)
-endif()
+# render: the OpenCL ambient-occlusion renderer and its CPU reference.
+file(GLOB RENDER_SOURCES CONFIGURE_DEPENDS render/*.cpp)
+add_library(sbvh_render STATIC ${RENDER_SOURCES})
+target_link_libraries(sbvh_render PUBLIC sbvh_core OpenCL::OpenCL PRIVATE sbvh_util PkgConfig::OIIO Threads::Threads)
+target_compile_definitions(sbvh_render PRIVATE SBVH_KERNEL_DIR="${SBVH_BASE}/render/kernels")
 
-# The app's shared part (reports, verifier, dump I/O) without main().
-file(GLOB APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
-list(FILTER APP_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
-list(FILTER APP_SOURCES EXCLUDE REGEX ".*/runtime_none\\.cpp$")
+# app: the sbvh command's subcommands, without main() and without the per-variant pieces.
+# It calls sbvh::build (core/build.h), which the variant's builder library defines.
+file(GLOB APP_SOURCES CONFIGURE_DEPENDS app/*.cpp)
+list(FILTER APP_SOURCES EXCLUDE REGEX ".*/(main|runtime_none|variant_name)\\.cpp$")
 add_library(sbvh_app STATIC ${APP_SOURCES})
-target_include_directories(sbvh_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sbvh_app PUBLIC sbvh_scene sbvh_render nlohmann_json::nlohmann_json glm::glm)
+target_link_libraries(sbvh_app PUBLIC sbvh_scene sbvh_render sbvh_core nlohmann_json::nlohmann_json CLI11::CLI11
+                      PRIVATE sbvh_util)
 
-foreach(variant IN LISTS SBVH_VARIANTS)
-  if(variant STREQUAL "NoOpenMP")
-    set(src ${CMAKE_CURRENT_SOURCE_DIR}/sbvh)
-  else()
-    set(src ${SBVH_VARIANT_ROOT}/${variant}/base/sbvh)
-    if(NOT EXISTS ${src}/builder.cpp)
-      message(FATAL_ERROR "${src} missing: run `python3 scripts/variants.py prepare --out ${SBVH_VARIANT_ROOT}` (make does)")
-    endif()
-  endif()
+# One builder and one binary per variant. sbvh_identity_<V> says what the binary is: its
+# variant's name and its parallel runtime (app/runtime_none.cpp, or omp/runtime_openmp.cpp,
+# the only code that queries the OpenMP runtime).
+foreach(entry IN LISTS SBVH_VARIANT_TABLE)
+  string(REPLACE "|" ";" fields "${entry}")
+  list(GET fields 0 variant)
+  list(GET fields 1 src)
+  list(GET fields 2 runtime)
   file(GLOB builder_sources CONFIGURE_DEPENDS ${src}/*.cpp)
   add_library(sbvh_builder_${variant} STATIC ${builder_sources})
-  # The variant's own headers come first, then base/ for scene/, render/, app/.
-  target_include_directories(sbvh_builder_${variant} PUBLIC ${src}/.. ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(sbvh_builder_${variant} PUBLIC glm::glm)
-  if(NOT variant STREQUAL "NoOpenMP")
-    find_package(OpenMP REQUIRED)
+  # The variant's own folder first, so "sbvh/..." means its patched copy; core's headers
+  # come from base/ through sbvh_core.
+  target_include_directories(sbvh_builder_${variant} PRIVATE ${src}/..)
+  target_link_libraries(sbvh_builder_${variant} PUBLIC sbvh_core)
+
+  add_library(sbvh_identity_${variant} OBJECT app/variant_name.cpp)
+  target_compile_definitions(sbvh_identity_${variant} PRIVATE SBVH_VARIANT="${variant}")
+  target_link_libraries(sbvh_identity_${variant} PUBLIC sbvh_app)
+  if(runtime STREQUAL "openmp")
     target_link_libraries(sbvh_builder_${variant} PUBLIC OpenMP::OpenMP_CXX)
+    target_sources(sbvh_identity_${variant} PRIVATE ${CMAKE_SOURCE_DIR}/omp/runtime_openmp.cpp)
+    target_link_libraries(sbvh_identity_${variant} PUBLIC OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+  else()
+    target_sources(sbvh_identity_${variant} PRIVATE app/runtime_none.cpp)
   endif()
 
   add_executable(sbvh-${variant} app/main.cpp)
-  target_compile_definitions(sbvh-${variant} PRIVATE SBVH_VARIANT="${variant}")
-  target_link_libraries(sbvh-${variant} PRIVATE sbvh_app sbvh_builder_${variant} CLI11::CLI11)
-  if(variant STREQUAL "NoOpenMP")
-    target_sources(sbvh-${variant} PRIVATE app/runtime_none.cpp)
-  else()
-    target_sources(sbvh-${variant} PRIVATE ${CMAKE_SOURCE_DIR}/omp/runtime_openmp.cpp)
-    target_link_libraries(sbvh-${variant} PRIVATE OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
-  endif()
+  target_link_libraries(sbvh-${variant} PRIVATE sbvh_identity_${variant} sbvh_app sbvh_builder_${variant})
 endforeach()
 
 # The race check's probe of the tool itself (see tests/archer_nested_probe.cpp).
 if(SBVH_SANITIZE_THREAD)
-  find_package(OpenMP REQUIRED)
   add_executable(archer_nested_probe ${CMAKE_SOURCE_DIR}/tests/archer_nested_probe.cpp)
   target_link_libraries(archer_nested_probe PRIVATE OpenMP::OpenMP_CXX)
 endif()

@@ -1,108 +1,69 @@
 #!/usr/bin/env python3
-"""The OpenMP variants as patch series over base/sbvh (see patches/ and docs/variants.md).
+"""The OpenMP variants as patch series over base/sbvh (patches/, docs/variants.md).
 
-  variants.py list                      variants and their patches
-  variants.py prepare --out DIR [V...]  DIR/V/base/sbvh = base/sbvh with series.V applied by
-                                        quilt (redone only when base/sbvh or patches changed)
-  variants.py check                     every patch has its DEP-3 header and adds only OpenMP
-                                        lines; every series applies cleanly with quilt and with
-                                        `git apply --check` on a pristine copy of base/sbvh
-"""
+  variants.py list [--names] [--openmp]
+                                       variants (from patches/series.*) and their patches
+  variants.py cmake --out DIR [--extra NAME=SERIES ...]
+                                       prepare every variant and print them for CMake as
+                                       NAME|SOURCE_DIR|openmp-or-serial, ';'-separated
+  variants.py prepare --out DIR [V ...] [NAME=SERIES ...]
+                                       DIR/V/base/sbvh = base/sbvh with series.V applied by
+                                       quilt (redone only when base/sbvh or the patches changed)
+  variants.py check                    every patch has its DEP-3 header, touches only
+                                       base/sbvh and adds only OpenMP lines; every series has
+                                       its header and applies cleanly with quilt and with
+                                       `git apply --check` on a pristine copy of base/sbvh
+  variants.py refresh                  after an edit of base/sbvh: re-anchor every patch on
+                                       the edited base (GNU patch, fuzz allowed), rewrite its
+                                       diff with fresh context, keep its header, then check
+
+SBVH_PATCHES and SBVH_BUILDER override the patches folder and base/sbvh (for the tests)."""
+from __future__ import annotations
+
 import argparse
-import hashlib
 import os
 import re
-import shutil
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PATCHES = os.environ.get("SBVH_PATCHES", os.path.join(ROOT, "patches"))
-BASE = os.path.join(ROOT, "base", "sbvh")
-VARIANTS = ["NoOpenMP", "TaskingOnly", "Tasks", "Taskloop", "ParallelFor",
-            "NoTaskingFor", "NoTaskingTasks", "NoTaskingTaskloop"]
-# Lines a patch may add: OpenMP directives, the OpenMP header, blank lines.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sbvhlib import paths  # noqa: E402
+from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib.tally import Tally  # noqa: E402
+
+if os.environ.get("SBVH_BUILDER"):
+    paths.BUILDER = Path(os.environ["SBVH_BUILDER"]).resolve()
+
+# Lines a patch of the paper's series may add: OpenMP directives, the OpenMP header, blank lines.
 ALLOWED_ADDED = re.compile(r"^\s*(#\s*pragma\s+omp\b.*|#\s*include\s*<omp\.h>\s*|)$")
 REQUIRED_FIELDS = ("Description:", "Author:", "Forwarded:")
+BUILDER_PREFIX = "base/sbvh/"
 
 
-# Extra variants from series files elsewhere (prepare NAME=PATH), e.g. the race canary.
-EXTRA_SERIES = {}
-
-
-def series_path(variant):
-    return EXTRA_SERIES.get(variant, os.path.join(PATCHES, f"series.{variant}"))
-
-
-def series(variant):
-    if variant == "NoOpenMP":
-        return []
-    with open(series_path(variant)) as f:
-        return [line.strip() for line in f if line.strip() and not line.startswith("#")]
-
-
-def copy_base(dest):
-    os.makedirs(os.path.join(dest, "base"), exist_ok=True)
-    shutil.copytree(BASE, os.path.join(dest, "base", "sbvh"))
-
-
-def quilt_push(workdir, variant):
-    env = dict(os.environ, QUILT_PATCHES=PATCHES, QUILT_SERIES=os.path.abspath(series_path(variant)),
-               QUILT_PC=".pc")
-    return subprocess.run(["quilt", "push", "-a", "--fuzz=0", "-q"], cwd=workdir, env=env,
-                          capture_output=True, text=True)
-
-
-def fingerprint(variant):
-    h = hashlib.sha256()
-    for d in (BASE,):
-        for name in sorted(os.listdir(d)):
-            with open(os.path.join(d, name), "rb") as f:
-                h.update(name.encode() + f.read())
-    for p in series(variant):
-        with open(os.path.join(PATCHES, p), "rb") as f:
-            h.update(p.encode() + f.read())
-    return h.hexdigest()
-
-
-def prepare(out, variants):
-    for v in variants:
-        if v == "NoOpenMP":
-            continue
-        dest = os.path.join(out, v)
-        stamp = os.path.join(dest, ".fingerprint")
-        fp = fingerprint(v)
-        if os.path.exists(stamp) and open(stamp).read() == fp:
-            continue
-        tmp = dest + ".tmp"
-        shutil.rmtree(tmp, ignore_errors=True)
-        copy_base(tmp)
-        r = quilt_push(tmp, v)
-        if r.returncode != 0:
-            shutil.rmtree(tmp, ignore_errors=True)
-            sys.exit(f"variants: series.{v} does not apply:\n{r.stdout}{r.stderr}")
-        with open(os.path.join(tmp, ".fingerprint"), "w") as f:
-            f.write(fp)
-        shutil.rmtree(dest, ignore_errors=True)
-        os.rename(tmp, dest)
-        print(f"variants: prepared {v} ({len(series(v))} patches)")
-
-
-def check_patch(name):
-    problems = []
-    with open(os.path.join(PATCHES, name)) as f:
-        text = f.read()
+def split_patch(text: str) -> tuple[str, str]:
     header, sep, body = text.partition("\n---\n")
-    if not sep:
+    return (header + sep, body) if sep else ("", text)
+
+
+def patched_files(body: str) -> list[str]:
+    return [line[len("+++ b/"):].split("\t")[0] for line in body.splitlines() if line.startswith("+++ b/")]
+
+
+def check_patch(path: Path) -> list[str]:
+    problems = []
+    text = path.read_text(encoding="utf-8")
+    header, body = split_patch(text)
+    if not header:
         problems.append("no '---' line between the DEP-3 header and the diff")
-    for field in REQUIRED_FIELDS:
-        if not re.search(rf"^{field}", header, re.M):
-            problems.append(f"header lacks {field}")
-    for lineno, line in enumerate(body.split("\n"), start=header.count("\n") + 2):
+    for f in REQUIRED_FIELDS:
+        if not re.search(rf"^{f}", header, re.M):
+            problems.append(f"header lacks {f}")
+    for lineno, line in enumerate(body.split("\n"), start=header.count("\n") + 1):
         if line.startswith(("+++", "---")):
-            if not re.match(r"^(\+\+\+ b|--- a)/base/sbvh/", line):
-                problems.append(f"line {lineno}: touches a file outside base/sbvh: {line}")
+            if not re.match(rf"^(\+\+\+ b|--- a)/{re.escape(BUILDER_PREFIX)}", line):
+                problems.append(f"line {lineno}: touches a file outside {BUILDER_PREFIX}: {line}")
             continue
         if line.startswith("-"):
             problems.append(f"line {lineno}: removes a line: {line}")
@@ -111,74 +72,157 @@ def check_patch(name):
     return problems
 
 
-def check():
-    failures = 0
-    patches = sorted(p for p in os.listdir(PATCHES) if p.endswith(".patch"))
-    used = set()
-    for p in patches:
-        problems = check_patch(p)
-        failures += bool(problems)
-        print(("FAIL " if problems else "ok   ") + p + "".join("\n     " + x for x in problems))
-    for v in VARIANTS[1:]:
-        names = series(v)
-        used.update(names)
-        problems = [f"{n} missing" for n in names if not os.path.exists(os.path.join(PATCHES, n))]
-        with tempfile.TemporaryDirectory() as tmp:
-            q = os.path.join(tmp, "quilt")
-            copy_base(q)
-            r = quilt_push(q, v)
+def check_series(v: registry.Variant, patches_dir: Path) -> list[str]:
+    problems = [f"{n} missing" for n in v.patches if not (patches_dir / n).exists()]
+    if problems:
+        return problems
+    with tempfile.TemporaryDirectory() as tmp:
+        q, g = Path(tmp) / "quilt", Path(tmp) / "git"
+        registry.copy_builder(q)
+        r = registry.quilt_push(q, v, patches_dir)
+        if r.returncode != 0:
+            problems.append("quilt push -a --fuzz=0 failed: " + (r.stdout + r.stderr).strip())
+        registry.copy_builder(g)
+        subprocess.run(["git", "init", "-q"], cwd=g, check=True)
+        for n in v.patches:
+            r = subprocess.run(["git", "apply", "--check", str(patches_dir / n)], cwd=g, capture_output=True, text=True)
             if r.returncode != 0:
-                problems.append("quilt push -a --fuzz=0 failed: " + (r.stdout + r.stderr).strip())
-            g = os.path.join(tmp, "git")
-            copy_base(g)
-            subprocess.run(["git", "init", "-q"], cwd=g, check=True)
-            for n in names:
-                path = os.path.join(PATCHES, n)
-                r = subprocess.run(["git", "apply", "--check", path], cwd=g, capture_output=True, text=True)
-                if r.returncode != 0:
-                    problems.append(f"git apply --check {n}: {r.stderr.strip()}")
-                    break
-                subprocess.run(["git", "apply", path], cwd=g, check=True)
-            if not problems:
-                for name in os.listdir(os.path.join(q, "base", "sbvh")):
-                    a = open(os.path.join(q, "base", "sbvh", name), "rb").read()
-                    b = open(os.path.join(g, "base", "sbvh", name), "rb").read()
-                    if a != b:
-                        problems.append(f"quilt and git apply disagree on {name}")
-        failures += bool(problems)
-        print(("FAIL " if problems else "ok   ") + f"series.{v} ({len(names)} patches)" +
-              "".join("\n     " + x for x in problems))
-    for p in sorted(set(patches) - used):
-        print(f"FAIL {p}: in no series")
-        failures += 1
-    total = len(patches) + len(VARIANTS) - 1
-    print(f"{total - failures} passed, {failures} failed")
-    return 1 if failures else 0
+                problems.append(f"git apply --check {n}: {r.stderr.strip()}")
+                break
+            subprocess.run(["git", "apply", str(patches_dir / n)], cwd=g, check=True)
+        if not problems:
+            for f in sorted((q / "base" / "sbvh").iterdir()):
+                if f.read_bytes() != (g / "base" / "sbvh" / f.name).read_bytes():
+                    problems.append(f"quilt and git apply disagree on {f.name}")
+    return problems
 
 
-def main():
+def cmd_check(patches_dir: Path) -> int:
+    tally = Tally()
+    try:
+        variants = registry.load(patches_dir)
+    except registry.RegistryError as e:
+        tally.fail("registry", str(e))
+        return tally.finish()
+    patches = sorted(patches_dir.glob("*.patch"))
+    for p in patches:
+        tally.record(p.name, check_patch(p))
+    used = set()
+    for v in variants[1:]:
+        used.update(v.patches)
+        tally.record(f"{v.series.name} ({len(v.patches)} patches)", check_series(v, patches_dir))
+    for p in patches:
+        if p.name not in used:
+            tally.fail(p.name, "in no series")
+    return tally.finish()
+
+
+def refresh_patch(path: Path) -> str:
+    """Re-anchors one patch on the current base/sbvh; returns what happened. Raises
+    RuntimeError when a hunk cannot be placed (the patch then needs a hand edit)."""
+    text = path.read_text(encoding="utf-8")
+    header, body = split_patch(text)
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        registry.copy_builder(work)
+        r = subprocess.run(["patch", "-p1", "--fuzz=3", "--no-backup-if-mismatch", "--reject-file=-", "-s"],
+                           cwd=work, input=body, capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(f"{path.name} no longer applies to base/sbvh:\n{r.stdout}{r.stderr}")
+        new_body = ""
+        for rel in patched_files(body):
+            d = subprocess.run(["diff", "-U3", "--label", f"a/{rel}", "--label", f"b/{rel}",
+                                str(paths.BUILDER / Path(rel).relative_to("base/sbvh")), str(work / rel)],
+                               capture_output=True, text=True)
+            if d.returncode not in (0, 1):
+                raise RuntimeError(f"diff failed for {rel}: {d.stderr}")
+            new_body += d.stdout
+    if new_body == body:
+        return "up to date"
+    path.write_text(header + new_body, encoding="utf-8")
+    notes = [line.strip() for line in (r.stdout + r.stderr).splitlines() if "fuzz" in line or "offset" in line]
+    return "rewritten" + (f" ({'; '.join(notes)})" if notes else "")
+
+
+def cmd_refresh(patches_dir: Path) -> int:
+    failed = False
+    for p in sorted(patches_dir.glob("*.patch")):
+        try:
+            print(f"{p.name}: {refresh_patch(p)}")
+        except RuntimeError as e:
+            failed = True
+            print(f"FAIL {e}")
+    if failed:
+        print("refresh: edit the failing patches by hand (their hunks lost their context), then run again")
+        return 1
+    print("refresh: review `git diff patches/` (fuzzy placements are listed above), then the check:")
+    return cmd_check(patches_dir)
+
+
+def parse_extras(items: list[str]) -> tuple[list[str], dict[str, registry.Variant]]:
+    """Variant names, and NAME=SERIES items (series files outside patches/) as variants."""
+    names, extras = [], {}
+    for item in items:
+        name, _, series = item.partition("=")
+        if series:
+            extras[name] = registry.parse_series(Path(series), name, require_fields=False)
+        names.append(name)
+    return names, extras
+
+
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("list")
-    p = sub.add_parser("prepare")
-    p.add_argument("--out", required=True)
-    p.add_argument("variants", nargs="*", default=VARIANTS)
+    lp = sub.add_parser("list")
+    lp.add_argument("--names", action="store_true", help="names only, one line, space-separated")
+    lp.add_argument("--openmp", action="store_true", help="only the variants that use OpenMP")
+    cp = sub.add_parser("cmake")
+    cp.add_argument("--out", required=True)
+    cp.add_argument("--extra", nargs="*", default=[], metavar="NAME=SERIES")
+    cp.add_argument("--only", nargs="*", default=[], metavar="NAME")
+    pp = sub.add_parser("prepare")
+    pp.add_argument("--out", required=True)
+    pp.add_argument("variants", nargs="*", metavar="V|NAME=SERIES")
     sub.add_parser("check")
-    args = ap.parse_args()
-    if args.cmd == "list":
-        for v in VARIANTS:
-            print(f"{v:18} {' + '.join(series(v)) or '(base/sbvh itself)'}")
+    sub.add_parser("refresh")
+    args = ap.parse_args(argv)
+    patches_dir = paths.PATCHES
+
+    if args.cmd == "check":
+        return cmd_check(patches_dir)
+    if args.cmd == "refresh":
+        return cmd_refresh(patches_dir)
+    try:
+        known = registry.by_name(patches_dir)
+        if args.cmd == "list":
+            shown = [v for v in known.values() if v.uses_openmp or not args.openmp]
+            if args.names:
+                print(" ".join(v.name for v in shown))
+            else:
+                for v in shown:
+                    print(f"{v.name:18} {v.group:9} {' + '.join(v.patches) or '(base/sbvh itself)'}")
+            return 0
+        if args.cmd == "cmake":
+            _, extras = parse_extras(args.extra)
+            chosen = [known[n] for n in args.only] if args.only else list(known.values())
+            chosen += extras.values()
+            out = []
+            for v in chosen:
+                prepared = registry.prepare(v, args.out, patches_dir)
+                out.append(f"{v.name}|{prepared.source_dir}|{'openmp' if v.uses_openmp else 'serial'}")
+            print(";".join(out))
+            return 0
+        names, extras = parse_extras(args.variants)
+        for n in names or list(known):
+            v = extras.get(n) or known.get(n)
+            if v is None:
+                sys.exit(f"variants.py: unknown variant {n}; known: {', '.join(known)}")
+            if registry.prepare(v, args.out, patches_dir).redone:
+                print(f"variants: prepared {v.name} ({len(v.patches)} patches)")
         return 0
-    if args.cmd == "prepare":
-        names = []
-        for v in args.variants:
-            name, _, path = v.partition("=")
-            if path:
-                EXTRA_SERIES[name] = path
-            names.append(name)
-        prepare(args.out, names)
-        return 0
-    return check()
+    except (registry.RegistryError, KeyError) as e:
+        print(f"variants.py: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

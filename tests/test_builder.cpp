@@ -1,16 +1,20 @@
 // The builder on hand-computed cases, its clipping, determinism, memory bounds and the
 // stiff inputs of scene/generators.h, each checked by the independent verifier.
-#include "app/verify.h"
-#include "sbvh/builder.h"
+#include "core/verify.h"
+#include "core/build.h"
+#include "sbvh/object_split.h"
 #include "sbvh/reference.h"
 #include "sbvh/spatial_split.h"
 #include "scene/generators.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <numeric>
 #include <random>
+#include <vector>
 
 using namespace sbvh;
 
@@ -27,10 +31,10 @@ bool same_tree(const Tree& a, const Tree& b) {
 }
 
 void expect_valid(const TriangleSoup& soup, const Tree& tree, const char* what) {
-    app::VerifyOptions options;
+    sbvh::VerifyOptions options;
     options.rays = 500;
-    const app::VerifyReport report = app::verify_tree(soup, tree, options);
-    EXPECT_TRUE(report.ok) << what << ": " << app::format_summary(report);
+    const sbvh::VerifyReport report = sbvh::verify_tree(soup, tree, options);
+    EXPECT_TRUE(report.ok) << what << ": " << sbvh::format_summary(report);
 }
 
 }  // namespace
@@ -106,6 +110,45 @@ TEST(SplitReference, ConservativeOnRandomTriangles) {
 // Two clusters of two triangles: the root must split between the clusters, each cluster
 // becomes a leaf (leaf cost 2*A < 1*A + 2*(A/2)... computed below), and the SAH matches
 // the formula evaluated by hand.
+// find_object_split sorts a node's references by centroid with a comparison sort below 512
+// references and a radix sort from 512 up. Both must give the same order as an independent
+// stable sort by centroid (ties in index order, -0 before +0), so that the tree never depends
+// on which side of the switch a node falls. The centroids mix many exact ties, both zeros,
+// negatives, subnormals and values near FLT_MAX, i.e. every part of the radix key.
+TEST(ObjectSplit, ComparisonAndRadixSortAgreeAroundTheSwitch) {
+    std::mt19937 rng(7);
+    const float pool[] = {-0.0f, 0.0f, 1.0f, -1.0f, 1e-40f, -1e-40f, 3e38f, -3e38f, 0.5f, 2.0f, 1024.0f};
+    for (uint32_t n = 500; n <= 530; ++n) {
+        for (int axis = 0; axis < 3; ++axis) {
+            std::vector<Reference> refs(n);
+            std::vector<float> centroid(n);
+            for (uint32_t i = 0; i < n; ++i) {
+                // Boxes of zero extent: the centroid is exactly the coordinate.
+                const float c = rng() % 3 == 0 ? pool[rng() % std::size(pool)]
+                                               : float(int(rng() % 64) - 32) * 0.25f;
+                Vec3 p(float(rng() % 7), float(rng() % 5), float(rng() % 3));
+                p[axis] = c;
+                refs[i].box = Bounds{p, p};
+                refs[i].triangle = i;
+                centroid[i] = c;
+            }
+            std::vector<uint32_t> expected(n);
+            std::iota(expected.begin(), expected.end(), 0u);
+            std::stable_sort(expected.begin(), expected.end(), [&](uint32_t a, uint32_t b) {
+                const float x = centroid[a], y = centroid[b];
+                return x < y || (x == y && std::signbit(x) && !std::signbit(y));
+            });
+            std::vector<SortKey> keys(n), tmp(n);
+            std::vector<Bounds> suffix(n);
+            const ObjectSplit split = find_object_split(refs.data(), n, axis, keys.data(), tmp.data(), suffix.data());
+            ASSERT_TRUE(split.valid()) << n;
+            std::vector<uint32_t> got(n);
+            for (uint32_t i = 0; i < n; ++i) got[i] = split.order[i].index;
+            ASSERT_EQ(got, expected) << "n = " << n << ", axis " << axis << (n < 512 ? " (comparison sort)" : " (radix sort)");
+        }
+    }
+}
+
 TEST(Builder, HandComputedTwoClusters) {
     TriangleSoup soup = {unit_tri(Vec3(0, 0, 0)), unit_tri(Vec3(0, 0, 0)),
                          unit_tri(Vec3(10, 0, 0)), unit_tri(Vec3(10, 0, 0))};

@@ -2,6 +2,8 @@
 // the property each stiff case exists for, and the GLB round trip.
 #include "scene/generators.h"
 #include "scene/scene.h"
+#include "temp_files.h"
+#include "util/hash.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -23,7 +25,9 @@ using sbvh::TriangleSoup;
 using sbvh::Vec3;
 
 std::string tmp_dir() {
-    const fs::path dir = fs::path(SBVH_TEST_TMP) / "generators";
+    // A folder of its own per test: ctest runs the tests of this file as concurrent processes.
+    const fs::path dir = fs::path(SBVH_TEST_TMP) / "generators" /
+                         ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::create_directories(dir);
     return dir.string();
 }
@@ -32,15 +36,11 @@ bool bitwise_equal(const TriangleSoup& a, const TriangleSoup& b) {
     return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Triangle)) == 0;
 }
 
-// FNV-1a over the float bits.
+// FNV-1a over the float bits (little-endian hosts).
 uint64_t hash(const TriangleSoup& s) {
-    uint64_t h = 1469598103934665603ull;
-    const unsigned char* p = reinterpret_cast<const unsigned char*>(s.data());
-    for (size_t i = 0; i < s.size() * sizeof(Triangle); ++i) {
-        h ^= p[i];
-        h *= 1099511628211ull;
-    }
-    return h;
+    util::Fnv1a h;
+    h.add(s.data(), s.size() * sizeof(Triangle));
+    return h.value();
 }
 
 bool same_point(const Vec3& a, const Vec3& b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
@@ -110,12 +110,12 @@ TEST(Generators, SameSeedSameBitsDifferentSeedDifferent) {
 // (and then regenerate scenes/manifest.json's triangle counts).
 TEST(Generators, GoldenHashes) {
     const std::pair<const char*, uint64_t> golden[] = {
-        {"hairball", 0xcfd48e7586aad609ull},      {"interior", 0x83e0b57726d4b486ull},
-        {"copies", 0x172a4e5cb67c0bd3ull},        {"degenerate", 0x8362add4361dc012ull},
-        {"coplanar", 0x86d280f9d61809d1ull},      {"huge", 0xef1ac61856640f8bull},
-        {"tiny", 0xab55fd46f21fd190ull},          {"far", 0x3bde025ce3779001ull},
-        {"far_collapsed", 0x0ed36111f364a6abull}, {"mixed_scales", 0xa3c9b2a6fd128cfaull},
-        {"spanning", 0xd5d041274d8af347ull},      {"single", 0x8de59950aaae2545ull},
+        {"hairball", 0xb402c6ce2ff38a43ull},      {"interior", 0x6896310a44b36ebcull},
+        {"copies", 0xd35f939eec6f2cb5ull},        {"degenerate", 0xd915391d75436db0ull},
+        {"coplanar", 0x622711df15b16d4full},      {"huge", 0xa1c56b9c40a7edc9ull},
+        {"tiny", 0x9c5ec4b235612d2eull},          {"far", 0xb76b87b1e061fb3full},
+        {"far_collapsed", 0xaf5279d196b01515ull}, {"mixed_scales", 0x92d727b4c0865928ull},
+        {"spanning", 0x5db1a9cef9a5845dull},      {"single", 0xaff0e3c2912143e7ull},
     };
     for (const auto& [kind, expected] : golden) {
         const TriangleSoup s = scene::generate(kind, 1, test_size(kind));
@@ -307,7 +307,7 @@ TEST(WriteGlb, RoundTripIsBitwiseExact) {
         const TriangleSoup s = scene::generate(kind, 5, test_size(kind));
         const std::string path = tmp_dir() + "/" + kind + ".glb";
         scene::write_glb(path, s);
-        EXPECT_FALSE(fs::exists(path + ".tmp"));
+        EXPECT_TRUE(leftover_temporaries(tmp_dir()).empty());
         const scene::Scene loaded = scene::load_gltf(path);
         EXPECT_TRUE(bitwise_equal(loaded.triangles, s)) << kind;
     }
@@ -327,13 +327,13 @@ TEST(WriteGlb, SignedZeroAndSubnormalsSurvive) {
 TEST(WriteGlb, FailureLeavesNoTempFileAndOldFileIntact) {
     const TriangleSoup s = scene::single(1, 0);
     EXPECT_THROW(scene::write_glb(tmp_dir() + "/no/such/dir/x.glb", s), std::runtime_error);
-    EXPECT_FALSE(fs::exists(tmp_dir() + "/no/such/dir/x.glb.tmp"));
+    EXPECT_FALSE(fs::exists(tmp_dir() + "/no"));
 
     // A directory where the file should go: rename fails, the temp is removed.
     const std::string blocked = tmp_dir() + "/blocked.glb";
     fs::create_directories(blocked + "/inside");
     EXPECT_THROW(scene::write_glb(blocked, s), std::runtime_error);
-    EXPECT_FALSE(fs::exists(blocked + ".tmp"));
+    EXPECT_TRUE(leftover_temporaries(tmp_dir()).empty());
     EXPECT_TRUE(fs::is_directory(blocked + "/inside"));
 
     const std::string path = tmp_dir() + "/replaced.glb";

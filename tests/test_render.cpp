@@ -11,7 +11,7 @@
 #include "render/gpu_bvh.h"
 #include "render/image_io.h"
 #include "render/opencl_renderer.h"
-#include "sbvh/builder.h"
+#include "core/build.h"
 #include "scene/generators.h"
 #include "scene/scene.h"
 
@@ -31,13 +31,8 @@
 #include <random>
 #include <string>
 
-
-// cmd_render.cpp reports these; the sbvh binary gets them from main.cpp and runtime_*.cpp.
-namespace app {
-std::string variant_name() { return "test"; }
-nlohmann::json runtime_description() { return {{"name", "none"}}; }
-void configure_runtime(int) {}
-}  // namespace app
+// The tests link the serial base's identity (sbvh_identity_NoOpenMP): variant_name() is
+// "NoOpenMP" and the runtime "none", as in sbvh-NoOpenMP.
 
 namespace {
 
@@ -262,7 +257,7 @@ TEST(GpuBvh, EmptyAndSingleLeafTreesRender) {
     leaf.nodes.push_back({one[0].bounds(), 0, 0, 1});
     leaf.references = {0};
     const rt::GpuBvh lb = rt::make_gpu_bvh(leaf, one);
-    const rt::RayHit h = rt::closest_hit(lb, rt::Ray{vec3(0, 0, 5), vec3(0, 0, -1), 0.0f, 100.0f});
+    const rt::RayHit h = rt::closest_hit(lb, sbvh::Ray{vec3(0, 0, 5), vec3(0, 0, -1), 0.0f, 100.0f});
     EXPECT_TRUE(h.hit);
     EXPECT_FLOAT_EQ(h.t, 5.0f);
 }
@@ -313,8 +308,8 @@ TEST(Render, SamplingIsReproducibleAndCosineWeighted) {
 
 // Rays from inside a closed mesh towards its vertices and points along its edges: the
 // watertight test with the conservative box test must let none through.
-std::vector<rt::Ray> rays_at_edges_and_vertices(const TriangleSoup& soup, vec3 org) {
-    std::vector<rt::Ray> rays;
+std::vector<sbvh::Ray> rays_at_edges_and_vertices(const TriangleSoup& soup, vec3 org) {
+    std::vector<sbvh::Ray> rays;
     for (const Triangle& t : soup) {
         for (int e = 0; e < 3; ++e) {
             const vec3 a = t.v[e], b = t.v[(e + 1) % 3];
@@ -332,8 +327,8 @@ TEST(CpuReference, ClosedMeshesHaveNoLeaksAtEdgesAndVertices) {
         const Built b = build(lattice_cube(8, sphere));
         for (const vec3 org : {vec3(0.0f), vec3(0.013f, -0.021f, 0.034f)}) {
             size_t missed = 0;
-            const std::vector<rt::Ray> rays = rays_at_edges_and_vertices(b.soup, org);
-            for (const rt::Ray& r : rays) missed += !rt::closest_hit(b.bvh, r).hit;
+            const std::vector<sbvh::Ray> rays = rays_at_edges_and_vertices(b.soup, org);
+            for (const sbvh::Ray& r : rays) missed += !rt::closest_hit(b.bvh, r).hit;
             EXPECT_EQ(missed, 0u) << (sphere ? "sphere" : "cube") << " of " << rays.size() << " rays";
         }
     }
@@ -386,7 +381,7 @@ TEST(OpenCl, ClosedMeshesHaveNoLeaksAtEdgesAndVertices) {
         const Built b = build(lattice_cube(8, sphere));
         cl->upload(b.bvh);
         for (const vec3 org : {vec3(0.0f), vec3(0.013f, -0.021f, 0.034f)}) {
-            const std::vector<rt::Ray> rays = rays_at_edges_and_vertices(b.soup, org);
+            const std::vector<sbvh::Ray> rays = rays_at_edges_and_vertices(b.soup, org);
             const std::vector<rt::RayHit> hits = cl->trace(rays, false);
             const std::vector<rt::RayHit> blocked = cl->trace(rays, true);
             size_t missed = 0, unblocked = 0, disagree = 0;
@@ -501,7 +496,7 @@ TEST(OpenCl, AxisAlignedRaysMatchCpuReference) {
         EXPECT_EQ(gpu.primary_hits, 1u) << eye.x << " " << eye.y;  // inside a closed room
         EXPECT_EQ(cpu.primary_hits, 1u);
         EXPECT_EQ(gpu.pixels, cpu.pixels) << eye.x << " " << eye.y;
-        const rt::Ray ray{eye, vec3(0, 0, -1), 0.0f, std::numeric_limits<float>::infinity()};
+        const sbvh::Ray ray{eye, vec3(0, 0, -1), 0.0f, std::numeric_limits<float>::infinity()};
         const rt::RayHit ref = rt::closest_hit(b.bvh, ray), got = cl->trace({ray}, false)[0];
         EXPECT_TRUE(ref.hit);
         EXPECT_EQ(got.t, ref.t);
@@ -607,7 +602,8 @@ TEST_F(RenderCommand, WritesImageAndReport) {
     EXPECT_EQ(j["kernel_ms"].size(), 2u);
     EXPECT_TRUE(j["deterministic"].get<bool>());
     EXPECT_GT(j["rays"].get<uint64_t>(), 16u * 12u);
-    EXPECT_EQ(j["variant"], "test");
+    EXPECT_EQ(j["variant"], "NoOpenMP");
+    EXPECT_EQ(j["runtime"]["name"], "none");
     if (have_cl) {
         EXPECT_FALSE(j["platform"].get<std::string>().empty());
         EXPECT_FALSE(j["driver"].get<std::string>().empty());

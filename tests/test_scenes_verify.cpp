@@ -1,7 +1,7 @@
 // The serial builder over every generated scene and every real scene in ../shared/scenes,
 // each tree checked by the independent verifier (what `sbvh verify SCENE` does).
-#include "app/verify.h"
-#include "sbvh/builder.h"
+#include "core/verify.h"
+#include "core/build.h"
 #include "scene/generators.h"
 #include "scene/scene.h"
 
@@ -17,8 +17,8 @@ void build_and_verify(const sbvh::TriangleSoup& soup, const std::string& what) {
     const sbvh::Tree tree = sbvh::build(soup, sbvh::BuildParams{}, &stats);
     EXPECT_TRUE(std::isfinite(stats.sah)) << what;
     EXPECT_LE(stats.references, stats.reference_capacity) << what;
-    const app::VerifyReport report = app::verify_tree(soup, tree, app::VerifyOptions{});
-    EXPECT_TRUE(report.ok) << what << ": " << app::format_summary(report);
+    const sbvh::VerifyReport report = sbvh::verify_tree(soup, tree, sbvh::VerifyOptions{});
+    EXPECT_TRUE(report.ok) << what << ": " << sbvh::format_summary(report);
     EXPECT_GT(report.rays_checked, 0u) << what;
     EXPECT_GT(report.points_checked, soup.size()) << what;
 }

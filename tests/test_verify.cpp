@@ -1,9 +1,10 @@
-// The verifier, the dump format and render/intersect.h, on hand-built trees only: nothing
+// The verifier, the dump format and core/intersect.h, on hand-built trees only: nothing
 // here depends on sbvh::build being right.
 #include "app/dump.h"
-#include "app/verify.h"
-#include "render/intersect.h"
-#include "sbvh/tree.h"
+#include "core/verify.h"
+#include "core/intersect.h"
+#include "core/tree.h"
+#include "temp_files.h"
 
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
@@ -55,14 +56,14 @@ Node inner(const Bounds& b, uint32_t left, uint32_t right) {
     return n;
 }
 
-std::string all_errors(const app::VerifyReport& r) {
+std::string all_errors(const sbvh::VerifyReport& r) {
     std::string s;
     for (const std::string& e : r.errors) s += e + "\n";
     return s;
 }
 
 // True when some recorded error contains every one of the fragments.
-bool has_error(const app::VerifyReport& r, std::initializer_list<const char*> fragments) {
+bool has_error(const sbvh::VerifyReport& r, std::initializer_list<const char*> fragments) {
     for (const std::string& e : r.errors) {
         bool all = true;
         for (const char* f : fragments) all = all && e.find(f) != std::string::npos;
@@ -151,7 +152,7 @@ TEST(Verify, SingleLeaf) {
     Tree tree;
     tree.nodes = {leaf(box({0, 0, 0}, {1, 1, 1}), 0, 2)};
     tree.references = {1, 0};
-    const app::VerifyReport r = app::verify_tree(soup, tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(soup, tree);
     EXPECT_TRUE(r.ok) << all_errors(r);
     EXPECT_EQ(r.nodes, 1u);
     EXPECT_EQ(r.leaves, 1u);
@@ -164,7 +165,7 @@ TEST(Verify, SingleLeaf) {
 
 TEST(Verify, ThreeNodeTree) {
     ThreeNodes t;
-    const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
     EXPECT_TRUE(r.ok) << all_errors(r);
     EXPECT_EQ(r.nodes, 3u);
     EXPECT_EQ(r.leaves, 2u);
@@ -187,23 +188,23 @@ struct ClippedTriangle {
 
 TEST(Verify, ClippedTriangleAcrossTwoLeaves) {
     ClippedTriangle c;
-    app::VerifyOptions opt;
+    sbvh::VerifyOptions opt;
     opt.samples_per_triangle = 200;
-    const app::VerifyReport r = app::verify_tree(c.soup, c.tree, opt);
+    const sbvh::VerifyReport r = sbvh::verify_tree(c.soup, c.tree, opt);
     EXPECT_TRUE(r.ok) << all_errors(r);
     EXPECT_EQ(r.references, 3u);
 }
 
 TEST(Verify, EmptyTreeForEmptyOrNonFiniteInput) {
-    EXPECT_TRUE(app::verify_tree({}, Tree{}).ok);
+    EXPECT_TRUE(sbvh::verify_tree({}, Tree{}).ok);
     const float nan = std::numeric_limits<float>::quiet_NaN();
     const TriangleSoup bad = {tri({nan, 0, 0}, {1, 0, 0}, {0, 1, 0}), tri({kInf, 0, 0}, {1, 0, 0}, {0, 1, 0})};
-    const app::VerifyReport r = app::verify_tree(bad, Tree{});
+    const sbvh::VerifyReport r = sbvh::verify_tree(bad, Tree{});
     EXPECT_TRUE(r.ok) << all_errors(r);
     EXPECT_EQ(r.skipped_triangles, 2u);
 
     const TriangleSoup good = {tri({0, 0, 0}, {1, 0, 0}, {0, 1, 0})};
-    const app::VerifyReport e = app::verify_tree(good, Tree{});
+    const sbvh::VerifyReport e = sbvh::verify_tree(good, Tree{});
     EXPECT_FALSE(e.ok);
     EXPECT_TRUE(has_error(e, {"no nodes", "1 finite triangles"})) << all_errors(e);
 }
@@ -213,7 +214,7 @@ TEST(Verify, NonFiniteTrianglesMayBeAbsent) {
     soup[17].v[1].y = std::numeric_limits<float>::quiet_NaN();
     soup[90].v[0].x = -kInf;
     const Tree tree = median_tree(soup);
-    const app::VerifyReport r = app::verify_tree(soup, tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(soup, tree);
     EXPECT_TRUE(r.ok) << all_errors(r);
     EXPECT_EQ(r.skipped_triangles, 2u);
 }
@@ -221,9 +222,9 @@ TEST(Verify, NonFiniteTrianglesMayBeAbsent) {
 TEST(Verify, RandomSceneWithMedianTree) {
     const TriangleSoup soup = random_soup(3000, 1);
     const Tree tree = median_tree(soup);
-    app::VerifyOptions opt;
+    sbvh::VerifyOptions opt;
     opt.rays = 4000;
-    const app::VerifyReport r = app::verify_tree(soup, tree, opt);
+    const sbvh::VerifyReport r = sbvh::verify_tree(soup, tree, opt);
     EXPECT_TRUE(r.ok) << all_errors(r);
     EXPECT_EQ(r.rays_checked, 4000u);
     EXPECT_GT(r.rays_hit, 2000u);  // three quarters of the rays aim at triangles
@@ -287,9 +288,9 @@ TEST(Verify, StiffScenes) {
     }
     for (const Case& c : cases) {
         const Tree tree = median_tree(c.soup, 2);
-        app::VerifyOptions opt;
+        sbvh::VerifyOptions opt;
         opt.rays = 3000;
-        const app::VerifyReport r = app::verify_tree(c.soup, tree, opt);
+        const sbvh::VerifyReport r = sbvh::verify_tree(c.soup, tree, opt);
         EXPECT_TRUE(r.ok) << c.name << ":\n" << all_errors(r);
         EXPECT_EQ(r.rays_checked, 3000u) << c.name;
         EXPECT_GT(r.rays_hit, 500u) << c.name;  // scaled, so huge and tiny scenes are hit too
@@ -302,7 +303,7 @@ TEST(Verify, StiffScenes) {
 TEST(Verify, ChildBoxOutsideParent) {
     ThreeNodes t;
     t.tree.nodes[0].box.hi.x = 1.5f;
-    const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
     EXPECT_FALSE(r.ok);
     EXPECT_TRUE(has_error(r, {"node 2:", "not inside its parent node 0"})) << all_errors(r);
 }
@@ -310,7 +311,7 @@ TEST(Verify, ChildBoxOutsideParent) {
 TEST(Verify, UnreferencedTriangle) {
     ThreeNodes t;
     t.soup.push_back(tri({0.2f, 0.2f, 0.2f}, {0.3f, 0.2f, 0.2f}, {0.2f, 0.3f, 0.2f}));
-    const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
     EXPECT_FALSE(r.ok);
     EXPECT_TRUE(has_error(r, {"triangle 3: referenced by no leaf"})) << all_errors(r);
 }
@@ -318,7 +319,7 @@ TEST(Verify, UnreferencedTriangle) {
 TEST(Verify, ReferenceIdOutOfRange) {
     ThreeNodes t;
     t.tree.references[2] = 7;
-    const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
     EXPECT_FALSE(r.ok);
     EXPECT_TRUE(has_error(r, {"node 2:", "slot 2", "triangle id 7", "3 triangles"})) << all_errors(r);
 }
@@ -326,7 +327,7 @@ TEST(Verify, ReferenceIdOutOfRange) {
 TEST(Verify, TriangleTwiceInOneLeaf) {
     ThreeNodes t;
     t.tree.references[2] = 1;
-    const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
     EXPECT_TRUE(has_error(r, {"node 2: references triangle 1 twice"})) << all_errors(r);
     EXPECT_TRUE(has_error(r, {"triangle 2: referenced by no leaf"})) << all_errors(r);
 }
@@ -335,7 +336,7 @@ TEST(Verify, CycleAndNodeReachedTwice) {
     {
         ThreeNodes t;
         t.tree.nodes[2] = inner(t.tree.nodes[2].box, 0, 1);  // back to the root
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         EXPECT_FALSE(r.ok);
         EXPECT_TRUE(has_error(r, {"node 2: child 0 is the root"})) << all_errors(r);
         EXPECT_TRUE(has_error(r, {"node 2: child 1 was already reached from node 0"})) << all_errors(r);
@@ -344,7 +345,7 @@ TEST(Verify, CycleAndNodeReachedTwice) {
     {
         ThreeNodes t;
         t.tree.nodes[0].b = 1;
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         EXPECT_TRUE(has_error(r, {"node 0: both children are node 1"})) << all_errors(r);
         EXPECT_TRUE(has_error(r, {"node 2: not reachable from the root"})) << all_errors(r);
     }
@@ -356,16 +357,16 @@ TEST(Verify, CycleAndNodeReachedTwice) {
         for (const Triangle& tr : soup) all.grow(tr.bounds());
         tree.nodes = {inner(all, 1, 2), inner(all, 3, 4), leaf(all, 0, 1), leaf(all, 1, 1), leaf(all, 2, 1)};
         tree.references = {0, 1, 2};
-        EXPECT_TRUE(app::verify_tree(soup, tree).ok);
+        EXPECT_TRUE(sbvh::verify_tree(soup, tree).ok);
         tree.nodes[1].b = 2;
-        const app::VerifyReport r = app::verify_tree(soup, tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(soup, tree);
         EXPECT_TRUE(has_error(r, {"child 2 was already reached"})) << all_errors(r);
         EXPECT_TRUE(has_error(r, {"node 4: not reachable"})) << all_errors(r);
     }
     {
         ThreeNodes t;
         t.tree.nodes[0].b = 9;
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         EXPECT_TRUE(has_error(r, {"node 0: child 9 out of range (3 nodes)"})) << all_errors(r);
     }
 }
@@ -374,7 +375,7 @@ TEST(Verify, LeafBoxMissesSampledPoint) {
     {
         ThreeNodes t;
         t.tree.nodes[1].box.hi.y = 0.85f;  // vertex 2 of triangle 0 is at y = 0.9
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         EXPECT_FALSE(r.ok);
         EXPECT_TRUE(has_error(r, {"triangle 0: vertex 2", "(node 1)"})) << all_errors(r);
     }
@@ -383,9 +384,9 @@ TEST(Verify, LeafBoxMissesSampledPoint) {
         // outside, and only samples find them.
         ClippedTriangle c;
         c.tree.nodes[2].box.hi.y = 0.5f;
-        app::VerifyOptions opt;
+        sbvh::VerifyOptions opt;
         opt.samples_per_triangle = 200;
-        const app::VerifyReport r = app::verify_tree(c.soup, c.tree, opt);
+        const sbvh::VerifyReport r = sbvh::verify_tree(c.soup, c.tree, opt);
         EXPECT_FALSE(r.ok);
         EXPECT_TRUE(has_error(r, {"triangle 0: random point", "nodes 1, 2"})) << all_errors(r);
     }
@@ -393,7 +394,7 @@ TEST(Verify, LeafBoxMissesSampledPoint) {
         // One ulp is enough.
         ThreeNodes t;
         t.tree.nodes[2].box.lo.x = std::nextafter(1.1f, 2.0f);
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         t.tree.nodes[2].box.lo.x = 1.1f;
         EXPECT_TRUE(has_error(r, {"triangle 1: vertex 0", "(node 2)"})) << all_errors(r);
     }
@@ -403,27 +404,27 @@ TEST(Verify, CountMismatch) {
     {
         ThreeNodes t;
         t.tree.references.push_back(0);  // a slot no leaf owns
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         EXPECT_FALSE(r.ok);
         EXPECT_TRUE(has_error(r, {"leaves hold 3 references, the reference array has 4"})) << all_errors(r);
     }
     {
         ThreeNodes t;
         t.tree.nodes[1].count = 2;  // overlaps node 2's range
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         EXPECT_TRUE(has_error(r, {"also belongs to node"})) << all_errors(r);
         EXPECT_TRUE(has_error(r, {"leaves hold 4 references"})) << all_errors(r);
     }
     {
         ThreeNodes t;
         t.tree.nodes[2].count = 3;  // runs past the array
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         EXPECT_TRUE(has_error(r, {"node 2: leaf references [1, 4) run past the 3 references"})) << all_errors(r);
     }
     {
         ThreeNodes t;
         t.tree.nodes.push_back(leaf(box({0, 0, 0}, {1, 1, 1}), 0, 1));  // detached extra node
-        const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+        const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
         EXPECT_TRUE(has_error(r, {"node 3: not reachable from the root"})) << all_errors(r);
     }
 }
@@ -431,7 +432,7 @@ TEST(Verify, CountMismatch) {
 TEST(Verify, NaNBox) {
     ThreeNodes t;
     t.tree.nodes[1].box.lo.y = std::numeric_limits<float>::quiet_NaN();
-    const app::VerifyReport r = app::verify_tree(t.soup, t.tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree);
     EXPECT_FALSE(r.ok);
     EXPECT_TRUE(has_error(r, {"node 1: NaN in its box"})) << all_errors(r);
 }
@@ -441,21 +442,21 @@ TEST(Verify, ErrorsAreCappedButCounted) {
     Tree tree = median_tree(soup, 1);
     for (Node& n : tree.nodes)
         if (n.is_leaf()) n.box = box({5, 5, 5}, {6, 6, 6});
-    const app::VerifyReport r = app::verify_tree(soup, tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(soup, tree);
     EXPECT_FALSE(r.ok);
-    EXPECT_EQ(r.errors.size(), app::VerifyReport::kMaxErrors);
+    EXPECT_EQ(r.errors.size(), sbvh::VerifyReport::kMaxErrors);
     EXPECT_GT(r.error_count, 100u);
-    const std::string s = app::format_summary(r);
+    const std::string s = sbvh::format_summary(r);
     EXPECT_EQ(s.rfind("FAILED: ", 0), 0u) << s;
     EXPECT_NE(s.find("more"), std::string::npos) << s;
 }
 
 TEST(Verify, SummaryLine) {
     ThreeNodes t;
-    app::VerifyOptions opt;
+    sbvh::VerifyOptions opt;
     opt.rays = 10;
     opt.samples_per_triangle = 0;
-    const std::string s = app::format_summary(app::verify_tree(t.soup, t.tree, opt));
+    const std::string s = sbvh::format_summary(sbvh::verify_tree(t.soup, t.tree, opt));
     EXPECT_EQ(s, "OK: 3 nodes, 2 leaves, SAH 2.8, 10 rays, 21 points");
 }
 
@@ -475,10 +476,10 @@ TEST(TreeMetrics, HandComputedSah) {
     EXPECT_EQ(s.largest_leaf, 2u);
     EXPECT_EQ(s.references, 3u);
 
-    app::VerifyOptions opt;
+    sbvh::VerifyOptions opt;
     opt.traversal_cost = 2.0;
     opt.intersection_cost = 3.0;
-    const app::VerifyReport r = app::verify_tree(t.soup, t.tree, opt);
+    const sbvh::VerifyReport r = sbvh::verify_tree(t.soup, t.tree, opt);
     EXPECT_TRUE(r.ok) << all_errors(r);
     EXPECT_NEAR(r.sah, 7.4, 1e-12);
 }
@@ -502,14 +503,15 @@ TEST(TreeMetrics, Degenerate) {
     EXPECT_DOUBLE_EQ(sbvh::sah_cost(huge), 1.0);
 }
 
-TEST(TreeMetrics, MalformedTreesTerminate) {
+TEST(TreeMetrics, MalformedTreesThrow) {
+    // sah_cost and tree_shape walk with core/tree_walk.h, which names the fault (more cases
+    // in test_tree_hash.cpp); the verifier reports such trees instead (above).
     ThreeNodes t;
     t.tree.nodes[2] = inner(t.tree.nodes[2].box, 0, 1);
-    const sbvh::TreeShape s = sbvh::tree_shape(t.tree);  // must return despite the cycle
-    EXPECT_LE(s.nodes, 3u);
-    (void)sbvh::sah_cost(t.tree);
+    EXPECT_THROW(sbvh::tree_shape(t.tree), std::runtime_error);
+    EXPECT_THROW(sbvh::sah_cost(t.tree), std::runtime_error);
     t.tree.nodes[0].a = 1000;
-    EXPECT_LE(sbvh::tree_shape(t.tree).nodes, 3u);
+    EXPECT_THROW(sbvh::tree_shape(t.tree), std::runtime_error);
 }
 
 TEST(TreeMetrics, DeepTree) {
@@ -532,9 +534,16 @@ TEST(TreeMetrics, DeepTree) {
 // ---------------------------------------------------------------------------------------
 // Dumps.
 
+// A folder of its own per test: ctest runs the tests of this file as concurrent processes.
+std::filesystem::path dump_dir() {
+    const std::filesystem::path dir = std::filesystem::path(SBVH_TEST_TMP) / "dump" /
+                                      ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
 std::string tmp_path(const std::string& name) {
-    std::filesystem::create_directories(SBVH_TEST_TMP);
-    return std::string(SBVH_TEST_TMP) + "/" + name;
+    return (dump_dir() / name).string();
 }
 
 std::string read_bytes(const std::string& path) {
@@ -576,7 +585,7 @@ TEST(Dump, RoundTripIsBitwise) {
 
     const std::string path = tmp_path("roundtrip.sbvhdump");
     app::write_dump(path, soup, tree);
-    EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+    EXPECT_TRUE(leftover_temporaries(dump_dir()).empty());
     const std::string bytes = read_bytes(path);
     ASSERT_EQ(bytes.size(), 24 + 36 * soup.size() + 36 * tree.nodes.size() + 4 * tree.references.size());
     EXPECT_EQ(bytes.substr(0, 8), "SBVHDUMP");
@@ -656,7 +665,13 @@ TEST(Dump, BadFilesNameTheFile) {
     EXPECT_NE(e.find(missing), std::string::npos) << e;
     e = error_of([&] { app::write_dump(missing, soup, tree); });
     EXPECT_NE(e.find(missing), std::string::npos) << e;
-    EXPECT_FALSE(std::filesystem::exists(missing + ".tmp"));
+    EXPECT_FALSE(std::filesystem::exists(tmp_path("no-such-dir")));
+    // A folder where the dump should go: the rename fails, and the temporary goes too.
+    const std::string blocked = tmp_path("blocked.sbvhdump");
+    std::filesystem::create_directories(blocked + "/inside");
+    e = error_of([&] { app::write_dump(blocked, soup, tree); });
+    EXPECT_NE(e.find(blocked), std::string::npos) << e;
+    EXPECT_TRUE(leftover_temporaries(dump_dir()).empty());
 }
 
 TEST(Dump, VerifiesAfterReading) {
@@ -664,20 +679,20 @@ TEST(Dump, VerifiesAfterReading) {
     const std::string path = tmp_path("verify.sbvhdump");
     app::write_dump(path, soup, median_tree(soup));
     const app::Dump d = app::read_dump(path);
-    const app::VerifyReport r = app::verify_tree(d.triangles, d.tree);
+    const sbvh::VerifyReport r = sbvh::verify_tree(d.triangles, d.tree);
     EXPECT_TRUE(r.ok) << all_errors(r);
 }
 
 // ---------------------------------------------------------------------------------------
-// render/intersect.h
+// core/intersect.h
 
-int count_hits(const TriangleSoup& mesh, const rt::Ray& ray, float* t_first = nullptr) {
-    const rt::WatertightRay wr(ray);
+int count_hits(const TriangleSoup& mesh, const sbvh::Ray& ray, float* t_first = nullptr) {
+    const sbvh::WatertightRay wr(ray);
     int hits = 0;
     float best = ray.tmax;
     for (const Triangle& t : mesh) {
         float th, u, v;
-        if (rt::intersect_triangle(wr, t.v[0], t.v[1], t.v[2], ray.tmax, th, u, v)) {
+        if (sbvh::intersect_triangle(wr, t.v[0], t.v[1], t.v[2], ray.tmax, th, u, v)) {
             ++hits;
             best = std::min(best, th);
         }
@@ -731,7 +746,7 @@ TEST(Intersect, OctahedronVerticesAndEdgesFromCenter) {
         }
     for (const vec3& target : targets)
         for (float scale : {1.0f, 1e-20f, 3e15f}) {
-            const rt::Ray ray{vec3(0.0f), scale * target, 0.0f, kInf};
+            const sbvh::Ray ray{vec3(0.0f), scale * target, 0.0f, kInf};
             float t;
             EXPECT_GE(count_hits(mesh, ray, &t), 1) << target.x << " " << target.y << " " << target.z;
             EXPECT_NEAR(t * scale, 1.0f, 1e-5f);
@@ -749,7 +764,7 @@ TEST(Intersect, SubdividedCubeHasNoCracks) {
     for (const vec3& o : origins)
         for (const std::vector<vec3>* targets : {&vertices, &midpoints})
             for (const vec3& target : *targets) {
-                const rt::Ray ray{o, target - o, 0.0f, kInf};
+                const sbvh::Ray ray{o, target - o, 0.0f, kInf};
                 float t;
                 ASSERT_GE(count_hits(mesh, ray, &t), 1)
                     << "from " << o.x << " " << o.y << " " << o.z << " to " << target.x << " " << target.y << " " << target.z;
@@ -799,29 +814,29 @@ TEST(Intersect, JitteredSphereIsClosed) {
         const vec3 o = vec3(0.3f, -1.1f, 2.9f) + 2.5f * vec3(unit(rng), unit(rng), unit(rng)) / 1.8f;
         // Aim at vertices (shared by five or six triangles) and at random directions.
         const vec3 d = i % 2 ? v[size_t(i) % v.size()] - o : vec3(unit(rng), unit(rng), unit(rng));
-        ASSERT_GE(count_hits(mesh, rt::Ray{o, d, 0.0f, kInf}), 1) << i;
+        ASSERT_GE(count_hits(mesh, sbvh::Ray{o, d, 0.0f, kInf}), 1) << i;
     }
 }
 
 TEST(Intersect, IntervalIsOpenAndBothFacesHit) {
     const vec3 a(-1, -1, 1), b(1, -1, 1), c(0, 1, 1);
-    const rt::WatertightRay wr(rt::Ray{vec3(0.0f), vec3(0, 0, 1), 0.0f, kInf});
+    const sbvh::WatertightRay wr(sbvh::Ray{vec3(0.0f), vec3(0, 0, 1), 0.0f, kInf});
     float t, u, v;
-    ASSERT_TRUE(rt::intersect_triangle(wr, a, b, c, kInf, t, u, v));
+    ASSERT_TRUE(sbvh::intersect_triangle(wr, a, b, c, kInf, t, u, v));
     EXPECT_EQ(t, 1.0f);
     // The hit point is (1 - u - v) a + u b + v c.
     const vec3 p = (1.0f - u - v) * a + u * b + v * c;
     EXPECT_NEAR(p.x, 0.0f, 1e-6f);
     EXPECT_NEAR(p.y, 0.0f, 1e-6f);
-    EXPECT_TRUE(rt::intersect_triangle(wr, a, c, b, kInf, t, u, v));   // other winding
-    EXPECT_FALSE(rt::intersect_triangle(wr, a, b, c, 1.0f, t, u, v));  // t == tmax
-    const rt::WatertightRay later(rt::Ray{vec3(0.0f), vec3(0, 0, 1), 1.0f, kInf});
-    EXPECT_FALSE(rt::intersect_triangle(later, a, b, c, kInf, t, u, v));  // t == tmin
-    const rt::WatertightRay back(rt::Ray{vec3(0.0f), vec3(0, 0, -1), 0.0f, kInf});
-    EXPECT_FALSE(rt::intersect_triangle(back, a, b, c, kInf, t, u, v));  // behind the origin
+    EXPECT_TRUE(sbvh::intersect_triangle(wr, a, c, b, kInf, t, u, v));   // other winding
+    EXPECT_FALSE(sbvh::intersect_triangle(wr, a, b, c, 1.0f, t, u, v));  // t == tmax
+    const sbvh::WatertightRay later(sbvh::Ray{vec3(0.0f), vec3(0, 0, 1), 1.0f, kInf});
+    EXPECT_FALSE(sbvh::intersect_triangle(later, a, b, c, kInf, t, u, v));  // t == tmin
+    const sbvh::WatertightRay back(sbvh::Ray{vec3(0.0f), vec3(0, 0, -1), 0.0f, kInf});
+    EXPECT_FALSE(sbvh::intersect_triangle(back, a, b, c, kInf, t, u, v));  // behind the origin
     // Degenerate triangles and edge-on views never hit.
-    EXPECT_FALSE(rt::intersect_triangle(wr, a, a, a, kInf, t, u, v));
-    EXPECT_FALSE(rt::intersect_triangle(wr, vec3(0, -1, 1), vec3(0, 1, 1), vec3(0, 0, 2), kInf, t, u, v));
+    EXPECT_FALSE(sbvh::intersect_triangle(wr, a, a, a, kInf, t, u, v));
+    EXPECT_FALSE(sbvh::intersect_triangle(wr, vec3(0, -1, 1), vec3(0, 1, 1), vec3(0, 0, 2), kInf, t, u, v));
 }
 
 vec3 inverse(const vec3& d) { return vec3(1.0f / d.x, 1.0f / d.y, 1.0f / d.z); }
@@ -830,49 +845,49 @@ TEST(Intersect, BoxWithZeroDirectionComponents) {
     const vec3 lo(0, 0, 0), hi(1, 1, 1);
     float te;
     // Straight through the middle, along z only.
-    EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(0.5f, 0.5f, -1), inverse(vec3(0, 0, 1)), 0, kInf, te));
+    EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(0.5f, 0.5f, -1), inverse(vec3(0, 0, 1)), 0, kInf, te));
     EXPECT_NEAR(te, 1.0f, 1e-4f);
-    EXPECT_FALSE(rt::intersect_box(lo, hi, vec3(1.5f, 0.5f, -1), inverse(vec3(0, 0, 1)), 0, kInf, te));
-    EXPECT_FALSE(rt::intersect_box(lo, hi, vec3(0.5f, -0.5f, -1), inverse(vec3(0, 0, 1)), 0, kInf, te));
+    EXPECT_FALSE(sbvh::intersect_box(lo, hi, vec3(1.5f, 0.5f, -1), inverse(vec3(0, 0, 1)), 0, kInf, te));
+    EXPECT_FALSE(sbvh::intersect_box(lo, hi, vec3(0.5f, -0.5f, -1), inverse(vec3(0, 0, 1)), 0, kInf, te));
     // Negative zeros give -inf reciprocals.
-    EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(0.5f, 0.5f, 2), inverse(vec3(-0.0f, -0.0f, -1)), 0, kInf, te));
+    EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(0.5f, 0.5f, 2), inverse(vec3(-0.0f, -0.0f, -1)), 0, kInf, te));
     EXPECT_NEAR(te, 1.0f, 1e-4f);
     // Sliding along faces and edges (origin coordinate equal to a bound, zero direction):
     // the case where (lo - org) * inv = 0 * inf is NaN.
     for (float zero : {0.0f, -0.0f}) {
-        EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(0, 0.5f, -1), inverse(vec3(zero, zero, 1)), 0, kInf, te));
-        EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(1, 0.5f, -1), inverse(vec3(zero, zero, 1)), 0, kInf, te));
-        EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(1, 1, -1), inverse(vec3(zero, zero, 1)), 0, kInf, te));
-        EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(0, 0, 5), inverse(vec3(zero, zero, -1)), 0, kInf, te));
+        EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(0, 0.5f, -1), inverse(vec3(zero, zero, 1)), 0, kInf, te));
+        EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(1, 0.5f, -1), inverse(vec3(zero, zero, 1)), 0, kInf, te));
+        EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(1, 1, -1), inverse(vec3(zero, zero, 1)), 0, kInf, te));
+        EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(0, 0, 5), inverse(vec3(zero, zero, -1)), 0, kInf, te));
         EXPECT_NEAR(te, 4.0f, 1e-4f);
     }
     // A flat box (zero extent along z) crossed perpendicularly and with zero components.
     const vec3 flo(0, 0, 0.5f), fhi(1, 1, 0.5f);
-    EXPECT_TRUE(rt::intersect_box(flo, fhi, vec3(0.5f, 0.5f, 0), inverse(vec3(0, 0, 1)), 0, kInf, te));
+    EXPECT_TRUE(sbvh::intersect_box(flo, fhi, vec3(0.5f, 0.5f, 0), inverse(vec3(0, 0, 1)), 0, kInf, te));
     EXPECT_NEAR(te, 0.5f, 1e-4f);
-    EXPECT_TRUE(rt::intersect_box(flo, fhi, vec3(-1, 0.5f, 0.5f), inverse(vec3(1, 0, 0)), 0, kInf, te));
-    EXPECT_FALSE(rt::intersect_box(flo, fhi, vec3(-1, 0.5f, 0.6f), inverse(vec3(1, 0, 0)), 0, kInf, te));
+    EXPECT_TRUE(sbvh::intersect_box(flo, fhi, vec3(-1, 0.5f, 0.5f), inverse(vec3(1, 0, 0)), 0, kInf, te));
+    EXPECT_FALSE(sbvh::intersect_box(flo, fhi, vec3(-1, 0.5f, 0.6f), inverse(vec3(1, 0, 0)), 0, kInf, te));
 }
 
 TEST(Intersect, BoxOriginOnFaceOrInside) {
     const vec3 lo(-1, -2, -3), hi(1, 2, 3);
     float te;
     // On a face, going in, going out, and moving within the face.
-    EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(-1, 0, 0), inverse(vec3(1, 0.2f, 0.1f)), 0, kInf, te));
+    EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(-1, 0, 0), inverse(vec3(1, 0.2f, 0.1f)), 0, kInf, te));
     EXPECT_EQ(te, 0.0f);
-    EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(-1, 0, 0), inverse(vec3(-1, 0.2f, 0.1f)), 0, kInf, te));
+    EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(-1, 0, 0), inverse(vec3(-1, 0.2f, 0.1f)), 0, kInf, te));
     EXPECT_EQ(te, 0.0f);  // touches at t = 0
-    EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(-1, 0, 0), inverse(vec3(0, 1, 1)), 0, kInf, te));
+    EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(-1, 0, 0), inverse(vec3(0, 1, 1)), 0, kInf, te));
     // Inside: entry is tmin.
-    EXPECT_TRUE(rt::intersect_box(lo, hi, vec3(0.2f, 0.3f, 0.4f), inverse(vec3(0.3f, -0.4f, 0.5f)), 0.25f, kInf, te));
+    EXPECT_TRUE(sbvh::intersect_box(lo, hi, vec3(0.2f, 0.3f, 0.4f), inverse(vec3(0.3f, -0.4f, 0.5f)), 0.25f, kInf, te));
     EXPECT_EQ(te, 0.25f);
     // Interval limits.
-    EXPECT_FALSE(rt::intersect_box(lo, hi, vec3(-5, 0, 0), inverse(vec3(1, 0, 0)), 0, 3.0f, te));
-    EXPECT_FALSE(rt::intersect_box(lo, hi, vec3(-5, 0, 0), inverse(vec3(1, 0, 0)), 7.0f, kInf, te));
-    EXPECT_FALSE(rt::intersect_box(lo, hi, vec3(-5, 0, 0), inverse(vec3(-1, 0, 0)), 0, kInf, te));
+    EXPECT_FALSE(sbvh::intersect_box(lo, hi, vec3(-5, 0, 0), inverse(vec3(1, 0, 0)), 0, 3.0f, te));
+    EXPECT_FALSE(sbvh::intersect_box(lo, hi, vec3(-5, 0, 0), inverse(vec3(1, 0, 0)), 7.0f, kInf, te));
+    EXPECT_FALSE(sbvh::intersect_box(lo, hi, vec3(-5, 0, 0), inverse(vec3(-1, 0, 0)), 0, kInf, te));
     // Empty boxes are never hit, even by rays that would cross both planes.
-    EXPECT_FALSE(rt::intersect_box(Bounds::empty().lo, Bounds::empty().hi, vec3(0.0f), inverse(vec3(1, 1, 1)), 0, kInf, te));
-    EXPECT_FALSE(rt::intersect_box(vec3(1, 0, 0), vec3(-1, 1, 1), vec3(0, 0.5f, 0.5f), inverse(vec3(1, 0, 0)), 0, kInf, te));
+    EXPECT_FALSE(sbvh::intersect_box(Bounds::empty().lo, Bounds::empty().hi, vec3(0.0f), inverse(vec3(1, 1, 1)), 0, kInf, te));
+    EXPECT_FALSE(sbvh::intersect_box(vec3(1, 0, 0), vec3(-1, 1, 1), vec3(0, 0.5f, 0.5f), inverse(vec3(1, 0, 0)), 0, kInf, te));
 }
 
 // If the triangle test hits at t, the box around the triangle must hold t: queried with
@@ -906,13 +921,13 @@ TEST(Intersect, BoxIsConservativeForItsTriangles) {
         vec3 dir = kind == 3 ? vec3(unit(rng), unit(rng), unit(rng)) : target - org;
         if (kind == 4) dir[i % 3] = 0.0f;
         if (kind == 2) dir = glm::normalize(dir);
-        const rt::Ray ray{org, dir, 0.0f, kInf};
+        const sbvh::Ray ray{org, dir, 0.0f, kInf};
         float t, u, v;
-        if (!rt::intersect_triangle(rt::WatertightRay(ray), a, b, c, kInf, t, u, v)) continue;
+        if (!sbvh::intersect_triangle(sbvh::WatertightRay(ray), a, b, c, kInf, t, u, v)) continue;
         ++hits;
         Bounds bb = tri(a, b, c).bounds();
         float te;
-        ASSERT_TRUE(rt::intersect_box(bb.lo, bb.hi, org, inverse(dir), t, t, te))
+        ASSERT_TRUE(sbvh::intersect_box(bb.lo, bb.hi, org, inverse(dir), t, t, te))
             << "case " << i << " t " << t;
     }
     EXPECT_GT(hits, 50000);

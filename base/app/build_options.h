@@ -1,7 +1,7 @@
 // Builder parameters as command-line options, shared by every subcommand that builds a tree.
 #pragma once
 
-#include "sbvh/builder.h"
+#include "core/build.h"
 
 #include <CLI/CLI.hpp>
 
@@ -10,8 +10,10 @@ namespace app {
 inline void add_build_options(CLI::App* cmd, sbvh::BuildParams& p) {
     cmd->add_option("--threads", p.threads, "Threads for the OpenMP variants (ignored by NoOpenMP)")
         ->check(CLI::Range(1, 4096))->capture_default_str();
+    // Limited here to what the spatial split search supports, so that a report's value is
+    // the one the build used.
     cmd->add_option("--bins", p.spatial_bins, "Spatial split bins per axis")
-        ->check(CLI::Range(2, 4096))->capture_default_str();
+        ->check(CLI::Range(sbvh::kMinSpatialBins, sbvh::kMaxSpatialBins))->capture_default_str();
     cmd->add_option("--alpha", p.alpha, "Spatial split overlap threshold, fraction of A(root)")
         ->check(CLI::NonNegativeNumber)->capture_default_str();
     cmd->add_option("--min-leaf", p.min_leaf, "Always a leaf at or below this many references")

@@ -4,11 +4,13 @@
 #include "app/dump.h"
 #include "app/report.h"
 #include "app/runtime.h"
-#include "app/tree_hash.h"
-#include "app/verify.h"
+#include "core/tree_hash.h"
+#include "core/verify.h"
 #include "scene/scene.h"
+#include "util/atomic_file.h"
+#include "util/hash.h"
+#include "util/stopwatch.h"
 
-#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -25,10 +27,9 @@ struct BuildCommand {
 };
 
 void run_build(const BuildCommand& c) {
-    using clock = std::chrono::steady_clock;
-    const auto load_start = clock::now();
+    const util::Stopwatch load_clock;
     const scene::Scene scene = scene::load_gltf(c.scene_path);
-    const double load_ms = std::chrono::duration<double, std::milli>(clock::now() - load_start).count();
+    const double load_ms = load_clock.ms();
     configure_runtime(c.params.threads);
 
     sbvh::Tree tree;
@@ -36,18 +37,20 @@ void run_build(const BuildCommand& c) {
     std::vector<double> times;
     const int total = c.warmup + c.reps;
     for (int i = 0; i < total; ++i) {
-        const auto t0 = clock::now();
+        const util::Stopwatch build_clock;
         tree = sbvh::build(scene.triangles, c.params, &stats);
-        const double ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+        const double ms = build_clock.ms();
         if (i >= c.warmup) times.push_back(ms);
         if (!c.quiet && total > 1)
             std::fprintf(stderr, "\r  %s %d/%d: %.1f ms   ", i < c.warmup ? "warm-up" : "rep", i + 1, total, ms);
     }
     if (!c.quiet && total > 1) std::fprintf(stderr, "\n");
 
-    VerifyReport check;
-    if (c.verify) check = verify_tree(scene.triangles, tree, VerifyOptions{});
+    sbvh::VerifyReport check;
+    if (c.verify) check = sbvh::verify_tree(scene.triangles, tree, sbvh::VerifyOptions{});
     if (!c.dump_path.empty()) write_dump(c.dump_path, scene.triangles, tree);
+    const std::string structure_hash = util::hex64(sbvh::tree_structure_hash(tree));
+    const std::string order_hash = util::hex64(sbvh::tree_order_hash(tree));
     if (!c.json_path.empty()) {
         nlohmann::json j = stats_json(stats);
         j["scene"] = c.scene_path;
@@ -61,12 +64,12 @@ void run_build(const BuildCommand& c) {
         j["build_ms_median"] = median(times);
         j["load_ms"] = load_ms;
         j["params"] = params_json(c.params);
-        j["tree_hash"] = hex64(tree_structure_hash(tree));
-        j["tree_order_hash"] = hex64(tree_order_hash(tree));
+        j["tree_hash"] = structure_hash;
+        j["tree_order_hash"] = order_hash;
         if (c.verify)
             j["verify"] = {{"ok", check.ok}, {"errors", check.errors}, {"rays_checked", check.rays_checked},
                            {"points_checked", check.points_checked}};
-        write_file_atomically(c.json_path, j.dump(2) + "\n");
+        util::write_file_atomically(c.json_path, j.dump(2) + "\n");
     }
     if (!c.quiet) {
         std::printf("%s: %llu triangles, %s, %d thread(s)\n", scene.name.c_str(),
@@ -79,9 +82,8 @@ void run_build(const BuildCommand& c) {
         std::printf("  %llu object splits, %llu spatial splits, %llu slack fallbacks, SAH %.4f\n",
                     (unsigned long long)stats.object_splits, (unsigned long long)stats.spatial_splits,
                     (unsigned long long)stats.slack_fallbacks, stats.sah);
-        std::printf("  tree hash %s (structure), %s (node order)\n", hex64(tree_structure_hash(tree)).c_str(),
-                    hex64(tree_order_hash(tree)).c_str());
-        if (c.verify) std::printf("  verify: %s\n", format_summary(check).c_str());
+        std::printf("  tree hash %s (structure), %s (node order)\n", structure_hash.c_str(), order_hash.c_str());
+        if (c.verify) std::printf("  verify: %s\n", sbvh::format_summary(check).c_str());
     }
     if (c.verify && !check.ok) throw std::runtime_error("verification failed: " + std::to_string(check.error_count) + " errors");
 }

@@ -1,6 +1,7 @@
 // sbvh generate KIND --out FILE.glb [--seed S] [--triangles N]: writes a procedural scene.
 #include "app/commands.h"
 #include "scene/generators.h"
+#include "scene/scene.h"
 
 #include <iostream>
 #include <memory>

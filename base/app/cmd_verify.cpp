@@ -1,12 +1,13 @@
 // sbvh verify: build a scene's tree (or read a dump) and run the independent checks of
-// app::verify_tree on it.
+// sbvh::verify_tree on it.
 #include "app/build_options.h"
 #include "app/commands.h"
 #include "app/dump.h"
 #include "app/report.h"
 #include "app/runtime.h"
-#include "app/verify.h"
+#include "core/verify.h"
 #include "scene/scene.h"
+#include "util/atomic_file.h"
 
 #include <cstdio>
 #include <memory>
@@ -17,9 +18,9 @@ namespace {
 
 struct VerifyCommand {
     std::string scene_path, dump_path, json_path;
-    int rays = VerifyOptions{}.rays;
-    int samples = VerifyOptions{}.samples_per_triangle;
-    uint64_t seed = VerifyOptions{}.seed;
+    int rays = sbvh::VerifyOptions{}.rays;
+    int samples = sbvh::VerifyOptions{}.samples_per_triangle;
+    uint64_t seed = sbvh::VerifyOptions{}.seed;
     sbvh::BuildParams params;
 };
 
@@ -43,7 +44,7 @@ void run_verify(const VerifyCommand& c) {
         source = scene.name;
     }
 
-    VerifyOptions opt;
+    sbvh::VerifyOptions opt;
     opt.seed = c.seed;
     opt.rays = c.rays;
     opt.samples_per_triangle = c.samples;
@@ -51,7 +52,7 @@ void run_verify(const VerifyCommand& c) {
     // which SAH to report.
     opt.traversal_cost = c.params.traversal_cost;
     opt.intersection_cost = c.params.intersection_cost;
-    const VerifyReport r = verify_tree(triangles, tree, opt);
+    const sbvh::VerifyReport r = sbvh::verify_tree(triangles, tree, opt);
 
     if (!c.json_path.empty()) {
         nlohmann::json j;
@@ -73,9 +74,9 @@ void run_verify(const VerifyCommand& c) {
         j["rays_checked"] = r.rays_checked;
         j["rays_hit"] = r.rays_hit;
         j["points_checked"] = r.points_checked;
-        write_file_atomically(c.json_path, j.dump(2) + "\n");
+        util::write_file_atomically(c.json_path, j.dump(2) + "\n");
     }
-    std::printf("%s: %s\n", source.c_str(), format_summary(r).c_str());
+    std::printf("%s: %s\n", source.c_str(), sbvh::format_summary(r).c_str());
     if (!r.ok) throw std::runtime_error("verification failed: " + std::to_string(r.error_count) + " errors");
 }
 

@@ -1,5 +1,7 @@
 #include "app/dump.h"
 
+#include "util/atomic_file.h"
+
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -13,7 +15,7 @@ namespace {
 // Values are encoded byte by byte, so the files are little-endian whatever the host is.
 class Writer {
 public:
-    explicit Writer(std::ofstream& out) : out_(out) { buf_.reserve(kChunk); }
+    explicit Writer(std::ostream& out) : out_(out) { buf_.reserve(kChunk); }
     void u32(uint32_t v) {
         for (int i = 0; i < 4; ++i) buf_.push_back(char((v >> (8 * i)) & 0xffu));
         if (buf_.size() >= kChunk) flush();
@@ -31,7 +33,7 @@ public:
 
 private:
     static constexpr size_t kChunk = 1 << 20;
-    std::ofstream& out_;
+    std::ostream& out_;
     std::vector<char> buf_;
 };
 
@@ -83,46 +85,33 @@ void write_dump(const std::string& path, const sbvh::TriangleSoup& triangles, co
     const uint32_t n_nodes = checked_count(tree.nodes.size(), "nodes", path);
     const uint32_t n_refs = checked_count(tree.references.size(), "references", path);
 
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (out) {
-            Writer w(out);
-            w.bytes(kDumpMagic, sizeof kDumpMagic);
-            w.u32(kDumpVersion);
-            w.u32(n_tri);
-            w.u32(n_nodes);
-            w.u32(n_refs);
-            for (const sbvh::Triangle& t : triangles)
-                for (const sbvh::Vec3& v : t.v) {
-                    w.f32(v.x);
-                    w.f32(v.y);
-                    w.f32(v.z);
-                }
-            for (const sbvh::Node& n : tree.nodes) {
-                w.f32(n.box.lo.x);
-                w.f32(n.box.lo.y);
-                w.f32(n.box.lo.z);
-                w.f32(n.box.hi.x);
-                w.f32(n.box.hi.y);
-                w.f32(n.box.hi.z);
-                w.u32(n.a);
-                w.u32(n.b);
-                w.u32(n.count);
+    util::write_file_atomically(path, [&](std::ostream& out) {
+        Writer w(out);
+        w.bytes(kDumpMagic, sizeof kDumpMagic);
+        w.u32(kDumpVersion);
+        w.u32(n_tri);
+        w.u32(n_nodes);
+        w.u32(n_refs);
+        for (const sbvh::Triangle& t : triangles)
+            for (const sbvh::Vec3& v : t.v) {
+                w.f32(v.x);
+                w.f32(v.y);
+                w.f32(v.z);
             }
-            for (uint32_t r : tree.references) w.u32(r);
-            w.flush();
+        for (const sbvh::Node& n : tree.nodes) {
+            w.f32(n.box.lo.x);
+            w.f32(n.box.lo.y);
+            w.f32(n.box.lo.z);
+            w.f32(n.box.hi.x);
+            w.f32(n.box.hi.y);
+            w.f32(n.box.hi.z);
+            w.u32(n.a);
+            w.u32(n.b);
+            w.u32(n.count);
         }
-        if (!out || !out.flush()) {
-            out.close();
-            std::remove(tmp.c_str());
-            throw std::runtime_error("cannot write '" + path + "'");
-        }
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write '" + path + "': renaming '" + tmp + "' failed");
-    }
+        for (uint32_t r : tree.references) w.u32(r);
+        w.flush();
+    });
 }
 
 Dump read_dump(const std::string& path) {

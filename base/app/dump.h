@@ -2,8 +2,8 @@
 // verifier, the renderer and offline analysis. The layout is specified in docs/tree-format.md.
 #pragma once
 
-#include "sbvh/tree.h"
-#include "sbvh/triangle.h"
+#include "core/tree.h"
+#include "core/triangle.h"
 
 #include <cstdint>
 #include <string>
@@ -17,8 +17,8 @@ inline constexpr uint64_t kDumpTriangleBytes = 9 * 4;
 inline constexpr uint64_t kDumpNodeBytes = 6 * 4 + 3 * 4;
 inline constexpr uint64_t kDumpReferenceBytes = 4;
 
-// Writes path.tmp, then renames it over `path`, so a dump is either complete or absent.
-// Throws std::runtime_error naming the file on failure (and removes the temporary).
+// Writes the dump atomically (util::write_file_atomically), so it is either complete or
+// absent. Throws std::runtime_error naming the file on failure.
 void write_dump(const std::string& path, const sbvh::TriangleSoup& triangles, const sbvh::Tree& tree);
 
 struct Dump {

@@ -1,23 +1,16 @@
-// The sbvh command. Compiled once per variant (SBVH_VARIANT names it); every subcommand
-// is shared code from base/app.
+// The sbvh command. Compiled once per variant; everything but the builder (base/sbvh) and
+// the runtime glue (runtime_none.cpp or omp/runtime_openmp.cpp) is shared code. This file only
+// wires the subcommands together and turns errors into messages and exit codes.
 #include "app/cmd_render.h"
 #include "app/commands.h"
 #include "app/runtime.h"
 
 #include <iostream>
 
-#ifndef SBVH_VARIANT
-#define SBVH_VARIANT "NoOpenMP"
-#endif
-
-namespace app {
-std::string variant_name() { return SBVH_VARIANT; }
-}  // namespace app
-
 int main(int argc, char** argv) {
     // Before anything reports or builds: e.g. nested regions need more than one active level.
     app::configure_runtime(1);
-    CLI::App cli{"Spatial Split BVH builder (" SBVH_VARIANT "), after Waldemarson & Doggett"};
+    CLI::App cli{"Spatial Split BVH builder (" + app::variant_name() + "), after Waldemarson & Doggett"};
     cli.require_subcommand(1);
     cli.set_version_flag("--version", [] {
         return "sbvh " + app::variant_name() + " " + app::compiler_description() +

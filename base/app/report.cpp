@@ -3,9 +3,6 @@
 #include "app/commands.h"
 
 #include <algorithm>
-#include <cstdio>
-#include <fstream>
-#include <stdexcept>
 
 namespace app {
 
@@ -17,22 +14,6 @@ std::string compiler_description() {
 #else
     return "unknown";
 #endif
-}
-
-void write_file_atomically(const std::string& path, const std::string& contents) {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (out) out.write(contents.data(), std::streamsize(contents.size()));
-        if (!out || !out.flush()) {
-            std::remove(tmp.c_str());
-            throw std::runtime_error("cannot write '" + path + "'");
-        }
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "'");
-    }
 }
 
 nlohmann::json params_json(const sbvh::BuildParams& p) {

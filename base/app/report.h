@@ -1,8 +1,8 @@
-// Pieces every report shares: what built it, the builder's statistics as JSON, and
-// atomic file output (a report is either complete or absent, never half written).
+// Pieces every JSON report shares: the builder's parameters and statistics, and the median
+// of repeated timings. Reports are written with util::write_file_atomically.
 #pragma once
 
-#include "sbvh/builder.h"
+#include "core/build.h"
 
 #include <nlohmann/json.hpp>
 
@@ -10,10 +10,6 @@
 #include <vector>
 
 namespace app {
-
-// Writes `contents` to path.tmp, then renames it over `path`. Throws std::runtime_error
-// naming the file on failure and leaves no temporary behind.
-void write_file_atomically(const std::string& path, const std::string& contents);
 
 nlohmann::json params_json(const sbvh::BuildParams& params);
 nlohmann::json stats_json(const sbvh::BuildStats& stats);

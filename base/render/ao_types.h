@@ -3,7 +3,7 @@
 #pragma once
 
 #include "render/camera.h"
-#include "sbvh/bounds.h"
+#include "core/bounds.h"
 
 #include <cstdint>
 #include <vector>

@@ -3,7 +3,7 @@
 // same float operations in the same order, so both see bitwise the same rays.
 #pragma once
 
-#include "sbvh/bounds.h"
+#include "core/bounds.h"
 
 #include <glm/vec3.hpp>
 

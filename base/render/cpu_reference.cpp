@@ -20,9 +20,9 @@ struct Traversal {
     const GpuBvh& bvh;
     glm::vec3 org, inv_dir;
     float tmin;
-    WatertightRay wray;
+    sbvh::WatertightRay wray;
 
-    Traversal(const GpuBvh& b, const Ray& ray)
+    Traversal(const GpuBvh& b, const sbvh::Ray& ray)
         : bvh(b), org(ray.org), inv_dir(1.0f / ray.dir.x, 1.0f / ray.dir.y, 1.0f / ray.dir.z), tmin(ray.tmin),
           wray(ray) {}
 
@@ -30,18 +30,18 @@ struct Traversal {
     bool box(const GpuNode& n, int side, float tmax, float& t_entry) const {
         const float* lo = n.lo + 3 * side;
         const float* hi = n.hi + 3 * side;
-        return intersect_box(vec(lo), vec(hi), org, inv_dir, tmin, tmax, t_entry);
+        return sbvh::intersect_box(vec(lo), vec(hi), org, inv_dir, tmin, tmax, t_entry);
     }
 
     bool triangle(const GpuTriangle& tri, float tmax, float& t) const {
         float u, v;
-        return intersect_triangle(wray, vec(tri.v0), vec(tri.v1), vec(tri.v2), tmax, t, u, v);
+        return sbvh::intersect_triangle(wray, vec(tri.v0), vec(tri.v1), vec(tri.v2), tmax, t, u, v);
     }
 };
 
 }  // namespace
 
-RayHit closest_hit(const GpuBvh& bvh, const Ray& ray) {
+RayHit closest_hit(const GpuBvh& bvh, const sbvh::Ray& ray) {
     const Traversal tr(bvh, ray);
     RayHit best;
     float best_t = ray.tmax;
@@ -101,7 +101,7 @@ RayHit closest_hit(const GpuBvh& bvh, const Ray& ray) {
     return best;
 }
 
-bool occluded(const GpuBvh& bvh, const Ray& ray) {
+bool occluded(const GpuBvh& bvh, const sbvh::Ray& ray) {
     const Traversal tr(bvh, ray);
     thread_local std::vector<int32_t> stack;
     stack.clear();
@@ -151,7 +151,7 @@ AoImage render_cpu(const GpuBvh& bvh, const CameraRays& cam, const AoParams& p, 
             for (int x = 0; x < p.width; ++x) {
                 const uint32_t pixel = uint32_t(y) * uint32_t(p.width) + uint32_t(x);
                 const glm::vec3 dir = primary_direction(cam, x, y);
-                const RayHit h = closest_hit(bvh, Ray{cam.origin, dir, 0.0f, kInf});
+                const RayHit h = closest_hit(bvh, sbvh::Ray{cam.origin, dir, 0.0f, kInf});
                 if (!h.hit) continue;
                 const GpuTriangle& tri = bvh.triangles[h.slot];
                 const glm::vec3 n = facing_normal(vec(tri.v0), vec(tri.v1), vec(tri.v2), dir);
@@ -160,7 +160,7 @@ AoImage render_cpu(const GpuBvh& bvh, const CameraRays& cam, const AoParams& p, 
                 for (int s = 0; s < p.spp; ++s) {
                     uint32_t state = sample_state(pixel, uint32_t(s), p.seed);
                     const glm::vec3 d = cosine_direction(n, state);
-                    if (!occluded(bvh, Ray{ao_org, d, 0.0f, p.radius})) ++open;
+                    if (!occluded(bvh, sbvh::Ray{ao_org, d, 0.0f, p.radius})) ++open;
                 }
                 out.pixels[pixel] = float(open) / float(p.spp);
                 hit_mask[pixel] = 1;

@@ -1,11 +1,11 @@
 // The CPU reference tracer: the kernel's rays and traversal in C++ over the same GpuBvh,
-// with the tests of render/intersect.h, so that an OpenCL image can be checked pixel by
+// with the tests of core/intersect.h, so that an OpenCL image can be checked pixel by
 // pixel. Also the single-ray queries the tests aim at edges and vertices.
 #pragma once
 
 #include "render/ao_types.h"
 #include "render/gpu_bvh.h"
-#include "render/intersect.h"
+#include "core/intersect.h"
 
 #include <cstdint>
 #include <vector>
@@ -20,10 +20,10 @@ struct RayHit {
 };
 
 // Closest hit in (ray.tmin, ray.tmax), ties to the smallest triangle id.
-RayHit closest_hit(const GpuBvh& bvh, const Ray& ray);
+RayHit closest_hit(const GpuBvh& bvh, const sbvh::Ray& ray);
 
 // Any hit in (ray.tmin, ray.tmax).
-bool occluded(const GpuBvh& bvh, const Ray& ray);
+bool occluded(const GpuBvh& bvh, const sbvh::Ray& ray);
 
 // The image the kernel renders, on `threads` std::threads (0: hardware concurrency).
 AoImage render_cpu(const GpuBvh& bvh, const CameraRays& camera, const AoParams& params, int threads = 0);

@@ -1,5 +1,7 @@
 #include "render/gpu_bvh.h"
 
+#include "core/tree_walk.h"
+
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -68,8 +70,6 @@ GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup) {
     if (tree.nodes.size() > uint64_t(INT32_MAX) || tree.references.size() > uint64_t(INT32_MAX))
         fail("too large for 32-bit child codes");
 
-    std::vector<uint8_t> seen(tree.nodes.size(), 0);
-    seen[0] = 1;
     const sbvh::Node& root = tree.nodes[0];
     if (root.is_leaf()) {
         // The kernel's loop starts at an inner node: give the leaf an empty sibling.
@@ -97,30 +97,18 @@ GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup) {
         if (tree.nodes[i].is_leaf()) code[i] = add_leaf(tree.nodes[i], i);
     out.nodes.resize(size_t(inner_nodes));
 
-    struct Item {
-        uint32_t tree_node, depth;
-    };
-    std::vector<Item> stack{{0, 1}};
-    while (!stack.empty()) {
-        const Item item = stack.back();
-        stack.pop_back();
-        out.depth = std::max(out.depth, item.depth);
-        const sbvh::Node& n = tree.nodes[item.tree_node];
-        const uint32_t child[2] = {n.a, n.b};
-        for (int k = 0; k < 2; ++k) {
-            const uint32_t c = child[k];
-            if (c >= tree.nodes.size())
-                fail("node " + std::to_string(item.tree_node) + " has child " + std::to_string(c) + " of " +
-                     std::to_string(tree.nodes.size()));
-            if (seen[c]) fail("node " + std::to_string(c) + " is reached twice");
-            seen[c] = 1;
-            if (!tree.nodes[c].is_leaf()) stack.push_back({c, item.depth + 1});
-        }
-        GpuNode& g = out.nodes[size_t(code[item.tree_node])];
-        set_box(g, 0, tree.nodes[child[0]].box);
-        set_box(g, 1, tree.nodes[child[1]].box);
-        g.child0 = code[child[0]];
-        g.child1 = code[child[1]];
+    try {
+        sbvh::walk_tree(tree, [&](uint32_t index, const sbvh::Node& n, uint32_t depth) {
+            if (n.is_leaf()) return;
+            out.depth = std::max(out.depth, depth);
+            GpuNode& g = out.nodes[size_t(code[index])];
+            set_box(g, 0, tree.nodes[n.a].box);
+            set_box(g, 1, tree.nodes[n.b].box);
+            g.child0 = code[n.a];
+            g.child1 = code[n.b];
+        });
+    } catch (const std::runtime_error& e) {
+        fail(e.what());
     }
     return out;
 }

@@ -5,9 +5,9 @@
 // The same arrays feed the OpenCL kernel (kernels/ao.cl) and the CPU reference.
 #pragma once
 
-#include "sbvh/bounds.h"
-#include "sbvh/tree.h"
-#include "sbvh/triangle.h"
+#include "core/bounds.h"
+#include "core/tree.h"
+#include "core/triangle.h"
 
 #include <cstdint>
 #include <vector>

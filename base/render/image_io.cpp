@@ -1,8 +1,8 @@
 #include "render/image_io.h"
 
-#include <OpenImageIO/imageio.h>
+#include "util/atomic_file.h"
 
-#include <unistd.h>
+#include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <cctype>
@@ -34,8 +34,9 @@ void write_image(const std::string& path, int width, int height, const std::vect
         throw std::runtime_error("image: " + path + ": the extension must be .exr or .png");
     if (width <= 0 || height <= 0 || pixels.size() != size_t(width) * size_t(height))
         throw std::runtime_error("image: " + path + ": pixel count does not match the size");
-    // Same folder (rename stays on one file system), same extension (OIIO picks the format).
-    const std::string tmp = path.substr(0, path.size() - ext.size()) + ".tmp-" + std::to_string(::getpid()) + ext;
+    // OpenImageIO opens the file itself; the temporary keeps the extension it picks the format by.
+    util::AtomicFile file(path);
+    const std::string& tmp = file.temp_path();
     auto out = OIIO::ImageOutput::create(tmp);
     if (!out) throw std::runtime_error("image: no writer for " + path + ": " + OIIO::geterror());
     OIIO::ImageSpec spec(width, height, 1, ext == ".exr" ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8);
@@ -45,14 +46,11 @@ void write_image(const std::string& path, int width, int height, const std::vect
     // For PNG, OIIO converts the floats to 8 bits, clamping to [0, 1].
     ok = ok && out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
     ok = out->close() && ok;
-    if (!ok) {
-        const std::string err = out->geterror();
-        std::remove(tmp.c_str());
-        throw std::runtime_error("image: writing " + path + " failed: " + err);
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("image: cannot rename the temporary file to " + path);
+    if (!ok) throw std::runtime_error("image: writing " + path + " failed: " + out->geterror());
+    try {
+        file.commit();
+    } catch (const std::exception& e) {
+        throw std::runtime_error(std::string("image: ") + e.what());
     }
 }
 

@@ -1,11 +1,12 @@
 #include "render/opencl_renderer.h"
 
+#include "util/stopwatch.h"
+
 #include <CL/cl.h>
 
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -121,10 +122,6 @@ std::string read_text(const std::string& path) {
     std::ostringstream ss;
     ss << in.rdbuf();
     return ss.str();
-}
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace
@@ -287,7 +284,7 @@ AoImage OpenClRenderer::render(const CameraRays& cam, const AoParams& p, ClTimin
     validate(p);
     Impl& m = *impl_;
     if (!m.nodes) throw std::runtime_error("render: upload a tree before rendering");
-    const auto t0 = std::chrono::steady_clock::now();
+    const util::Stopwatch wall_clock;
     const size_t pixels = size_t(p.width) * size_t(p.height);
     cl_int e = CL_SUCCESS;
     cl_mem image = clCreateBuffer(m.context, CL_MEM_WRITE_ONLY, pixels * sizeof(float), nullptr, &e);
@@ -350,7 +347,7 @@ AoImage OpenClRenderer::render(const CameraRays& cam, const AoParams& p, ClTimin
     if (e == CL_SUCCESS) e = clGetEventProfilingInfo(done, CL_PROFILING_COMMAND_END, sizeof(end), &end, nullptr);
     clReleaseEvent(done);
     check(e, "reading the image back");
-    const double wall = ms_since(t0);
+    const double wall = wall_clock.ms();
     for (uint8_t h : mask) out.primary_hits += h;
     out.rays = uint64_t(pixels) + out.primary_hits * uint64_t(p.spp);
     if (timing) {
@@ -360,14 +357,14 @@ AoImage OpenClRenderer::render(const CameraRays& cam, const AoParams& p, ClTimin
     return out;
 }
 
-std::vector<RayHit> OpenClRenderer::trace(const std::vector<Ray>& rays, bool any_hit) {
+std::vector<RayHit> OpenClRenderer::trace(const std::vector<sbvh::Ray>& rays, bool any_hit) {
     Impl& m = *impl_;
     if (!m.nodes) throw std::runtime_error("render: upload a tree before tracing");
     std::vector<RayHit> out(rays.size());
     if (rays.empty()) return out;
     std::vector<cl_float4> packed(2 * rays.size());
     for (size_t i = 0; i < rays.size(); ++i) {
-        const Ray& r = rays[i];
+        const sbvh::Ray& r = rays[i];
         packed[2 * i] = {{r.org.x, r.org.y, r.org.z, r.tmin}};
         packed[2 * i + 1] = {{r.dir.x, r.dir.y, r.dir.z, r.tmax}};
     }

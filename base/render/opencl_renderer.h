@@ -6,7 +6,7 @@
 #include "render/ao_types.h"
 #include "render/cpu_reference.h"
 #include "render/gpu_bvh.h"
-#include "render/intersect.h"
+#include "core/intersect.h"
 
 #include <cstdint>
 #include <memory>
@@ -57,7 +57,7 @@ public:
 
     // Traces single rays with the kernel's closest-hit (or any-hit) walk; for tests.
     // RayHit::slot is not filled in; for any_hit, `hit` alone says whether it is blocked.
-    std::vector<RayHit> trace(const std::vector<Ray>& rays, bool any_hit);
+    std::vector<RayHit> trace(const std::vector<sbvh::Ray>& rays, bool any_hit);
 
     // Work-group size in work-items (each a 4 x 2 pixel block); 8 x 8 by default, which
     // measured as well as any other on PoCL's CPU device.

@@ -1,13 +1,13 @@
 // The SBVH build recursion (the paper's Algorithm 1) over one up-front reference pool.
 //
-// The places an OpenMP variant touches are marked "VARIANTS:" below (the paper's four:
-// loops (3) and (4), calls (1) and (2), node allocation; plus the root call that opens the
-// parallel region); each says which variants insert pragmas there (patches/,
-// docs/variants.md). Everything the parallel parts share is either read-only (triangles,
-// parameters) or split into disjoint parts: each build call owns its pool range and the
-// same range of every scratch array, and each axis search owns its scratch and result slot.
-#include "builder.h"
-
+// The places the OpenMP patches touch are marked "PATCHES:" below (the paper's four: loops
+// (3) and (4), calls (1) and (2), node allocation; plus the root call that opens the
+// parallel region); each names the patches of patches/ that insert pragmas there, and
+// patches/series.<Variant> says which patches each variant stacks (docs/variants.md).
+// Everything the parallel parts share is either read-only (triangles, parameters) or split
+// into disjoint parts: each build call owns its pool range and the same range of every
+// scratch array, and each axis search owns its scratch and result slot.
+#include "core/build.h"
 #include "object_split.h"
 #include "reference.h"
 #include "spatial_split.h"
@@ -76,8 +76,8 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     kinds_.resize(nodes_.size(), NodeKind::Leaf);
 }
 
-// VARIANTS: TaskingOnly, Tasks, Taskloop and ParallelFor make this a critical section, the
-// only synchronisation the parallel recursion needs.
+// PATCHES: critical-node-allocation makes the block a critical section, the only
+// synchronisation the parallel recursion needs.
 uint32_t Builder::allocate_nodes(uint32_t count) {
     uint32_t first;
     {
@@ -189,10 +189,10 @@ void Builder::build(NodeTask task) {
     const Reference* refs = &pool_[task.begin];
     const uint32_t b = task.begin;
 
-    // VARIANTS: loop (3) of Algorithm 2. Tasks and NoTaskingTasks make each iteration a
-    // task and wait after the loop; Taskloop and NoTaskingTaskloop make it a taskloop;
-    // ParallelFor and NoTaskingFor a (nested) parallel for. Each axis writes only its own
-    // slot of `object` and uses only its own scratch.
+    // PATCHES: loop (3) of Algorithm 2. axis-tasks makes each iteration a task and waits
+    // after the loop, axis-taskloop makes the loop a taskloop, axis-parallel-for a (nested)
+    // parallel for. Each axis writes only its own slot of `object` and uses only its own
+    // scratch.
     ObjectSplit object[3];
     for (int axis = 0; axis < 3; ++axis) {
         object[axis] = find_object_split(refs, n, axis, &scratch_[axis].keys[b],
@@ -202,7 +202,7 @@ void Builder::build(NodeTask task) {
     for (int axis = 1; axis < 3; ++axis)
         if (object[axis].cost < best_object.cost) best_object = object[axis];
 
-    // VARIANTS: loop (4) of Algorithm 3, parallelised exactly like loop (3).
+    // PATCHES: loop (4) of Algorithm 3, parallelised by the same patches as loop (3).
     SpatialSplit spatial[3];
     const double overlap = intersect(best_object.left, best_object.right).area();
     if (overlap > params_.alpha * root_area_) {
@@ -236,8 +236,8 @@ void Builder::build(NodeTask task) {
     node.count = 0;
     kinds_[task.node] = kind;
 
-    // VARIANTS: lines (1) and (2) of Algorithm 1. TaskingOnly, Tasks, Taskloop and
-    // ParallelFor make each call a task; the children share nothing but read-only input.
+    // PATCHES: lines (1) and (2) of Algorithm 1. recursive-tasks makes each call a task;
+    // the children share nothing but read-only input.
     build(left);
     build(right);
 }
@@ -259,9 +259,9 @@ Tree Builder::run(BuildStats* stats) {
         root.end = valid;
         root.room_end = uint32_t(pool_.size());
 
-        // VARIANTS: every variant but NoTaskingFor opens the parallel region here
+        // PATCHES: root-parallel-region opens the parallel region here
         // (num_threads(params_.threads)) with a single construct around the root call, so
-        // that tasks created below have threads to run on.
+        // that the tasks created below have threads to run on.
         {
             build(root);
         }

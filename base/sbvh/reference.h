@@ -2,8 +2,8 @@
 // part of it that this reference covers. Spatial splits cut references in two.
 #pragma once
 
-#include "bounds.h"
-#include "triangle.h"
+#include "core/bounds.h"
+#include "core/triangle.h"
 
 #include <cstdint>
 

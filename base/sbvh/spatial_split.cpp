@@ -32,7 +32,7 @@ float bin_plane(float lo, float hi, int bins, int i) {
 SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds& bounds, int axis,
                                 int bins, const Triangle* triangles) {
     SpatialSplit best;
-    bins = std::clamp(bins, 2, kMaxSpatialBins);
+    bins = std::clamp(bins, kMinSpatialBins, kMaxSpatialBins);
     const float lo = bounds.lo[axis], hi = bounds.hi[axis];
     if (n < 2 || !(hi > lo)) return best;
 

@@ -1,14 +1,13 @@
 // Binned spatial split search along one axis (the body of the paper's loop (4)).
 #pragma once
 
+#include "core/build.h"
 #include "reference.h"
 
 #include <cstdint>
 #include <limits>
 
 namespace sbvh {
-
-constexpr int kMaxSpatialBins = 256;
 
 struct SpatialSplit {
     double cost = std::numeric_limits<double>::infinity();  // A(L) N(L) + A(R) N(R), estimated

@@ -1,4 +1,4 @@
-// Procedural scene generators and the GLB writer.
+// Procedural scene generators.
 //
 // Determinism: std::mt19937_64's output sequence is fixed by the standard, but the
 // <random> distributions and libm's sin/cos are not, so this file maps raw 64-bit outputs
@@ -6,20 +6,14 @@
 // statements because the order in which function arguments are evaluated is unspecified.
 #include "scene/generators.h"
 
-#include <tiny_gltf.h>
-
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <limits>
 #include <random>
 #include <stdexcept>
-#include <unordered_map>
 
 namespace scene {
 namespace {
@@ -567,133 +561,6 @@ uint64_t default_triangles(const std::string& kind) { return find_kind(kind).def
 
 TriangleSoup generate(const std::string& kind, uint64_t seed, uint64_t target_triangles) {
     return find_kind(kind).make(seed, target_triangles);
-}
-
-namespace {
-struct VertexKey {
-    uint32_t bits[3];
-    bool operator==(const VertexKey& o) const {
-        return bits[0] == o.bits[0] && bits[1] == o.bits[1] && bits[2] == o.bits[2];
-    }
-};
-struct VertexKeyHash {
-    size_t operator()(const VertexKey& k) const {
-        uint64_t h = 0x9E3779B97F4A7C15ull;
-        for (uint32_t b : k.bits) {
-            h ^= b;
-            h *= 0xBF58476D1CE4E5B9ull;
-            h ^= h >> 29;
-        }
-        return size_t(h);
-    }
-};
-
-void append_bytes(std::vector<unsigned char>& out, const void* p, size_t n) {
-    const unsigned char* c = static_cast<const unsigned char*>(p);
-    out.insert(out.end(), c, c + n);
-}
-}  // namespace
-
-void write_glb(const std::string& path, const TriangleSoup& triangles) {
-    if (triangles.empty()) throw std::invalid_argument("write_glb: " + path + ": no triangles to write");
-
-    // Share bitwise-equal vertices (so -0 and +0 stay apart and the round trip is exact).
-    std::unordered_map<VertexKey, uint32_t, VertexKeyHash> ids;
-    ids.reserve(triangles.size() * 3 / 2);
-    std::vector<sbvh::Vec3> vertices;
-    std::vector<uint32_t> indices;
-    indices.reserve(triangles.size() * 3);
-    sbvh::Vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
-    for (size_t t = 0; t < triangles.size(); ++t) {
-        if (!triangles[t].is_finite())
-            throw std::invalid_argument("write_glb: " + path + ": triangle " + std::to_string(t) + " is not finite");
-        for (const sbvh::Vec3& p : triangles[t].v) {
-            VertexKey key;
-            std::memcpy(&key.bits[0], &p.x, 4);
-            std::memcpy(&key.bits[1], &p.y, 4);
-            std::memcpy(&key.bits[2], &p.z, 4);
-            const auto [it, added] = ids.emplace(key, uint32_t(vertices.size()));
-            if (added) {
-                if (vertices.size() == UINT32_MAX) throw std::runtime_error("write_glb: " + path + ": too many vertices");
-                vertices.push_back(p);
-                lo = glm::min(lo, p);
-                hi = glm::max(hi, p);
-            }
-            indices.push_back(it->second);
-        }
-    }
-
-    tinygltf::Model model;
-    model.asset.version = "2.0";
-    model.asset.generator = "sbvh generate";
-    tinygltf::Buffer buffer;
-    buffer.data.reserve(vertices.size() * 12 + indices.size() * 4);
-    for (const sbvh::Vec3& v : vertices) {
-        const float xyz[3] = {v.x, v.y, v.z};
-        append_bytes(buffer.data, xyz, 12);
-    }
-    const size_t index_offset = buffer.data.size();
-    append_bytes(buffer.data, indices.data(), indices.size() * 4);
-    model.buffers.push_back(std::move(buffer));
-
-    tinygltf::BufferView position_view;
-    position_view.buffer = 0;
-    position_view.byteOffset = 0;
-    position_view.byteLength = index_offset;
-    position_view.target = TINYGLTF_TARGET_ARRAY_BUFFER;
-    tinygltf::BufferView index_view;
-    index_view.buffer = 0;
-    index_view.byteOffset = index_offset;
-    index_view.byteLength = indices.size() * 4;
-    index_view.target = TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER;
-    model.bufferViews = {position_view, index_view};
-
-    tinygltf::Accessor positions;
-    positions.bufferView = 0;
-    positions.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-    positions.type = TINYGLTF_TYPE_VEC3;
-    positions.count = vertices.size();
-    positions.minValues = {lo.x, lo.y, lo.z};
-    positions.maxValues = {hi.x, hi.y, hi.z};
-    tinygltf::Accessor index_accessor;
-    index_accessor.bufferView = 1;
-    index_accessor.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-    index_accessor.type = TINYGLTF_TYPE_SCALAR;
-    index_accessor.count = indices.size();
-    index_accessor.minValues = {0.0};
-    index_accessor.maxValues = {double(vertices.size() - 1)};
-    model.accessors = {positions, index_accessor};
-
-    tinygltf::Primitive primitive;
-    primitive.attributes["POSITION"] = 0;
-    primitive.indices = 1;
-    primitive.mode = TINYGLTF_MODE_TRIANGLES;
-    tinygltf::Mesh mesh;
-    mesh.primitives.push_back(primitive);
-    model.meshes.push_back(mesh);
-    tinygltf::Node node;
-    node.mesh = 0;
-    model.nodes.push_back(node);
-    tinygltf::Scene scene;
-    scene.nodes.push_back(0);
-    model.scenes.push_back(scene);
-    model.defaultScene = 0;
-
-    const std::string tmp = path + ".tmp";
-    bool ok = false;
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (out) {
-            tinygltf::TinyGLTF writer;
-            ok = writer.WriteGltfSceneToStream(&model, out, false, true);
-            out.flush();
-            ok = ok && bool(out);
-        }
-    }
-    if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("write_glb: cannot write " + path);
-    }
 }
 
 }  // namespace scene

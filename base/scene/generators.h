@@ -4,7 +4,7 @@
 // mapping, and sin/cos from basic arithmetic only).
 #pragma once
 
-#include "sbvh/triangle.h"
+#include "core/triangle.h"
 
 #include <cstdint>
 #include <string>
@@ -43,10 +43,5 @@ uint64_t default_triangles(const std::string& kind);
 
 // Dispatches on kind; throws std::invalid_argument listing the valid kinds for an unknown one.
 sbvh::TriangleSoup generate(const std::string& kind, uint64_t seed, uint64_t target_triangles);
-
-// Writes one indexed mesh (bitwise-equal vertices shared) as a GLB, atomically: the file is
-// written to path + ".tmp" and renamed. Throws std::runtime_error (temp removed) on failure,
-// std::invalid_argument for an empty or non-finite soup.
-void write_glb(const std::string& path, const sbvh::TriangleSoup& triangles);
 
 }  // namespace scene

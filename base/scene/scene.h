@@ -1,7 +1,7 @@
 // Scenes: a triangle soup in world space plus what the loader saw on the way.
 #pragma once
 
-#include "sbvh/triangle.h"
+#include "core/triangle.h"
 
 #include <stdexcept>
 #include <string>
@@ -30,5 +30,10 @@ struct Scene {
 // Loads a .gltf (+ .bin) or .glb file: positions and indices only, node transforms applied,
 // each mesh drawn once per node that references it. Throws SceneError on bad input.
 Scene load_gltf(const std::string& path);
+
+// Writes one indexed mesh (bitwise-equal vertices shared) as a GLB, atomically
+// (util::write_file_atomically). Throws std::runtime_error (temp removed) on failure,
+// std::invalid_argument for an empty or non-finite soup.
+void write_glb(const std::string& path, const sbvh::TriangleSoup& triangles);
 
 }  // namespace scene

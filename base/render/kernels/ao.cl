@@ -2,7 +2,7 @@
 // Kernel `ao`: one work-item per 4 x 2 pixel block; the block's primary rays (closest hit)
 // form one packet of 8, then each hit pixel traces its `spp` AO rays (any hit) in packets
 // of 8 that share the pixel's AO origin. Kernel `trace`: single rays, for tests.
-// The maths repeats render/intersect.h (watertight triangles, robust boxes) and
+// The maths repeats core/intersect.h (watertight triangles, robust boxes) and
 // render/ao_math.h (random numbers, sampling) operation for operation, so that the CPU
 // reference computes the same bits; change them together. The host builds with
 // -cl-fp32-correctly-rounded-divide-sqrt and STACK_SIZE >= tree depth + 2.
@@ -87,7 +87,7 @@ inline float3 offset_origin(float3 org, float3 dir, float t, float3 n, float eps
     return (float3)(p.x + eps * n.x, p.y + eps * n.y, p.z + eps * n.z);
 }
 
-// ---- intersection (render/intersect.h) ----------------------------------------------
+// ---- intersection (core/intersect.h) ----------------------------------------------
 
 inline float component(float3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
 

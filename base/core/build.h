@@ -1,19 +1,29 @@
-// Spatial Split BVH construction (Stich et al. 2009) with the up-front reference pool of
-// Ganestam & Doggett 2016. The paper's Algorithms 1-3 map onto builder.cpp, object_split.cpp
-// and spatial_split.cpp; docs/variants.md says which lines each OpenMP variant touches.
+// The builder's interface: what every variant of base/sbvh implements and everything above
+// it (commands, renderer, tests) calls. It lives here, outside the folder the patches touch,
+// so that all code of one binary sees one definition of these types whatever its variant's
+// patches change; each binary links exactly one implementation of build().
+//
+// The implementation is Spatial Split BVH construction (Stich et al. 2009) with the up-front
+// reference pool of Ganestam & Doggett 2016: the paper's Algorithms 1-3 are
+// base/sbvh/builder.cpp, object_split.cpp and spatial_split.cpp.
 #pragma once
 
-#include "tree.h"
-#include "triangle.h"
+#include "core/tree.h"
+#include "core/triangle.h"
 
 #include <cstdint>
 
 namespace sbvh {
 
+// Bins per axis the spatial split search supports (it keeps them on the stack).
+constexpr int kMinSpatialBins = 2;
+constexpr int kMaxSpatialBins = 256;
+
 struct BuildParams {
     double traversal_cost = 1.0;     // Ct: cost of visiting an inner node
     double intersection_cost = 1.0;  // Ci: cost of one ray-triangle test
-    int spatial_bins = 32;           // bins per axis for the spatial split search
+    int spatial_bins = 32;           // bins per axis for the spatial split search, in
+                                     // [kMinSpatialBins, kMaxSpatialBins] (clamped)
     double alpha = 1e-5;             // try spatial splits when the object split's children
                                      // overlap by more than alpha * A(root)
     uint32_t min_leaf = 1;           // always a leaf at or below this many references

@@ -1,7 +1,7 @@
 // A triangle in world space, the builder's only input primitive.
 #pragma once
 
-#include "bounds.h"
+#include "core/bounds.h"
 
 #include <vector>
 

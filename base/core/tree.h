@@ -2,8 +2,8 @@
 // the renderer, plus the SAH cost of a finished tree. See docs/tree-format.md.
 #pragma once
 
-#include "bounds.h"
-#include "triangle.h"
+#include "core/bounds.h"
+#include "core/triangle.h"
 
 #include <cstdint>
 #include <string>
@@ -28,7 +28,8 @@ struct Tree {
 };
 
 // (Ct * sum_inner A(n) + Ci * sum_leaves N(l) A(l)) / A(root); the root counts as inner
-// unless it is a leaf. Returns 0 for an empty tree or a root of zero area.
+// unless it is a leaf. Returns 0 for an empty tree or a root of zero area. Like tree_shape,
+// throws std::runtime_error for a malformed tree (see walk_tree in core/tree_walk.h).
 double sah_cost(const Tree& tree, double traversal_cost = 1.0, double intersection_cost = 1.0);
 
 // Shape statistics computed from the finished tree alone.

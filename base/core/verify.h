@@ -2,14 +2,14 @@
 // the builder's state or statistics), so it can judge any variant's output or a dump file.
 #pragma once
 
-#include "sbvh/tree.h"
-#include "sbvh/triangle.h"
+#include "core/tree.h"
+#include "core/triangle.h"
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
-namespace app {
+namespace sbvh {
 
 struct VerifyOptions {
     uint64_t seed = 1;             // all sampling is deterministic in the seed
@@ -50,16 +50,16 @@ struct VerifyReport {
 //  (e) counts: leaf counts add up to the reference array, each slot in one leaf,
 //      nodes == 2 * leaves - 1;
 //  (f) SAH: recomputed here and compared with sbvh::sah_cost (relative 1e-9);
-//  (g) rays: closest hits through the tree (render/intersect.h) equal brute force, bit for
+//  (g) rays: closest hits through the tree (core/intersect.h) equal brute force, bit for
 //      bit in t; a quarter of the rays each go anywhere, at random interior points, at
 //      interior points along an axis, and at vertices or edge midpoints. Scenes far from
 //      unit scale are checked scaled by a power of two (exact) so the float test can hit.
 // (f) and (g) need a sound structure and are skipped when (a) fails.
-VerifyReport verify_tree(const sbvh::TriangleSoup& triangles, const sbvh::Tree& tree,
+VerifyReport verify_tree(const TriangleSoup& triangles, const Tree& tree,
                          const VerifyOptions& options = {});
 
 // "OK: 12345 nodes, 678 leaves, SAH 31.2, 2000 rays, 123456 points", or "FAILED: ..."
 // followed by the recorded errors, one per line.
 std::string format_summary(const VerifyReport& report);
 
-}  // namespace app
+}  // namespace sbvh

@@ -1,4 +1,4 @@
-// Ray-triangle and ray-box tests shared by the verifier (base/app/verify.cpp) and the
+// Ray-triangle and ray-box tests shared by the verifier (core/verify.cpp) and the
 // renderer's CPU reference tracer. Header-only and free of state so that an OpenCL port can
 // follow it line by line.
 //
@@ -20,7 +20,7 @@
 #include <limits>
 #include <utility>
 
-namespace rt {
+namespace sbvh {
 
 struct Ray {
     glm::vec3 org, dir;
@@ -61,7 +61,7 @@ struct WatertightRay {
 // Range: everything is single precision, and T below grows like |vertex - origin|^3 /
 // |dir|. With unit directions, scenes whose coordinates exceed about 1e12 (overflow) or
 // stay below about 1e-12 (underflow) are missed entirely; scaling such a scene by a power
-// of two, which is exact, brings it back (app::verify_tree does so).
+// of two, which is exact, brings it back (sbvh::verify_tree does so).
 inline bool intersect_triangle(const WatertightRay& ray, const glm::vec3& a, const glm::vec3& b,
                                const glm::vec3& c, float tmax, float& t_out, float& u_out,
                                float& v_out) {
@@ -184,4 +184,4 @@ inline bool intersect_box(const glm::vec3& lo, const glm::vec3& hi, const glm::v
     return true;
 }
 
-}  // namespace rt
+}  // namespace sbvh

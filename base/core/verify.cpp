@@ -1,6 +1,7 @@
-#include "app/verify.h"
+#include "core/verify.h"
 
-#include "render/intersect.h"
+#include "core/intersect.h"
+#include "util/hash.h"
 
 #include <glm/vec3.hpp>
 
@@ -12,7 +13,7 @@
 #include <limits>
 #include <utility>
 
-namespace app {
+namespace sbvh {
 namespace {
 
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
@@ -32,42 +33,34 @@ std::string format(const char* fmt, ...) {
 }
 
 std::string str(const glm::dvec3& p) { return format("(%.9g, %.9g, %.9g)", p.x, p.y, p.z); }
-std::string str(const sbvh::Bounds& b) {
+std::string str(const Bounds& b) {
     return format("[(%.9g, %.9g, %.9g), (%.9g, %.9g, %.9g)]", double(b.lo.x), double(b.lo.y), double(b.lo.z),
                   double(b.hi.x), double(b.hi.y), double(b.hi.z));
 }
 
-bool has_nan(const sbvh::Bounds& b) {
+bool has_nan(const Bounds& b) {
     return std::isnan(b.lo.x) || std::isnan(b.lo.y) || std::isnan(b.lo.z) || std::isnan(b.hi.x) ||
            std::isnan(b.hi.y) || std::isnan(b.hi.z);
 }
 
-// splitmix64: tiny, and unlike <random>'s distributions it gives the same numbers with
-// every standard library, so a seed names the same check everywhere.
-struct Rng {
-    uint64_t state;
-    Rng(uint64_t seed, uint64_t stream) : state(seed ^ (stream * 0xd1b54a32d192ed03ull)) { next(); }
-    uint64_t next() {
-        uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-        return z ^ (z >> 31);
-    }
-    double uniform() { return double(next() >> 11) * 0x1p-53; }  // [0, 1)
+// One random stream per (seed, stream) pair, so that a seed names the same check on every
+// machine and each triangle's or ray's numbers do not depend on how many came before it.
+struct Rng : util::SplitMix64 {
+    Rng(uint64_t seed, uint64_t stream) : util::SplitMix64{seed ^ (stream * 0xd1b54a32d192ed03ull)} { next(); }
     uint64_t below(uint64_t n) { return std::min<uint64_t>(n - 1, uint64_t(uniform() * double(n))); }
 };
 
-glm::dvec3 dv(const sbvh::Vec3& v) { return {v.x, v.y, v.z}; }
+glm::dvec3 dv(const Vec3& v) { return {v.x, v.y, v.z}; }
 
 // Uniform point of the triangle (Osada et al.'s square-root parameterisation).
-glm::dvec3 random_point(const sbvh::Triangle& t, Rng& rng) {
+glm::dvec3 random_point(const Triangle& t, Rng& rng) {
     const double s = std::sqrt(rng.uniform()), r = rng.uniform();
     return (1.0 - s) * dv(t.v[0]) + s * (1.0 - r) * dv(t.v[1]) + s * r * dv(t.v[2]);
 }
 
 class Verifier {
 public:
-    Verifier(const sbvh::TriangleSoup& triangles, const sbvh::Tree& tree, const VerifyOptions& options)
+    Verifier(const TriangleSoup& triangles, const Tree& tree, const VerifyOptions& options)
         : tris_(triangles), tree_(tree), opt_(options) {}
 
     VerifyReport run() {
@@ -105,7 +98,7 @@ private:
         if (rep_.errors.size() < VerifyReport::kMaxErrors) rep_.errors.push_back(message());
     }
 
-    const sbvh::Node& node(uint32_t i) const { return tree_.nodes[i]; }
+    const Node& node(uint32_t i) const { return tree_.nodes[i]; }
 
     // (a) and (b). Returns whether the structure is a proper tree (NaN and containment
     // errors do not make it unsound: traversal still terminates).
@@ -122,7 +115,7 @@ private:
             stack.pop_back();
             ++rep_.nodes;
             rep_.depth = std::max<uint64_t>(rep_.depth, depth);
-            const sbvh::Node& nd = node(i);
+            const Node& nd = node(i);
             if (has_nan(nd.box)) fail([&] { return format("node %u: NaN in its box %s", i, str(nd.box).c_str()); });
             if (nd.is_leaf()) {
                 ++rep_.leaves;
@@ -187,7 +180,7 @@ private:
         tri_first_.assign(n_tri + 1, 0);
         uint64_t held = 0;
         for (uint32_t leaf : leaves_) {
-            const sbvh::Node& nd = node(leaf);
+            const Node& nd = node(leaf);
             held += nd.count;
             for (uint64_t s = nd.a; s < uint64_t(nd.a) + nd.count; ++s) {
                 if (slot_owner[s] != kNone) {
@@ -224,7 +217,7 @@ private:
         std::vector<uint64_t> fill(tri_first_.begin(), tri_first_.end() - 1);
         std::fill(last_leaf.begin(), last_leaf.end(), kNone);
         for (uint32_t leaf : leaves_) {
-            const sbvh::Node& nd = node(leaf);
+            const Node& nd = node(leaf);
             for (uint64_t s = nd.a; s < uint64_t(nd.a) + nd.count; ++s) {
                 if (slot_owner[s] != leaf) continue;
                 const uint32_t id = tree_.references[s];
@@ -251,13 +244,13 @@ private:
         for (uint32_t i = 0; i < tris_.size(); ++i) {
             const uint64_t first = tri_first_[i], last = tri_first_[i + 1];
             if (!finite_[i] || first == last) continue;
-            const sbvh::Triangle& t = tris_[i];
-            const sbvh::Bounds tb = t.bounds();
+            const Triangle& t = tris_[i];
+            const Bounds tb = t.bounds();
             const glm::dvec3 lo = dv(tb.lo), hi = dv(tb.hi);
             auto covered = [&](glm::dvec3 p) {
                 p = glm::dvec3(std::clamp(p.x, lo.x, hi.x), std::clamp(p.y, lo.y, hi.y), std::clamp(p.z, lo.z, hi.z));
                 for (uint64_t k = first; k < last; ++k) {
-                    const sbvh::Bounds& b = node(tri_leaves_[k]).box;
+                    const Bounds& b = node(tri_leaves_[k]).box;
                     if (p.x >= double(b.lo.x) && p.y >= double(b.lo.y) && p.z >= double(b.lo.z) &&
                         p.x <= double(b.hi.x) && p.y <= double(b.hi.y) && p.z <= double(b.hi.z))
                         return true;
@@ -290,14 +283,14 @@ private:
     void check_sah() {
         const double root_area = node(0).box.area();
         double inner = 0.0, leaves = 0.0;
-        for (const sbvh::Node& nd : tree_.nodes) {
+        for (const Node& nd : tree_.nodes) {
             if (nd.is_leaf())
                 leaves += double(nd.count) * nd.box.area();
             else
                 inner += nd.box.area();
         }
         rep_.sah = root_area == 0.0 ? 0.0 : (opt_.traversal_cost * inner + opt_.intersection_cost * leaves) / root_area;
-        rep_.tree_sah = sbvh::sah_cost(tree_, opt_.traversal_cost, opt_.intersection_cost);
+        rep_.tree_sah = sah_cost(tree_, opt_.traversal_cost, opt_.intersection_cost);
         const double a = rep_.sah, b = rep_.tree_sah;
         const bool agree = (std::isnan(a) && std::isnan(b)) || a == b ||
                            std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b));
@@ -322,17 +315,17 @@ private:
 
         double max_abs = 0.0;
         for (uint32_t i : ids)
-            for (const sbvh::Vec3& v : tris_[i].v)
+            for (const Vec3& v : tris_[i].v)
                 max_abs = std::max({max_abs, std::fabs(double(v.x)), std::fabs(double(v.y)), std::fabs(double(v.z))});
         scale_exp_ = max_abs > 0x1p20 || (max_abs > 0.0 && max_abs < 0x1p-20) ? -std::ilogb(max_abs) : 0;
-        auto scaled = [&](const sbvh::Vec3& v) {
-            return sbvh::Vec3(std::ldexp(v.x, scale_exp_), std::ldexp(v.y, scale_exp_), std::ldexp(v.z, scale_exp_));
+        auto scaled = [&](const Vec3& v) {
+            return Vec3(std::ldexp(v.x, scale_exp_), std::ldexp(v.y, scale_exp_), std::ldexp(v.z, scale_exp_));
         };
         ray_tris_ = &tris_;
         if (scale_exp_ != 0) {
             scaled_tris_ = tris_;
             for (uint32_t i : ids)
-                for (sbvh::Vec3& v : scaled_tris_[i].v) v = scaled(v);
+                for (Vec3& v : scaled_tris_[i].v) v = scaled(v);
             ray_tris_ = &scaled_tris_;
         }
         boxes_.resize(tree_.nodes.size());
@@ -340,11 +333,11 @@ private:
             boxes_[i].lo = scaled(node(uint32_t(i)).box.lo);
             boxes_[i].hi = scaled(node(uint32_t(i)).box.hi);
         }
-        const sbvh::TriangleSoup& tris = *ray_tris_;
+        const TriangleSoup& tris = *ray_tris_;
 
         glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
         for (uint32_t i : ids)
-            for (const sbvh::Vec3& v : tris[i].v) {
+            for (const Vec3& v : tris[i].v) {
                 lo = glm::min(lo, dv(v));
                 hi = glm::max(hi, dv(v));
             }
@@ -370,7 +363,7 @@ private:
                 const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
                 return glm::dvec3(r * std::cos(phi), r * std::sin(phi), z);
             };
-            const sbvh::Triangle& target = tris[ids[rng.below(ids.size())]];
+            const Triangle& target = tris[ids[rng.below(ids.size())]];
             glm::dvec3 org, dir;
             switch (k % 4) {
             case 0:  // anywhere, any way
@@ -398,7 +391,7 @@ private:
             }
             const double len = std::sqrt(dir.x * dir.x + dir.y * dir.y + dir.z * dir.z);
             dir = len > 0.0 && std::isfinite(len) ? dir / len : direction();
-            check_ray(k, rt::Ray{to_float(org), to_float(dir), 0.0f, kInf}, lo, hi, ids);
+            check_ray(k, Ray{to_float(org), to_float(dir), 0.0f, kInf}, lo, hi, ids);
         }
         rep_.rays_checked = rays;
     }
@@ -410,25 +403,25 @@ private:
     // exact culling could then drop the closer of two near-tied hits, which says nothing
     // about the tree. The margin is 1e-5 of the scene's reach from the origin, in t along
     // the dominant axis: far above that error, far below a change in what a ray visits.
-    float traverse(const rt::Ray& ray, const rt::WatertightRay& wr, float margin, uint32_t& hit_id) {
-        const sbvh::TriangleSoup& tris = *ray_tris_;
+    float traverse(const Ray& ray, const WatertightRay& wr, float margin, uint32_t& hit_id) {
+        const TriangleSoup& tris = *ray_tris_;
         const glm::vec3 inv_dir(1.0f / ray.dir.x, 1.0f / ray.dir.y, 1.0f / ray.dir.z);
         float best = ray.tmax, t, u, v;
         hit_id = kNone;
         stack_.clear();
         float entry;
-        if (rt::intersect_box(boxes_[0].lo, boxes_[0].hi, ray.org, inv_dir, ray.tmin, ray.tmax, entry))
+        if (intersect_box(boxes_[0].lo, boxes_[0].hi, ray.org, inv_dir, ray.tmin, ray.tmax, entry))
             stack_.push_back({0u, entry});
         while (!stack_.empty()) {
             const auto [i, te] = stack_.back();
             stack_.pop_back();
             if (te > best + margin) continue;
-            const sbvh::Node& nd = node(i);
+            const Node& nd = node(i);
             if (nd.is_leaf()) {
                 for (uint64_t s = nd.a; s < uint64_t(nd.a) + nd.count; ++s) {
                     const uint32_t id = tree_.references[s];
                     if (id >= tris.size() || !finite_[id]) continue;
-                    if (rt::intersect_triangle(wr, tris[id].v[0], tris[id].v[1], tris[id].v[2], best, t, u, v)) {
+                    if (intersect_triangle(wr, tris[id].v[0], tris[id].v[1], tris[id].v[2], best, t, u, v)) {
                         best = t;
                         hit_id = id;
                     }
@@ -436,9 +429,9 @@ private:
                 continue;
             }
             float ta = 0.0f, tb = 0.0f;
-            const bool hit_a = rt::intersect_box(boxes_[nd.a].lo, boxes_[nd.a].hi, ray.org, inv_dir, ray.tmin,
+            const bool hit_a = intersect_box(boxes_[nd.a].lo, boxes_[nd.a].hi, ray.org, inv_dir, ray.tmin,
                                                  ray.tmax, ta) && ta <= best + margin;
-            const bool hit_b = rt::intersect_box(boxes_[nd.b].lo, boxes_[nd.b].hi, ray.org, inv_dir, ray.tmin,
+            const bool hit_b = intersect_box(boxes_[nd.b].lo, boxes_[nd.b].hi, ray.org, inv_dir, ray.tmin,
                                                  ray.tmax, tb) && tb <= best + margin;
             // Nearer child on top, so it is searched first and tightens best.
             if (hit_a && hit_b && ta <= tb) {
@@ -452,16 +445,16 @@ private:
         return best;
     }
 
-    void check_ray(uint64_t k, const rt::Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi,
+    void check_ray(uint64_t k, const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi,
                    const std::vector<uint32_t>& ids) {
-        const rt::WatertightRay wr(ray);
-        const sbvh::TriangleSoup& tris = *ray_tris_;
+        const WatertightRay wr(ray);
+        const TriangleSoup& tris = *ray_tris_;
         float t, u, v;
 
         float brute_t = ray.tmax;
         uint32_t brute_id = kNone;
         for (uint32_t i : ids)
-            if (rt::intersect_triangle(wr, tris[i].v[0], tris[i].v[1], tris[i].v[2], brute_t, t, u, v)) {
+            if (intersect_triangle(wr, tris[i].v[0], tris[i].v[1], tris[i].v[2], brute_t, t, u, v)) {
                 brute_t = t;
                 brute_id = i;
             }
@@ -493,8 +486,8 @@ private:
         });
     }
 
-    const sbvh::TriangleSoup& tris_;
-    const sbvh::Tree& tree_;
+    const TriangleSoup& tris_;
+    const Tree& tree_;
     const VerifyOptions& opt_;
     VerifyReport rep_;
     std::vector<uint8_t> finite_;
@@ -504,15 +497,15 @@ private:
     // For (g): the triangles and node boxes scaled by 2^scale_exp_ (the triangles only
     // when scale_exp_ != 0; ray_tris_ points at whichever is in use).
     int scale_exp_ = 0;
-    sbvh::TriangleSoup scaled_tris_;
-    const sbvh::TriangleSoup* ray_tris_ = nullptr;
-    std::vector<sbvh::Bounds> boxes_;
+    TriangleSoup scaled_tris_;
+    const TriangleSoup* ray_tris_ = nullptr;
+    std::vector<Bounds> boxes_;
     std::vector<std::pair<uint32_t, float>> stack_;
 };
 
 }  // namespace
 
-VerifyReport verify_tree(const sbvh::TriangleSoup& triangles, const sbvh::Tree& tree, const VerifyOptions& options) {
+VerifyReport verify_tree(const TriangleSoup& triangles, const Tree& tree, const VerifyOptions& options) {
     return Verifier(triangles, tree, options).run();
 }
 
@@ -526,4 +519,4 @@ std::string format_summary(const VerifyReport& r) {
     return s;
 }
 
-}  // namespace app
+}  // namespace sbvh

@@ -1,0 +1,43 @@
+// How `sbvh render` times the renderer and measures its error: one warm-up render, then the
+// median of the timed repetitions (the first run pays for kernel compilation and paging in);
+// and the convergence ladder of spp 1, 2, 4, ... against a cached high-spp reference.
+#pragma once
+
+#include "render/ao_types.h"
+#include "render/camera.h"
+#include "render/gpu_bvh.h"
+#include "render/opencl_renderer.h"
+
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <string>
+
+namespace app {
+
+// Either renderer behind one call, so that the timing and convergence loops are written once.
+struct AoRenderer {
+    std::unique_ptr<rt::OpenClRenderer> cl;  // null: the CPU reference
+    const rt::GpuBvh* bvh = nullptr;
+    int cpu_threads = 0;
+
+    // Without a device the host clock stands for both times.
+    rt::AoImage render(const rt::CameraRays& camera, const rt::AoParams& params, double& kernel_ms, double& wall_ms);
+};
+
+// One warm-up render, then `reps` timed ones; writes their times, medians, ray counts, rays
+// per second, whether every rep reproduced the warm-up's pixels, the pixels' hash and mean
+// value into `out`, and returns the last image.
+rt::AoImage time_renders(AoRenderer& renderer, const rt::CameraRays& camera, const rt::AoParams& params, int reps,
+                         nlohmann::json& out);
+
+// The reference image for `params` at ref_spp samples (its own random stream), read from
+// cache_dir when a render with the same inputs is cached there, else rendered and cached;
+// then time_renders for spp 1, 2, 4, ... up to ref_spp, each with its RMSE and maximum error
+// against the reference. Writes out["reference"] and out["convergence"]; returns the
+// reference image. Prints one line per step unless quiet.
+rt::AoImage convergence_ladder(AoRenderer& renderer, const rt::CameraRays& camera, const rt::AoParams& params,
+                               int ref_spp, int reps, const std::string& cache_dir, const std::string& scene_name,
+                               const sbvh::TriangleSoup& triangles, bool quiet, nlohmann::json& out);
+
+}  // namespace app

@@ -1,0 +1,77 @@
+"""Files that appear whole or not at all, and reading JSON that may be absent.
+
+The temporary a write uses is ".<name>.<pid>-<n>.tmp<ext>" beside the target, as in
+base/util/atomic_file.h, so one scheme covers every file the project writes, and listings
+that skip hidden files (results.load) never see a half-written one."""
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import re
+import shutil
+from pathlib import Path
+from typing import Any
+
+_counter = itertools.count()
+
+
+def temporary_path_for(path: Path | str) -> Path:
+    p = Path(path)
+    return p.with_name(f".{p.name}.{os.getpid()}-{next(_counter)}.tmp{p.suffix}")
+
+
+def write_bytes_atomic(path: Path | str, data: bytes) -> None:
+    """Write `data` to a temporary beside `path`, fsync it, then rename it over `path`: a
+    reader (or a resumed sweep) sees either the old file or the whole new one."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temporary_path_for(path)
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def copy_file_atomic(src: Path | str, dst: Path | str) -> None:
+    """Copy src to dst so that dst appears whole or not at all (same scheme as above)."""
+    dst = Path(dst)
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temporary_path_for(dst)
+    try:
+        shutil.copyfile(src, tmp)
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        os.replace(tmp, dst)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_text_atomic(path: Path | str, text: str) -> None:
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_json_atomic(path: Path | str, data: Any) -> None:
+    """write_text_atomic of `data` as indented, key-sorted JSON. Serialising happens before
+    anything is written, so data that cannot be serialised leaves the old file untouched."""
+    write_text_atomic(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
+
+
+def read_json(path: Path | str, default: Any = None) -> Any:
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return default
+
+
+def slug(text: str) -> str:
+    """Lower-case letters, digits and single dashes: a name safe for folders."""
+    s = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+    return s or "x"

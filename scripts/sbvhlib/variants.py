@@ -1,0 +1,186 @@
+"""The variant registry: the one list of builder variants, read from patches/series.*.
+
+A variant is base/sbvh with the patches its series file names applied in order; NoOpenMP is
+base/sbvh itself. Each series file starts with comment lines that describe the variant:
+
+    # Summary: one line saying what the variant changes
+    # Group: tasking | axis-only | future
+    # Paper: where the paper defines it (e.g. "section 4.2"), or "no"
+    # Order: its position in the paper's list of section 4.2 (sorts tables and figures)
+
+followed by patch file names, one per line (quilt reads the same file and skips comments).
+CMake (through `variants.py cmake`), the Makefile (`variants.py list --names`), every script
+and the figures read the variants from here, so adding a series file adds a variant
+everywhere."""
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import paths
+
+BASE_VARIANT = "NoOpenMP"
+GROUPS = ("serial", "tasking", "axis-only", "future", "test")
+FIELDS = ("Summary", "Group", "Paper", "Order")
+_FIELD_RE = re.compile(r"^#\s*([A-Z][A-Za-z-]*):\s*(.*?)\s*$")
+
+
+class RegistryError(Exception):
+    pass
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    summary: str
+    group: str                      # serial (the base), tasking, axis-only, future, test
+    paper: str                      # where the paper defines it, or "no"
+    order: int
+    patches: tuple[str, ...] = ()   # in stacking order
+    series: Path | None = None      # None for the base
+
+    @property
+    def is_base(self) -> bool:
+        return self.series is None
+
+    @property
+    def uses_openmp(self) -> bool:
+        return bool(self.patches)
+
+    @property
+    def parallel_recursion(self) -> bool:
+        """The recursion runs as tasks, so node numbering depends on scheduling."""
+        return self.group in ("tasking", "future")
+
+    @property
+    def deterministic_order(self) -> bool:
+        """The node order is the base's, whatever the thread count (serial recursion)."""
+        return self.group in ("serial", "axis-only")
+
+    def source_dir(self, variant_root: Path | str) -> Path:
+        """Where this variant's builder sources are: base/sbvh itself for the base, else
+        the patched copy that prepare() makes under variant_root."""
+        return paths.BUILDER if self.is_base else Path(variant_root) / self.name / "base" / "sbvh"
+
+
+BASE = Variant(BASE_VARIANT, "the serial builder, no OpenMP", "serial", "section 4.2", 0)
+
+
+def parse_series(path: Path | str, name: str | None = None, require_fields: bool = True) -> Variant:
+    path = Path(path)
+    name = name or path.name.split(".", 1)[1]
+    meta: dict[str, str] = {}
+    patches: list[str] = []
+    for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+        text = line.strip()
+        if not text:
+            continue
+        if text.startswith("#"):
+            m = _FIELD_RE.match(text)
+            if m and m.group(1) in FIELDS:
+                meta[m.group(1)] = m.group(2)
+            continue
+        patches.append(text.split()[0])
+    missing = [f for f in FIELDS if f not in meta]
+    if require_fields and missing:
+        raise RegistryError(f"{path}: the header lacks {', '.join('# ' + f + ':' for f in missing)}")
+    group = meta.get("Group", "test")
+    if group not in GROUPS:
+        raise RegistryError(f"{path}: Group '{group}' is not one of {', '.join(GROUPS)}")
+    try:
+        order = int(meta.get("Order", "1000"))
+    except ValueError:
+        raise RegistryError(f"{path}: Order '{meta['Order']}' is not an integer") from None
+    if not patches:
+        raise RegistryError(f"{path}: names no patch")
+    return Variant(name, meta.get("Summary", ""), group, meta.get("Paper", "no"), order, tuple(patches), path)
+
+
+def load(patches_dir: Path | str | None = None) -> list[Variant]:
+    """Every variant, the base first, then by Order and name."""
+    d = Path(patches_dir or paths.PATCHES)
+    out = [BASE]
+    for series in sorted(d.glob("series.*")):
+        if series.name.endswith("~"):
+            continue
+        out.append(parse_series(series))
+    names = [v.name for v in out]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise RegistryError(f"{d}: variants defined twice: {', '.join(dupes)}")
+    return sorted(out, key=lambda v: (not v.is_base, v.order, v.name))
+
+
+def names(patches_dir: Path | str | None = None) -> list[str]:
+    return [v.name for v in load(patches_dir)]
+
+
+def by_name(patches_dir: Path | str | None = None) -> dict[str, Variant]:
+    return {v.name: v for v in load(patches_dir)}
+
+
+def group(name: str, patches_dir: Path | str | None = None) -> list[str]:
+    """Names of the variants of one group, in registry order."""
+    return [v.name for v in load(patches_dir) if v.group == name]
+
+
+# ---------------------------------------------------------------- patched copies
+
+@dataclass
+class Prepared:
+    variant: Variant
+    source_dir: Path
+    redone: bool = False
+
+
+def quilt_push(workdir: Path, variant: Variant, patches_dir: Path) -> subprocess.CompletedProcess:
+    """Apply the variant's series in `workdir` (holding base/sbvh) with quilt, no fuzz."""
+    env = {"QUILT_PATCHES": str(patches_dir), "QUILT_SERIES": str(Path(variant.series).resolve()), "QUILT_PC": ".pc"}
+    return subprocess.run(["quilt", "push", "-a", "--fuzz=0", "-q"], cwd=workdir, env=dict(os.environ, **env),
+                          capture_output=True, text=True)
+
+
+def copy_builder(dest: Path, builder: Path | None = None) -> None:
+    """dest/base/sbvh = a copy of the builder folder."""
+    (dest / "base").mkdir(parents=True, exist_ok=True)
+    shutil.copytree(builder or paths.BUILDER, dest / "base" / "sbvh")
+
+
+def fingerprint(variant: Variant, patches_dir: Path, builder: Path | None = None) -> str:
+    h = hashlib.sha256()
+    b = Path(builder or paths.BUILDER)
+    for f in sorted(b.iterdir()):
+        h.update(f.name.encode() + f.read_bytes())
+    h.update(Path(variant.series).read_bytes())
+    for p in variant.patches:
+        h.update(p.encode() + (patches_dir / p).read_bytes())
+    return h.hexdigest()
+
+
+def prepare(variant: Variant, out: Path | str, patches_dir: Path | str | None = None) -> Prepared:
+    """OUT/<V>/base/sbvh = base/sbvh with the variant's series applied by quilt; redone only
+    when base/sbvh, the series or one of its patches changed. The base needs no copy."""
+    patches_dir = Path(patches_dir or paths.PATCHES)
+    if variant.is_base:
+        return Prepared(variant, paths.BUILDER)
+    dest = Path(out) / variant.name
+    stamp = dest / ".fingerprint"
+    fp = fingerprint(variant, patches_dir)
+    if stamp.exists() and stamp.read_text() == fp:
+        return Prepared(variant, variant.source_dir(out))
+    tmp = dest.with_name(dest.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    copy_builder(tmp)
+    r = quilt_push(tmp, variant, patches_dir)
+    if r.returncode != 0:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise RegistryError(f"{Path(variant.series).name} does not apply:\n{r.stdout}{r.stderr}")
+    (tmp / ".fingerprint").write_text(fp)
+    shutil.rmtree(dest, ignore_errors=True)
+    tmp.rename(dest)
+    return Prepared(variant, variant.source_dir(out), redone=True)

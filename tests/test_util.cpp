@@ -1,0 +1,145 @@
+// The small helpers of base/util: the hashes against their published test vectors, and
+// atomic writes that leave the old file or the whole new one, never a part or a temporary.
+#include "util/atomic_file.h"
+#include "util/hash.h"
+#include "util/stopwatch.h"
+
+#include "temp_files.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path test_dir() {
+    const fs::path dir = fs::path(SBVH_TEST_TMP) / "util" / ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    return dir;
+}
+
+std::string read(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+uint64_t fnv(const std::string& s) {
+    util::Fnv1a h;
+    h.add(s.data(), s.size());
+    return h.value();
+}
+
+}  // namespace
+
+// FNV-1a 64-bit test vectors of the FNV reference (Noll's test suite).
+TEST(Hash, Fnv1aMatchesTheReferenceVectors) {
+    EXPECT_EQ(fnv(""), 0xcbf29ce484222325ull);
+    EXPECT_EQ(fnv("a"), 0xaf63dc4c8601ec8cull);
+    EXPECT_EQ(fnv("foobar"), 0x85944171f73967e8ull);
+    util::Fnv1a le;
+    le.add_u32_le(0x64636261u);  // "abcd" in little-endian byte order
+    EXPECT_EQ(le.value(), fnv("abcd"));
+}
+
+// The first outputs of splitmix64 from seeds 0 and 1234567, as Vigna's reference
+// implementation (prng.di.unimi.it/splitmix64.c) prints them.
+TEST(Hash, SplitMix64MatchesTheReference) {
+    util::SplitMix64 zero{0};
+    EXPECT_EQ(zero.next(), 0xe220a8397b1dcdafull);
+    EXPECT_EQ(zero.next(), 0x6e789e6aa1b965f4ull);
+    util::SplitMix64 r{1234567};
+    EXPECT_EQ(r.next(), 6457827717110365317ull);
+    EXPECT_EQ(r.next(), 3203168211198807973ull);
+    EXPECT_EQ(r.next(), 9817491932198370423ull);
+    for (int i = 0; i < 1000; ++i) {
+        const double u = r.uniform();
+        ASSERT_GE(u, 0.0);
+        ASSERT_LT(u, 1.0);
+    }
+}
+
+TEST(Hash, Hex64IsSixteenLowerCaseDigits) {
+    EXPECT_EQ(util::hex64(0), "0000000000000000");
+    EXPECT_EQ(util::hex64(0xDEADBEEFull), "00000000deadbeef");
+    EXPECT_EQ(util::hex64(~0ull), "ffffffffffffffff");
+}
+
+TEST(AtomicFile, TemporaryIsHiddenBesideTheTargetAndKeepsItsExtension) {
+    const std::string t = util::temporary_path_for("/some/dir/image.exr");
+    const fs::path p(t);
+    EXPECT_EQ(p.parent_path(), "/some/dir");
+    EXPECT_EQ(p.extension(), ".exr");
+    EXPECT_EQ(p.filename().string().rfind(".image.exr.", 0), 0u) << t;
+    EXPECT_NE(util::temporary_path_for("/x/a.json"), util::temporary_path_for("/x/a.json"));  // unique per call
+}
+
+TEST(AtomicFile, WritesWholeFilesAndReplacesOldOnes) {
+    const fs::path dir = test_dir();
+    const fs::path f = dir / "report.json";
+    util::write_file_atomically(f.string(), std::string("first\n"));
+    EXPECT_EQ(read(f), "first\n");
+    util::write_file_atomically(f.string(), [](std::ostream& out) { out << "second\n"; });
+    EXPECT_EQ(read(f), "second\n");
+    EXPECT_TRUE(leftover_temporaries(dir).empty());
+}
+
+TEST(AtomicFile, AFailedWriteKeepsTheOldFileAndLeavesNoTemporary) {
+    const fs::path dir = test_dir();
+    const fs::path f = dir / "cell.json";
+    util::write_file_atomically(f.string(), std::string("old"));
+    EXPECT_THROW(util::write_file_atomically(f.string(),
+                                             [](std::ostream& out) {
+                                                 out << "half of the new";
+                                                 throw std::runtime_error("the writer failed");
+                                             }),
+                 std::runtime_error);
+    EXPECT_EQ(read(f), "old");
+    EXPECT_TRUE(leftover_temporaries(dir).empty());
+
+    // A folder where the file should go: the rename fails, the message names the target.
+    const fs::path blocked = dir / "blocked.json";
+    fs::create_directories(blocked / "inside");
+    try {
+        util::write_file_atomically(blocked.string(), std::string("x"));
+        ADD_FAILURE() << "writing over a folder must fail";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find(blocked.string()), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(fs::is_directory(blocked / "inside"));
+    EXPECT_TRUE(leftover_temporaries(dir).empty());
+
+    // No such folder: nothing is created.
+    EXPECT_THROW(util::write_file_atomically((dir / "no" / "such" / "x.json").string(), std::string("x")),
+                 std::runtime_error);
+    EXPECT_FALSE(fs::exists(dir / "no"));
+}
+
+TEST(AtomicFile, UncommittedFilesVanish) {
+    const fs::path dir = test_dir();
+    std::string temp;
+    {
+        util::AtomicFile file((dir / "image.png").string());
+        temp = file.temp_path();
+        std::ofstream(temp) << "pixels";
+        EXPECT_TRUE(fs::exists(temp));
+    }
+    EXPECT_FALSE(fs::exists(temp));
+    EXPECT_FALSE(fs::exists(dir / "image.png"));
+}
+
+TEST(Stopwatch, CountsForward) {
+    const util::Stopwatch clock;
+    const double a = clock.ms();
+    const double b = clock.ms();
+    EXPECT_GE(a, 0.0);
+    EXPECT_GE(b, a);
+}
