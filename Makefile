@@ -1,9 +1,9 @@
-# Build, test and benchmark the SBVH builder and its OpenMP variants.
-#   make deps     install everything (Debian 12, as root; idempotent)
-#   make          build every variant with gcc and clang
-#   make scenes   generate the embedded procedural scenes
-#   make test     build, generate the small scenes, run every test
-#   make bench    single-threaded builder benchmark (median of 5) on the real scenes
+# Build, test and benchmark the SBVH builder and its OpenMP variants (README "Quick start").
+#   make deps        install everything (Debian 12, as root; idempotent)
+#   make             build every variant with gcc and clang
+#   make test        build, generate the small scenes, run every test and check
+#   make reproduce   the timing and render sweeps, figures and results/REPORT.md
+# The variants come from the registry, patches/series.* (`python3 scripts/variants.py list`).
 SHELL := /bin/bash
 JOBS ?= $(shell nproc)
 COMPILERS ?= gcc clang
@@ -12,17 +12,19 @@ CXX_clang := clang++
 BUILD ?= build
 SHARED_SCENES ?= $(abspath ../shared/scenes)
 PYTHON ?= python3
+VARIANTS_PY := $(PYTHON) scripts/variants.py
 
-DEBIAN_PACKAGES := build-essential cmake pkg-config git clang libomp-dev libomp-14-dev quilt \
+DEBIAN_PACKAGES := build-essential cmake pkg-config git clang libomp-dev libomp-14-dev quilt patch \
 	libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev googletest \
 	libopenimageio-dev openimageio-tools pocl-opencl-icd ocl-icd-opencl-dev opencl-headers \
-	opencl-clhpp-headers clinfo python3 python3-pip python3-matplotlib python3-numpy python3-scipy python3-tqdm
+	opencl-clhpp-headers clinfo python3 python3-pip python3-matplotlib python3-numpy python3-scipy \
+	python3-tqdm python3-pytest
 
 SCALE ?= default
 MACHINE ?=
 SWEEP_ARGS ?=
-.PHONY: all deps variants configure build scenes test bench check-patches race-check bench-variants \
-	reproduce figures fetch-scenes clean
+.PHONY: all deps variants configure build scenes test test-python check-variants check-patches race-check \
+	bench bench-variants reproduce figures fetch-scenes clean
 
 all: build
 
@@ -32,18 +34,19 @@ deps:
 	  echo "installing:" $$missing; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
 	else echo "all Debian packages present"; fi
-	@$(PYTHON) -c "import matplotlib, numpy, scipy, tqdm" 2>/dev/null || $(PYTHON) -m pip install -q -r scripts/requirements.txt
+	@$(PYTHON) -c "import matplotlib, numpy, scipy, tqdm, pytest" 2>/dev/null || $(PYTHON) -m pip install -q -r scripts/requirements.txt
 
+# CMake prepares the patched copies of base/sbvh itself (scripts/variants.py cmake) and
+# prepares them again whenever base/sbvh or patches/ change.
 $(BUILD)/%/CMakeCache.txt:
-	$(PYTHON) scripts/variants.py prepare --out $(BUILD)/variants
 	cmake -S . -B $(BUILD)/$* -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CXX_$*) \
 	  -DSBVH_SHARED_SCENES=$(SHARED_SCENES) -DSBVH_VARIANT_ROOT=$(abspath $(BUILD))/variants
 
-# Patched copies of base/sbvh, one per variant (base/ itself is never patched in place).
+# The patched copies alone, to read or diff: build/variants/<V>/base/sbvh.
 variants:
-	$(PYTHON) scripts/variants.py prepare --out $(BUILD)/variants
+	$(VARIANTS_PY) prepare --out $(BUILD)/variants
 
-configure: variants $(foreach c,$(COMPILERS),$(BUILD)/$(c)/CMakeCache.txt)
+configure: $(foreach c,$(COMPILERS),$(BUILD)/$(c)/CMakeCache.txt)
 
 build: configure
 	@for c in $(COMPILERS); do cmake --build $(BUILD)/$$c -j $(JOBS) || exit 1; done
@@ -52,27 +55,33 @@ scenes: build
 	$(PYTHON) scripts/scenes.py generate --sbvh $(BUILD)/gcc/base/sbvh-NoOpenMP
 
 check-patches:
-	$(PYTHON) scripts/variants.py check
+	$(VARIANTS_PY) check
 
-test: check-patches build
-	$(PYTHON) scripts/scenes.py generate --sbvh $(BUILD)/gcc/base/sbvh-NoOpenMP
+# Every test and check; README "Tests" says what each finds and how long it takes.
+test: check-patches scenes
 	@for c in $(COMPILERS); do echo "== ctest ($$c)"; \
 	  (cd $(BUILD)/$$c && ctest --output-on-failure -j $(JOBS)) || exit 1; done
-	$(PYTHON) scripts/check_determinism.py --build $(BUILD) --compilers $(COMPILERS)
-	$(PYTHON) scripts/check_variants.py --build $(BUILD) --compilers $(COMPILERS) --threads 1 2 4
-	$(PYTHON) scripts/check_render_variants.py --build $(BUILD) --compilers $(COMPILERS) --threads 1 2 4
+	$(MAKE) test-python
+	$(MAKE) check-variants
 	$(MAKE) race-check
-	$(PYTHON) tests/test_sweep.py
-	$(PYTHON) scripts/sweep.py --scale smoke --force --build $(BUILD) --results $(BUILD)/smoke-results
+	$(PYTHON) scripts/sweep.py --scale smoke --force --build $(BUILD) --results $(BUILD)/smoke-results --no-progress
 	$(PYTHON) scripts/figures.py --results $(BUILD)/smoke-results
 	$(PYTHON) scripts/report.py --results $(BUILD)/smoke-results
 
+test-python:
+	SBVH_BUILD=$(abspath $(BUILD)) $(PYTHON) -m pytest -q tests
+
+# Every variant x compiler x thread count builds a verified tree, the same tree, in the node
+# order its group allows, and renders the same image (scripts/check_variants.py).
+check-variants: scenes
+	$(PYTHON) scripts/check_variants.py --build $(BUILD) --compilers $(COMPILERS)
+
 # ThreadSanitizer + Archer over every OpenMP variant (clang/libomp), plus a racy canary.
-TSAN_VARIANTS := TaskingOnly;Tasks;Taskloop;ParallelFor;NoTaskingFor;NoTaskingTasks;NoTaskingTaskloop;RaceCanary
-race-check: variants
-	$(PYTHON) scripts/variants.py prepare --out $(BUILD)/variants RaceCanary=tests/race-canary.series
+race-check:
 	cmake -S . -B $(BUILD)/tsan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \
-	  -DSBVH_SANITIZE_THREAD=ON -DSBVH_BUILD_TESTS=OFF -DSBVH_VARIANTS="$(TSAN_VARIANTS)" \
+	  -DSBVH_SANITIZE_THREAD=ON -DSBVH_BUILD_TESTS=OFF \
+	  -DSBVH_VARIANTS="$$($(VARIANTS_PY) list --openmp --names | tr ' ' ';')" \
+	  -DSBVH_EXTRA_SERIES=RaceCanary=$(abspath tests/race-canary.series) \
 	  -DSBVH_VARIANT_ROOT=$(abspath $(BUILD))/variants > /dev/null
 	cmake --build $(BUILD)/tsan -j $(JOBS)
 	$(PYTHON) scripts/race_check.py --build $(BUILD)/tsan

@@ -12,20 +12,21 @@ import subprocess
 import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
-from sbvhlib.common import write_json_atomic  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbvhlib import paths  # noqa: E402
+from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib.files import write_json_atomic  # noqa: E402
 from sbvhlib.machine import machine_name  # noqa: E402  results/<machine>/, as the sweeps name it
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", default="build")
-    ap.add_argument("--compilers", nargs="+", default=["gcc", "clang"])
-    ap.add_argument("--variant", default="NoOpenMP")
+    ap.add_argument("--build", default=str(paths.BUILD))
+    ap.add_argument("--compilers", nargs="+", default=list(paths.COMPILERS))
+    ap.add_argument("--variant", default=registry.BASE_VARIANT)
     ap.add_argument("--scenes", nargs="+", required=True)
     ap.add_argument("--reps", type=int, default=5)
-    ap.add_argument("--out", default=os.path.join(ROOT, "results", machine_name(), "bench_base.json"))
+    ap.add_argument("--out", default=str(paths.RESULTS / machine_name() / "bench_base.json"))
     ap.add_argument("extra", nargs="*", help="builder options passed on to sbvh build (after --)")
     args = ap.parse_args()
 
@@ -36,7 +37,7 @@ def main():
                 print(f"skip {scene}: absent")
                 continue
             for compiler in args.compilers:
-                exe = os.path.join(args.build, compiler, "base", f"sbvh-{args.variant}")
+                exe = str(paths.sbvh_binary(args.build, compiler, args.variant))
                 out = os.path.join(tmp, "r.json")
                 print(f"{os.path.basename(scene)} {compiler}: {args.reps} builds ...", flush=True)
                 subprocess.run([exe, "build", scene, "--reps", str(args.reps), "--warmup", "1",

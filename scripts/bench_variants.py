@@ -18,33 +18,32 @@ import sys
 import tempfile
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
-from sbvhlib.common import write_json_atomic  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbvhlib import paths  # noqa: E402
+from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib.files import write_json_atomic  # noqa: E402
 from sbvhlib.machine import machine_name  # noqa: E402  results/<machine>/, as the sweeps name it
-VARIANTS = ["NoOpenMP", "TaskingOnly", "Tasks", "Taskloop", "ParallelFor",
-            "NoTaskingFor", "NoTaskingTasks", "NoTaskingTaskloop"]
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", default="build")
-    ap.add_argument("--compilers", nargs="+", default=["gcc", "clang"])
-    ap.add_argument("--variants", nargs="+", default=VARIANTS)
+    ap.add_argument("--build", default=str(paths.BUILD))
+    ap.add_argument("--compilers", nargs="+", default=list(paths.COMPILERS))
+    ap.add_argument("--variants", nargs="+", default=registry.names())
     ap.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     ap.add_argument("--scenes", nargs="+", required=True)
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--timeout", type=float, default=600, help="seconds per build before a cell is dropped")
     ap.add_argument("--slow", type=float, default=20,
                     help="a cell whose first build takes longer than this many seconds is measured once only")
-    ap.add_argument("--out", default=os.path.join(ROOT, "results", machine_name(), "bench_variants.json"))
+    ap.add_argument("--out", default=str(paths.RESULTS / machine_name() / "bench_variants.json"))
     args = ap.parse_args()
 
     scenes = [s for s in args.scenes if os.path.exists(s)]
     for s in set(args.scenes) - set(scenes):
         print(f"skip {s}: absent")
     cells = [(s, c, v, t) for s in scenes for c in args.compilers for v in args.variants for t in args.threads
-             if not (v == "NoOpenMP" and t != 1)]
+             if not (v == registry.BASE_VARIANT and t != 1)]
     times = {cell: [] for cell in cells}
     meta = {}
     dropped = set()
@@ -55,7 +54,7 @@ def main():
                 if cell in dropped:
                     continue
                 s, c, v, t = cell
-                exe = os.path.join(args.build, c, "base", f"sbvh-{v}")
+                exe = str(paths.sbvh_binary(args.build, c, v))
                 print(f"\rround {r + 1}/{args.rounds} cell {i + 1}/{len(cells)} {os.path.basename(s)} {c} {v} {t}t   ",
                       end="", file=sys.stderr, flush=True)
                 try:
@@ -87,7 +86,7 @@ def main():
         for v in args.variants:
             row = []
             for c in args.compilers:
-                base = times.get((s, c, "NoOpenMP", 1))
+                base = times.get((s, c, registry.BASE_VARIANT, 1))
                 base_med = statistics.median(base) if base else None
                 for t in args.threads:
                     tt = times.get((s, c, v, t))

@@ -1,94 +1,216 @@
 #!/usr/bin/env python3
-"""Every variant x compiler x thread count builds a tree that passes the independent
-verifier, and parallelism changes only the node order, never the tree: the structural
-hash (children as an unordered pair) must be one value per scene across all of them.
-The node-order hash is reported too, so the nondeterminism of section 6 is measured.
+"""The variant matrix, checked: every variant x compiler x thread count
 
-Usage: check_variants.py --build build [--compilers gcc clang] [--threads 1 2 4]
-                         [--variants ...] [--scenes FILE...] [--jobs N]"""
+  builds   a tree that passes the independent verifier (`sbvh build --verify`);
+  shares   one tree per scene: a single structural hash (children as an unordered pair)
+           over every variant, compiler and thread count;
+  orders   nodes as the variant's group allows: the variants with serial recursion (the
+           base and the axis-only ones) store the base's tree bit for bit (one node-order
+           hash per scene over both compilers, every thread count and repeated runs), while
+           the tasking variants' distinct orders are counted (section 6's nondeterminism);
+  renders  the same AO image (one pixel hash), whatever node order it was given.
+
+How much of the matrix a scene gets follows its size, so that the repetition is cut and not
+the checks (the verifier takes about three times as long as the build it checks):
+
+  small    (below MEDIUM triangles: the generated check set, stiff cases included)
+           every variant x compiler x --threads (default 1 2 4), every build verified;
+  medium   (MEDIUM to LARGE: the shared scenes but dragon) every variant x compiler x
+           --medium-threads (default 1 2: the oversubscribed 4 is the small scenes' job),
+           each variant x compiler verified once, at its highest thread count; the other
+           builds are tied to that verified tree by the structural hash (and, for the
+           serial-recursion variants, by the node-order hash, i.e. bit for bit);
+  large    (LARGE and up: dragon) every variant x compiler once, at --large-threads
+           (default 2, the count that is parallel on this machine), verified.
+
+Usage: check_variants.py [--build build] [--compilers gcc clang] [--variants V ...]
+                         [--threads 1 2 4] [--medium-threads 1 2] [--large-threads 2]
+                         [--scenes NAME|FILE ...]
+                         [--jobs N] [--render-scene NAME|FILE] [--no-render]"""
+from __future__ import annotations
+
 import argparse
 import collections
 import concurrent.futures
-import json
 import os
-import subprocess
 import sys
 import tempfile
+from dataclasses import dataclass
+from pathlib import Path
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SHARED = os.path.join(os.path.dirname(ROOT), "shared", "scenes")
-VARIANTS = ["NoOpenMP", "TaskingOnly", "Tasks", "Taskloop", "ParallelFor",
-            "NoTaskingFor", "NoTaskingTasks", "NoTaskingTaskloop"]
-GENERATED = ["interior-10k", "hairball-10k", "spanning", "mixed_scales", "copies", "far_collapsed"]
-SHARED_SCENES = ["bunny.glb", "armadillo.glb", "engine.glb", "flight-helmet/FlightHelmet.gltf", "dragon.glb"]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sbvhlib import paths, runner, scenes  # noqa: E402
+from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib.tally import Tally  # noqa: E402
 
-
-def run_cell(exe, scene, threads, tmp):
-    out = os.path.join(tmp, f"{os.getpid()}-{abs(hash((exe, scene, threads)))}.json")
-    p = subprocess.run([exe, "build", scene, "--threads", str(threads), "--verify", "--quiet", "--json", out],
-                       capture_output=True, text=True)
-    if p.returncode != 0 or not os.path.exists(out):
-        return {"error": (p.stdout + p.stderr).strip()[-2000:]}
-    with open(out) as f:
-        return json.load(f)
+MEDIUM = 50_000   # triangles from which a scene is "medium"
+LARGE = 500_000   # and "large"
+RENDER_SCENE = "interior-10k"
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", default="build")
-    ap.add_argument("--compilers", nargs="+", default=["gcc", "clang"])
-    ap.add_argument("--variants", nargs="+", default=VARIANTS)
-    ap.add_argument("--threads", nargs="+", type=int, default=[1, 2, 4])
-    ap.add_argument("--scenes", nargs="*")
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
-    args = ap.parse_args()
+@dataclass(frozen=True)
+class Cell:
+    kind: str            # build or render
+    scene: scenes.Scene
+    compiler: str
+    variant: str
+    threads: int
+    verify: bool = True
 
-    scenes = args.scenes
-    if not scenes:
-        scenes = [os.path.join(ROOT, "scenes", "generated", g + ".glb") for g in GENERATED]
-        if os.path.isdir(SHARED):
-            scenes += [os.path.join(SHARED, s) for s in SHARED_SCENES]
-        else:
-            print(f"note: {SHARED} absent: skipping the real scenes, checking generated ones only")
-    missing = [s for s in scenes if not os.path.exists(s)]
-    if missing:
-        sys.exit("missing scenes (run `make scenes`): " + ", ".join(missing))
+    @property
+    def label(self) -> str:
+        return f"{self.scene.name} {self.compiler}/{self.variant}/{self.threads}t"
 
-    cells = [(c, v, t, s) for s in scenes for c in args.compilers for v in args.variants for t in args.threads]
+
+def progress(total: int, what: str):
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, desc=what, unit="run", file=sys.stderr, dynamic_ncols=True,
+                mininterval=1.0 if sys.stderr.isatty() else 30.0)
+
+
+def run_cell(cell: Cell, build: Path, tmp: str) -> runner.Report:
+    exe = paths.sbvh_binary(build, cell.compiler, cell.variant)
+    if cell.kind == "build":
+        args = ["build", cell.scene.path, "--threads", str(cell.threads), "--quiet"] + (["--verify"] if cell.verify else [])
+    else:
+        args = ["render", cell.scene.path, "--size", "96x64", "--spp", "8", "--reps", "1", "--threads",
+                str(cell.threads), "--quiet", "--out", os.path.join(tmp, f"{abs(hash(cell))}.exr")]
+    return runner.run_sbvh(exe, args)
+
+
+def run_all(cells: list[Cell], build: Path, jobs: int, what: str) -> dict[Cell, runner.Report]:
     results = {}
-    with tempfile.TemporaryDirectory() as tmp, concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
-        futures = {pool.submit(run_cell, os.path.join(args.build, c, "base", f"sbvh-{v}"), s, t, tmp): (c, v, t, s)
-                   for (c, v, t, s) in cells}
-        for done, fut in enumerate(concurrent.futures.as_completed(futures), 1):
+    bar = progress(len(cells), what)
+    with tempfile.TemporaryDirectory() as tmp, concurrent.futures.ThreadPoolExecutor(jobs) as pool:
+        futures = {pool.submit(run_cell, c, build, tmp): c for c in cells}
+        for fut in concurrent.futures.as_completed(futures):
             results[futures[fut]] = fut.result()
-            print(f"\r  {done}/{len(cells)} builds verified", end="", file=sys.stderr, flush=True)
-    print(file=sys.stderr)
+            if bar is not None:
+                bar.update()
+    if bar is not None:
+        bar.close()
+    return results
 
-    failures = 0
-    for s in scenes:
-        name = os.path.relpath(s, os.path.dirname(s) if not s.startswith(SHARED) else SHARED)
-        by_hash = collections.defaultdict(list)
-        orders = collections.defaultdict(set)
-        for (c, v, t, sc), r in results.items():
-            if sc != s:
-                continue
-            label = f"{c}/{v}/{t}t"
-            if "error" in r:
-                failures += 1
-                print(f"FAIL {name} {label}: {r['error']}")
-                continue
-            by_hash[r["tree_hash"]].append(label)
-            orders[v].add(r["tree_order_hash"])
-        if len(by_hash) > 1:
-            failures += 1
-            print(f"FAIL {name}: {len(by_hash)} different trees: " +
-                  "; ".join(f"{h}: {', '.join(sorted(ls)[:6])}{' ...' if len(ls) > 6 else ''}" for h, ls in by_hash.items()))
-        elif by_hash:
-            (h, labels), = by_hash.items()
-            order_summary = ", ".join(f"{v} {len(o)}" for v, o in orders.items())
-            print(f"ok   {name}: one tree {h} from {len(labels)} builds; distinct node orders: {order_summary}")
-    print(f"{len(cells) - failures} passed, {failures} failed")
-    return 1 if failures else 0
+
+def judge_builds(tally: Tally, sc: scenes.Scene, results: dict[Cell, runner.Report], known) -> None:
+    by_hash = collections.defaultdict(list)
+    fixed_orders = collections.defaultdict(list)   # order hash -> labels, serial-recursion variants
+    orders = collections.defaultdict(set)          # variant -> distinct order hashes
+    broken = 0
+    for cell, r in results.items():
+        if cell.scene != sc:
+            continue
+        if not r.ok:
+            broken += 1
+            tally.fail(cell.label, r.error())
+            continue
+        if cell.verify and not r.report.get("verify", {}).get("ok"):
+            broken += 1
+            tally.fail(cell.label, "verifier: " + "; ".join(r.report.get("verify", {}).get("errors", []))[:2000])
+            continue
+        by_hash[r.report["tree_hash"]].append(cell.label)
+        orders[cell.variant].add(r.report["tree_order_hash"])
+        if known[cell.variant].deterministic_order:
+            fixed_orders[r.report["tree_order_hash"]].append(cell.label)
+    n = sum(len(v) for v in by_hash.values())
+    verified = sum(1 for c in results if c.scene == sc and c.verify)
+    if broken == 0:
+        tally.ok(f"{sc.name}: {n} builds" + (" verified" if verified == n else f", {verified} of them verified"))
+    if len(by_hash) > 1:
+        tally.fail(f"{sc.name}: one tree", f"{len(by_hash)} different trees: " + "; ".join(
+            f"{h}: {', '.join(sorted(ls)[:4])}{' ...' if len(ls) > 4 else ''}" for h, ls in by_hash.items()))
+    elif by_hash:
+        tally.ok(f"{sc.name}: one tree {next(iter(by_hash))} from {n} builds")
+    if len(fixed_orders) > 1:
+        tally.fail(f"{sc.name}: serial-recursion variants store the base's node order",
+                   f"{len(fixed_orders)} orders: " + "; ".join(
+                       f"{h}: {', '.join(sorted(ls)[:4])}" for h, ls in fixed_orders.items()))
+    elif fixed_orders:
+        tally.ok(f"{sc.name}: one node order over {len(next(iter(fixed_orders.values())))} serial-recursion builds",
+                 "distinct orders per variant: " + ", ".join(f"{v} {len(o)}" for v, o in orders.items()))
+
+
+def judge_renders(tally: Tally, results: dict[Cell, runner.Report]) -> None:
+    images = collections.defaultdict(list)
+    orders = collections.defaultdict(set)
+    for cell, r in sorted(results.items(), key=lambda kv: kv[0].label):
+        if not r.ok:
+            tally.fail(f"render {cell.label}", r.error(1000))
+            continue
+        if not r.report.get("deterministic"):
+            tally.fail(f"render {cell.label}", "a timed render's pixels differ from the warm-up's")
+        images[r.report["image_hash"]].append(cell.label)
+        orders[cell.variant].add(r.report.get("tree_order_hash"))
+    if len(images) > 1:
+        tally.fail("renders: one image", f"{len(images)} different images: " + "; ".join(
+            f"{h[:12]}: {', '.join(ls[:5])}" for h, ls in images.items()))
+    elif images:
+        (h, labels), = images.items()
+        tally.ok(f"renders: one image {h} from {len(labels)} renders",
+                 "distinct node orders per variant: " + ", ".join(f"{v} {len(o)}" for v, o in orders.items()))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", type=Path, default=paths.BUILD)
+    ap.add_argument("--compilers", nargs="+", default=list(paths.COMPILERS))
+    ap.add_argument("--variants", nargs="+", help="default: every variant of the registry")
+    ap.add_argument("--threads", nargs="+", type=int, default=[1, 2, 4])
+    ap.add_argument("--medium-threads", nargs="+", type=int, default=[1, 2])
+    ap.add_argument("--large-threads", nargs="+", type=int, default=[2])
+    ap.add_argument("--scenes", nargs="+", metavar="NAME|FILE", help="default: the check scenes (sbvhlib/scenes.py)")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
+    ap.add_argument("--render-scene", default=RENDER_SCENE, metavar="NAME|FILE")
+    ap.add_argument("--no-render", action="store_true")
+    args = ap.parse_args(argv)
+
+    known = registry.by_name()
+    chosen = args.variants or list(known)
+    unknown = [v for v in chosen if v not in known]
+    if unknown:
+        sys.exit(f"check_variants.py: unknown variants {unknown}; known: {', '.join(known)}")
+    catalog = scenes.catalog()
+    if args.scenes:
+        scene_list, skipped = scenes.resolve(args.scenes, catalog)
+        for n, why in skipped:
+            print(f"skip scene {n}: {why}")
+    else:
+        generated, shared, note = scenes.check_scenes(catalog)
+        if note:
+            print(f"note: {note}")
+        scene_list = generated + shared
+    missing = [s.name for s in scene_list if not s.available]
+    if missing:
+        sys.exit("check_variants.py: missing scenes (run `make scenes`): " + ", ".join(missing))
+
+    cells = []
+    for sc in scene_list:
+        size = sc.triangles or 0
+        threads = args.large_threads if size >= LARGE else args.medium_threads if size >= MEDIUM else args.threads
+        for c in args.compilers:
+            for v in chosen:
+                for t in threads:
+                    cells.append(Cell("build", sc, c, v, t, verify=size < MEDIUM or t == max(threads)))
+    print(f"{len(cells)} builds ({sum(c.verify for c in cells)} verified): {len(scene_list)} scenes x "
+          f"{len(args.compilers)} compilers x {len(chosen)} variants x threads {' '.join(map(str, args.threads))} "
+          f"(scenes of {MEDIUM:,}+ triangles: {' '.join(map(str, args.medium_threads))}, verified at the highest; "
+          f"of {LARGE:,}+: {' '.join(map(str, args.large_threads))})", flush=True)
+    tally = Tally()
+    results = run_all(cells, args.build, args.jobs, "builds")
+    for sc in scene_list:
+        judge_builds(tally, sc, results, known)
+
+    if not args.no_render:
+        found, skipped = scenes.resolve([args.render_scene], catalog)
+        if not found:
+            sys.exit(f"check_variants.py: render scene {args.render_scene}: {skipped[0][1]}")
+        sc = found[0]
+        rcells = [Cell("render", sc, c, v, t) for c in args.compilers for v in chosen for t in args.threads]
+        judge_renders(tally, run_all(rcells, args.build, args.jobs, "renders"))
+    return tally.finish()
 
 
 if __name__ == "__main__":

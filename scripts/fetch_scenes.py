@@ -29,7 +29,8 @@ import urllib.request
 import zipfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib.common import FETCH_CONFIG, ROOT, read_json, write_json_atomic  # noqa: E402
+from sbvhlib.files import copy_file_atomic, read_json, write_json_atomic  # noqa: E402
+from sbvhlib.paths import FETCH_CONFIG, ROOT  # noqa: E402
 
 
 class FetchError(Exception):
@@ -184,13 +185,9 @@ def fetch_one(entry, args, log):
         if info and entry.get("paper_triangles") and info["triangles"] != entry["paper_triangles"]:
             log(f"  note: {info['triangles']:,} triangles, the paper reports {entry['paper_triangles']:,}")
         if args.downloads and archive != local:
-            os.makedirs(args.downloads, exist_ok=True)
-            shutil.copyfile(archive, os.path.join(args.downloads, name))
+            copy_file_atomic(archive, os.path.join(args.downloads, name))
         # Only now is anything written at the destination.
-        os.makedirs(os.path.dirname(out), exist_ok=True)
-        part = out + ".part"
-        shutil.copyfile(glb, part)
-        os.replace(part, out)
+        copy_file_atomic(glb, out)
         write_json_atomic(stamp, {
             "name": entry["name"], "url": entry.get("url"), "archive": name, "archive_bytes": size,
             "archive_sha256": digest, "members": names, "converted": info,
@@ -202,8 +199,8 @@ def fetch_one(entry, args, log):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--config", default=FETCH_CONFIG)
-    ap.add_argument("--out-root", default=ROOT, help="paths in the config are relative to this (default: the repo)")
+    ap.add_argument("--config", default=str(FETCH_CONFIG))
+    ap.add_argument("--out-root", default=str(ROOT), help="paths in the config are relative to this (default: the repo)")
     ap.add_argument("--only", nargs="+", metavar="NAME")
     ap.add_argument("--downloads", help="folder for archives: used instead of downloading when the file is "
                                         "there, and where fresh downloads are kept")

@@ -26,7 +26,9 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import stats  # noqa: E402
-from sbvhlib.common import ROOT, write_text_atomic  # noqa: E402
+from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib.files import temporary_path_for, write_text_atomic  # noqa: E402
+from sbvhlib.paths import ROOT  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -35,10 +37,14 @@ import matplotlib.image as mpimg  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-COLORS = {"NoOpenMP": "#000000", "TaskingOnly": "#1f77b4", "Tasks": "#d62728", "Taskloop": "#ff7f0e",
-          "ParallelFor": "#9467bd", "NoTaskingFor": "#2ca02c", "NoTaskingTasks": "#8c564b",
-          "NoTaskingTaskloop": "#e377c2"}
-STYLES = {"NoTaskingFor": "--", "NoTaskingTasks": "--", "NoTaskingTaskloop": "--"}
+# Each variant's colour follows its place in the registry (black for the base), and its line
+# style its group: dashed for the axis-only variants, dotted for those beyond the paper.
+PALETTE = ["#1f77b4", "#d62728", "#ff7f0e", "#9467bd", "#2ca02c", "#8c564b", "#e377c2", "#bcbd22", "#17becf",
+           "#aec7e8", "#ff9896", "#98df8a"]
+GROUP_STYLES = {"axis-only": "--", "future": ":"}
+_VARIANTS = registry.load()
+COLORS = {v.name: ("#000000" if v.is_base else PALETTE[(i - 1) % len(PALETTE)]) for i, v in enumerate(_VARIANTS)}
+STYLES = {v.name: GROUP_STYLES[v.group] for v in _VARIANTS if v.group in GROUP_STYLES}
 MARKERS = {"gcc": "o", "clang": "s"}
 
 
@@ -50,8 +56,12 @@ def save(fig, out_dir, name, written):
     os.makedirs(out_dir, exist_ok=True)
     for ext in ("png", "svg"):
         path = os.path.join(out_dir, f"{name}.{ext}")
-        fig.savefig(path + ".tmp." + ext, dpi=130, bbox_inches="tight", format=ext)
-        os.replace(path + ".tmp." + ext, path)
+        tmp = temporary_path_for(path)
+        try:
+            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=ext)
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
         written.append(path)
     plt.close(fig)
 
@@ -418,7 +428,7 @@ def write_speedup_table(machines, out_dir, written):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--results", default=os.path.join(ROOT, "results"))
+    ap.add_argument("--results", default=str(ROOT / "results"))
     ap.add_argument("--out", help="default: RESULTS/figures")
     ap.add_argument("--machines", nargs="+", help="only these result sets")
     ap.add_argument("--scale", default="auto", help="auto (leave smoke cells out where larger ones exist), "

@@ -6,24 +6,40 @@ A variant passes when Archer is active and TSan reports nothing. The RaceCanary 
 (TaskingOnly without its critical section, tests/race-canary.series) must be reported:
 if it is not, the check itself is blind and fails.
 
-ParallelFor alone nests a parallel region inside tasks. tests/archer_nested_probe.cpp is a
-race-free program with just that pattern; when the tool flags the probe, it cannot judge
-nested regions inside tasks, so ParallelFor is checked with the nested region serialised
-(OMP_MAX_ACTIVE_LEVELS=1: every task, critical section and data-sharing clause still runs
-concurrently; must be clean) and its nested runs are reported as inconclusive. When the
-probe is clean, ParallelFor's nested runs must be clean too.
+The tool has two blind spots, both seen with LLVM 14's Archer, and the check says which
+reports fall into them instead of passing or failing on them:
+
+- Memory that libomp allocates itself (task descriptors with their firstprivate copies)
+  is recycled by libomp's own allocator, which TSan does not see (libomp is not
+  instrumented): a new task's write into a recycled descriptor is reported against the
+  previous task's read. Reports whose memory libomp allocated are counted apart and
+  ignored; the program's own memory (the builder's arrays, stacks, globals) is judged.
+- ParallelFor alone nests a parallel region inside tasks. tests/archer_nested_probe.cpp is
+  a race-free program with that pattern in the builder's shape, run PROBE_RUNS times; when
+  the tool flags any run, it cannot judge nested regions inside tasks, so ParallelFor is
+  checked with the nested region serialised (OMP_MAX_ACTIVE_LEVELS=1: every task, critical
+  section and data-sharing clause still runs concurrently; must be clean) and its nested
+  runs are reported as inconclusive. When every probe run is clean, ParallelFor's nested
+  runs must be clean too.
 
 Usage: race_check.py --build build/tsan [--threads 2 4] [--scenes ...]"""
+from __future__ import annotations
+
 import argparse
 import glob
 import os
-import subprocess
+import re
 import sys
+from dataclasses import dataclass
+from pathlib import Path
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-VARIANTS = ["TaskingOnly", "Tasks", "Taskloop", "ParallelFor", "NoTaskingFor", "NoTaskingTasks",
-            "NoTaskingTaskloop"]
-SCENES = ["scenes/generated/interior-10k.glb", "scenes/generated/spanning.glb"]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sbvhlib import paths, runner  # noqa: E402
+from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib.tally import Tally  # noqa: E402
+
+SCENES = [paths.GENERATED_SCENES / "interior-10k.glb", paths.GENERATED_SCENES / "spanning.glb"]
+NESTED_REGION_PATCH = "axis-parallel-for.patch"  # opens a parallel for in each split search
 
 
 def find_archer():
@@ -34,63 +50,91 @@ def find_archer():
     sys.exit("race_check: libarcher.so not found (Debian: libomp-14-dev)")
 
 
-def run(exe, scene, threads, archer, extra_env=None):
+PROBE_RUNS = 5  # each run flags the tool in about 19 of 20 runs here
+_LOCATION = re.compile(r"Location is heap block[^\n]*\n((?:[ \t]+#\d+[^\n]*\n)+)")
+
+
+def in_libomp_memory(report: str) -> bool:
+    """Whether a TSan report is about memory that libomp allocated: the first frame of the
+    allocation stack that is not the allocator itself lies in libomp."""
+    m = _LOCATION.search(report)
+    if not m:
+        return False
+    frames = [f for f in m.group(1).splitlines() if not re.search(r"\b(malloc|calloc|realloc|operator new)\b", f)]
+    return bool(frames) and "libomp.so" in frames[0]
+
+
+@dataclass
+class Run:
+    returncode: int | None
+    races: int          # reports on the program's own memory
+    libomp_reports: int  # reports on memory libomp allocated (ignored, see above)
+    archer_on: bool
+    output: str
+
+
+def run(exe, scene, threads, archer, extra_env=None) -> Run:
     env = dict(os.environ, OMP_TOOL_LIBRARIES=archer, ARCHER_OPTIONS="verbose=1", **(extra_env or {}),
                TSAN_OPTIONS="halt_on_error=0 exitcode=66 report_signal_unsafe=0 history_size=4 "
                              "ignore_noninstrumented_modules=1")  # libomp itself is not instrumented
     cmd = [exe] if scene is None else [exe, "build", scene, "--threads", str(threads), "--quiet"]
-    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    out = p.stdout + p.stderr
-    races = out.count("WARNING: ThreadSanitizer:")
-    archer_on = "Archer detected OpenMP application" in out
-    return p.returncode, races, archer_on, out
+    f = runner.run(cmd, timeout=600, env=env)
+    reports = f.output.split("WARNING: ThreadSanitizer:")[1:]
+    libomp = sum(in_libomp_memory(r) for r in reports)
+    return Run(f.returncode, len(reports) - libomp, libomp, "Archer detected OpenMP application" in f.output,
+               f.output)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", default="build/tsan")
+    ap.add_argument("--build", type=Path, default=paths.BUILD / "tsan")
     ap.add_argument("--threads", nargs="+", type=int, default=[2, 4])
-    ap.add_argument("--scenes", nargs="+", default=[os.path.join(ROOT, s) for s in SCENES])
+    ap.add_argument("--scenes", nargs="+", type=Path, default=SCENES)
     args = ap.parse_args()
     archer = find_archer()
-    failures = checks = 0
-    rc, probe_races, probe_archer, out = run(os.path.join(args.build, "base", "archer_nested_probe"), None, 4,
-                                             archer, {"OMP_MAX_ACTIVE_LEVELS": "2"})
-    if not probe_archer or rc not in (0, 66):
-        sys.exit(f"race_check: the nested-region probe did not run under Archer (exit {rc}):\n{out[-2000:]}")
-    nested_judgeable = probe_races == 0
-    print(f"note: race-free nested-region probe: {probe_races} reports -> nested regions inside tasks are "
-          f"{'judged' if nested_judgeable else 'NOT judgeable by this tool; ParallelFor nested runs are inconclusive'}")
-    inconclusive = 0
-    runs = [(v, {}) for v in VARIANTS + ["RaceCanary"]]
-    runs.insert(VARIANTS.index("ParallelFor") + 1, ("ParallelFor", {"OMP_MAX_ACTIVE_LEVELS": "1"}))
+    openmp = [v for v in registry.load() if v.uses_openmp]
+    # Variants that open a parallel region inside tasks: the tool's blind spot (see above).
+    nesting = {v.name for v in openmp if v.parallel_recursion and NESTED_REGION_PATCH in v.patches}
+    probe_reports = []
+    for _ in range(PROBE_RUNS):
+        r = run(args.build / "base" / "archer_nested_probe", None, 4, archer, {"OMP_MAX_ACTIVE_LEVELS": "2"})
+        if not r.archer_on or r.returncode not in (0, 66):
+            sys.exit(f"race_check: the nested-region probe did not run under Archer (exit {r.returncode}):\n"
+                     f"{r.output[-2000:]}")
+        probe_reports.append(r.races)
+    nested_judgeable = not any(probe_reports)
+    print(f"note: race-free nested-region probe, {PROBE_RUNS} runs: {probe_reports} reports -> nested regions "
+          f"inside tasks are {'judged' if nested_judgeable else 'NOT judgeable by this tool; their nested runs are inconclusive'}")
+    runs = []
+    for v in openmp:
+        runs.append((v.name, {}))
+        if v.name in nesting:
+            runs.append((v.name, {"OMP_MAX_ACTIVE_LEVELS": "1"}))
+    runs.append(("RaceCanary", {}))
+    tally = Tally()
+    ignored = 0
     for variant, extra in runs:
-        exe = os.path.join(args.build, "base", f"sbvh-{variant}")
+        exe = args.build / "base" / f"sbvh-{variant}"
         for scene in args.scenes:
             for t in args.threads:
-                checks += 1
-                rc, races, archer_on, out = run(exe, scene, t, archer, extra)
-                label = f"{variant}{' (nested serialised)' if extra else ''} {os.path.basename(scene)} {t} threads"
-                if not archer_on:
-                    failures += 1
-                    print(f"FAIL {label}: Archer was not loaded ({archer})\n{out[-1500:]}")
+                r = run(exe, scene, t, archer, extra)
+                ignored += r.libomp_reports
+                label = f"{variant}{' (nested serialised)' if extra else ''} {scene.name} {t} threads"
+                aside = f"; {r.libomp_reports} on libomp's own memory ignored" if r.libomp_reports else ""
+                if not r.archer_on:
+                    tally.fail(label, f"Archer was not loaded ({archer})\n{r.output[-1500:]}")
                 elif variant == "RaceCanary":
-                    ok = races > 0
-                    failures += not ok
-                    print(("ok   " if ok else "FAIL ") + f"{label}: canary {'caught' if ok else 'NOT caught'} "
-                          f"({races} reports)")
-                elif variant == "ParallelFor" and not extra and not nested_judgeable and races:
-                    inconclusive += 1
-                    print(f"??   {label}: {races} reports, inconclusive (the tool flags the race-free probe too)")
-                elif races or rc != 0:
-                    failures += 1
-                    print(f"FAIL {label}: {races} ThreadSanitizer reports, exit {rc}\n{out[-4000:]}")
+                    tally.check(r.races > 0, label,
+                                f"canary {'caught' if r.races else 'NOT caught'} ({r.races} reports{aside})")
+                elif variant in nesting and not extra and not nested_judgeable and r.races:
+                    tally.unsure(label, f"{r.races} reports, inconclusive (the tool flags the race-free probe too)")
+                elif r.races or r.returncode not in (0, 66) or (r.returncode == 66 and not r.libomp_reports):
+                    tally.fail(label, f"{r.races} ThreadSanitizer reports, exit {r.returncode}\n{r.output[-4000:]}")
                 else:
-                    print(f"ok   {label}: no race")
-    if inconclusive:
-        print(f"note: {inconclusive} ParallelFor runs with active nesting were inconclusive (see above)")
-    print(f"{checks - failures - inconclusive} passed, {failures} failed, {inconclusive} skipped")
-    return 1 if failures else 0
+                    tally.ok(label, "no race" + aside)
+    if ignored:
+        print(f"note: {ignored} reports on memory libomp allocated (its recycled task memory) were ignored")
+    return tally.finish()
 
 
 if __name__ == "__main__":

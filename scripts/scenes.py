@@ -9,25 +9,25 @@ A generated scene is up to date when its .glb exists and the stamp written next 
 """
 
 import argparse
-import json
 import os
 import re
-import subprocess
 import sys
-import time
+from pathlib import Path
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_MANIFEST = os.path.join(ROOT, "scenes", "manifest.json")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sbvhlib import paths, runner  # noqa: E402
+from sbvhlib import scenes as scenelib  # noqa: E402
+from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
+
+ROOT = str(paths.ROOT)
+DEFAULT_MANIFEST = str(paths.MANIFEST)
 
 
 def load_manifest(path):
-    with open(path, encoding="utf-8") as f:
-        manifest = json.load(f)
-    names = [s["name"] for s in manifest["scenes"]]
-    dupes = sorted({n for n in names if names.count(n) > 1})
-    if dupes:
-        sys.exit("scenes.py: duplicate scene names in %s: %s" % (path, ", ".join(dupes)))
-    return manifest
+    try:
+        return scenelib.load_manifest(path)
+    except scenelib.ManifestError as e:
+        sys.exit(f"scenes.py: {e}")
 
 
 def absolute(relative):
@@ -44,11 +44,7 @@ def stamp_path(scene):
 
 
 def read_stamp(scene):
-    try:
-        with open(stamp_path(scene), encoding="utf-8") as f:
-            return json.load(f)
-    except (OSError, ValueError):
-        return None
+    return read_json(stamp_path(scene))
 
 
 def generated_state(scene):
@@ -58,12 +54,7 @@ def generated_state(scene):
 
 
 def write_stamp(scene):
-    path = stamp_path(scene)
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(stamp_of(scene), f, indent=1, sort_keys=True)
-        f.write("\n")
-    os.replace(tmp, path)
+    write_json_atomic(stamp_path(scene), stamp_of(scene))
 
 
 def cmd_generate(args):
@@ -97,11 +88,10 @@ def cmd_generate(args):
                "--seed", str(gen["seed"]), "--triangles", str(gen["triangles"])]
         print("%s: %s, generating %s seed %d, %d triangles ..."
               % (prefix, state, gen["kind"], gen["seed"], gen["triangles"]), flush=True)
-        start = time.monotonic()
-        run = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        seconds = time.monotonic() - start
+        run = runner.run(cmd)
+        seconds = run.seconds
         if run.returncode != 0:
-            print("%s: FAILED (exit %d): %s" % (prefix, run.returncode, run.stdout.strip()), flush=True)
+            print("%s: FAILED (exit %d): %s" % (prefix, run.returncode, run.output.strip()), flush=True)
             failed.append(name)
             continue
         match = re.search(r"wrote (\d+) triangles", run.stdout)

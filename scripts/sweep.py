@@ -26,55 +26,135 @@ Usage: sweep.py [--scale smoke|default|paper] [--results results] [--machine NAM
                 [--build build] [--scenes NAME|FILE ...] [--threads 1 2 4-8] [--reps 5]
                 [--compilers gcc clang] [--variants ...] [--no-render] [--list] [--dry-run]
                 [--max-cells N] [--time-budget S] [--force] [--retry-timeouts]"""
+from __future__ import annotations
+
 import argparse
-import copy
+import dataclasses
 import datetime
 import os
 import re
-import shutil
-import signal
-import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass, field
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib.common import (COMPILERS, MANIFEST, ROOT, VARIANTS, read_json, scene_catalog,  # noqa: E402
-                            write_json_atomic)
+from sbvhlib import paths, runner  # noqa: E402
+from sbvhlib import scenes as scenelib  # noqa: E402
+from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib.files import copy_file_atomic, read_json, write_json_atomic  # noqa: E402
 
+ROOT = str(paths.ROOT)
+COMPILERS = list(paths.COMPILERS)
 SCHEMA = 1
 PAPER_SCENES = ["crytek-sponza", "san-miguel", "bistro", "nvidia-hairball", "happy-buddha", "powerplant"]
 
+
+
+def pixels(size: str) -> int:
+    """Pixels of a 'WxH' image size, as sbvh render --size reads it."""
+    m = re.fullmatch(r"(\d+)[xX](\d+)", size)
+    if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
+        raise SystemExit(f"sweep.py: size '{size}' must be WxH with positive integers")
+    return int(m.group(1)) * int(m.group(2))
+
+
+@dataclass(frozen=True)
+class RenderPreset:
+    """Render cells: `runs` fresh builds per variant (each a fresh node order), `reps` timed
+    renders each (figure 9). scenes None: every scene of the build sweep."""
+    scenes: tuple[str, ...] | None
+    compilers: tuple[str, ...]
+    runs: int
+    size: str
+    spp: int
+    reps: int
+
+
+@dataclass(frozen=True)
+class ConvergencePreset:
+    """Convergence cells: AO error against a high-spp reference per spp (figure 5, error vs time)."""
+    scenes: tuple[str, ...] | None
+    variants: tuple[str, ...]
+    compilers: tuple[str, ...]
+    size: str
+    ref_spp: int
+    reps: int
+
+
+@dataclass(frozen=True)
+class Preset:
+    scenes: tuple[str, ...]
+    threads: tuple[int, ...] | None    # None: thread_ladder(CPUs of this machine)
+    reps: int
+    warmup: int
+    render: RenderPreset
+    convergence: ConvergencePreset
+    timeout_factor: float
+    timeout_min: float
+    timeout_max: float
+
+
 PRESETS = {
-    "smoke": {
-        "scenes": ["interior-10k", "hairball-10k", "spanning"],
-        "threads": [1, 2], "reps": 2, "warmup": 1,
-        "render": {"scenes": ["interior-10k"], "compilers": ["clang"], "runs": 1, "size": "64x64",
-                   "spp": 4, "reps": 2},
-        "convergence": {"scenes": ["interior-10k"], "variants": ["NoOpenMP"], "compilers": ["clang"],
-                        "size": "64x64", "ref_spp": 32, "reps": 1},
-        "timeout_factor": 4.0, "timeout_min": 20.0, "timeout_max": 120.0,
-    },
-    "default": {
-        # Measured on the 2-core reference machine (amd-epyc-2c): one NoOpenMP build takes
-        # 2.3 s (hairball-200k), 0.9 s (interior-100k), 5.6 s (dragon); see README.
-        "scenes": ["hairball-200k", "interior-100k", "dragon"],
-        "threads": None, "reps": 5, "warmup": 1,
-        "render": {"scenes": None, "compilers": ["clang"], "runs": 3, "size": "256x256", "spp": 16, "reps": 5},
-        "convergence": {"scenes": None, "variants": ["NoOpenMP"], "compilers": ["clang"],
-                        "size": "256x256", "ref_spp": 256, "reps": 2},
-        "timeout_factor": 4.0, "timeout_min": 60.0, "timeout_max": 900.0,
-    },
-    "paper": {
-        "scenes": PAPER_SCENES,
-        "threads": None, "reps": 5, "warmup": 1,
-        "render": {"scenes": None, "compilers": ["gcc", "clang"], "runs": 5, "size": "512x512", "spp": 32, "reps": 5},
-        "convergence": {"scenes": None, "variants": ["NoOpenMP", "Tasks"], "compilers": ["clang"],
-                        "size": "512x512", "ref_spp": 1024, "reps": 3},
-        "timeout_factor": 6.0, "timeout_min": 120.0, "timeout_max": 3600.0,
-    },
+    "smoke": Preset(
+        scenes=("interior-10k", "hairball-10k", "spanning"), threads=(1, 2), reps=2, warmup=1,
+        render=RenderPreset(("interior-10k",), ("clang",), runs=1, size="64x64", spp=4, reps=2),
+        convergence=ConvergencePreset(("interior-10k",), ("NoOpenMP",), ("clang",), size="64x64", ref_spp=32, reps=1),
+        timeout_factor=4.0, timeout_min=20.0, timeout_max=120.0),
+    # Measured on the 2-core reference machine (amd-epyc-2c): one NoOpenMP build takes 2.3 s
+    # (hairball-200k), 0.9 s (interior-100k), 5.6 s (dragon); see README.
+    "default": Preset(
+        scenes=("hairball-200k", "interior-100k", "dragon"), threads=None, reps=5, warmup=1,
+        render=RenderPreset(None, ("clang",), runs=3, size="256x256", spp=16, reps=5),
+        convergence=ConvergencePreset(None, ("NoOpenMP",), ("clang",), size="256x256", ref_spp=256, reps=2),
+        timeout_factor=4.0, timeout_min=60.0, timeout_max=900.0),
+    "paper": Preset(
+        scenes=tuple(PAPER_SCENES), threads=None, reps=5, warmup=1,
+        render=RenderPreset(None, ("gcc", "clang"), runs=5, size="512x512", spp=32, reps=5),
+        convergence=ConvergencePreset(None, ("NoOpenMP", "Tasks"), ("clang",), size="512x512", ref_spp=1024, reps=3),
+        timeout_factor=6.0, timeout_min=120.0, timeout_max=3600.0),
 }
+
+
+@dataclass
+class SweepConfig:
+    scale: str
+    build: str
+    manifest: str
+    probe: bool
+    device: int | None
+    compilers: list[str]
+    variants: list[str]
+    threads: list[int]
+    reps: int
+    warmup: int
+    timeout_factor: float
+    timeout_min: float
+    timeout_max: float
+    build_sweep: bool
+    render: RenderPreset | None             # as overridden by the command line
+    render_scenes: list[scenelib.Scene]
+    convergence: ConvergencePreset | None
+    convergence_scenes: list[scenelib.Scene]
+
+
+@dataclass
+class Cell:
+    """One process of the sweep: a build, a render (fresh build + timed renders) or a
+    convergence ladder of one variant x compiler x scene x thread count."""
+    kind: str
+    scene: scenelib.Scene
+    compiler: str
+    variant: str
+    threads: int
+    run: int | None = None
+    spec: dict = field(default_factory=dict)  # what it measures; set by make_cells
+
+    @property
+    def key(self) -> str:
+        return cell_key(self.kind, self.scene.name, self.compiler, self.variant, self.threads, self.run)
+
 
 PROGRESS_RE = re.compile(r"(warm-up|rep) (\d+)/(\d+): ([0-9.]+) ms")
 
@@ -114,72 +194,67 @@ def cell_key(kind, scene, compiler, variant, threads, run=None):
     return key + (f"/run{run:02d}" if run is not None else "")
 
 
-def make_cells(cfg, scenes):
-    """The ordered cell list: per scene and compiler the NoOpenMP 1-thread build first (it
+def make_cells(cfg: SweepConfig, scenes: list[scenelib.Scene]) -> list[Cell]:
+    """The ordered cell list: per scene and compiler the base's 1-thread build first (it
     sets the others' time-outs), then every variant at each thread count, interleaved;
     renders and convergence runs after all builds."""
-    cells = []
-    for sc in scenes:
-        for c in cfg["compilers"]:
-            if "NoOpenMP" in cfg["variants"]:
-                cells.append({"kind": "build", "scene": sc, "compiler": c, "variant": "NoOpenMP", "threads": 1})
-            for t in cfg["threads"]:
-                for v in cfg["variants"]:
-                    if v == "NoOpenMP":
-                        continue  # ignores --threads: measured once, at 1 thread
-                    cells.append({"kind": "build", "scene": sc, "compiler": c, "variant": v, "threads": t})
-    if not cfg["build_sweep"]:
-        cells = []
-    rt = max(cfg["threads"])
-    r = cfg["render"]
+    base = registry.BASE_VARIANT
+    cells: list[Cell] = []
+    if cfg.build_sweep:
+        for sc in scenes:
+            for c in cfg.compilers:
+                if base in cfg.variants:
+                    cells.append(Cell("build", sc, c, base, 1))
+                for t in cfg.threads:
+                    for v in cfg.variants:
+                        if v != base:  # the base ignores --threads: measured once, at 1 thread
+                            cells.append(Cell("build", sc, c, v, t))
+    rt = max(cfg.threads)
+    r = cfg.render
     if r is not None:
-        for run in range(r["runs"]):
-            for sc in r["scenes"]:
-                for c in r["compilers"]:
-                    for v in cfg["variants"]:
-                        cells.append({"kind": "render", "scene": sc, "compiler": c, "variant": v,
-                                      "threads": 1 if v == "NoOpenMP" else rt, "run": run})
-    cv = cfg["convergence"]
+        for run in range(r.runs):
+            for sc in cfg.render_scenes:
+                for c in r.compilers:
+                    for v in cfg.variants:
+                        cells.append(Cell("render", sc, c, v, 1 if v == base else rt, run))
+    cv = cfg.convergence
     if cv is not None:
-        for sc in cv["scenes"]:
-            for c in cv["compilers"]:
-                for v in cv["variants"]:
-                    cells.append({"kind": "convergence", "scene": sc, "compiler": c, "variant": v,
-                                  "threads": 1 if v == "NoOpenMP" else rt})
+        for sc in cfg.convergence_scenes:
+            for c in cv.compilers:
+                for v in cv.variants:
+                    cells.append(Cell("convergence", sc, c, v, 1 if v == base else rt))
     for cell in cells:
-        cell["key"] = cell_key(cell["kind"], cell["scene"]["name"], cell["compiler"], cell["variant"],
-                               cell["threads"], cell.get("run"))
-        cell["spec"] = cell_spec(cfg, cell)
+        cell.spec = cell_spec(cfg, cell)
     return cells
 
 
-def cell_spec(cfg, cell):
+def cell_spec(cfg: SweepConfig, cell: Cell) -> dict:
     """Everything that decides what a cell measures; a stored cell with another spec is rerun."""
-    spec = {"kind": cell["kind"], "variant": cell["variant"], "compiler": cell["compiler"],
-            "threads": cell["threads"], "scene": cell["scene"]["name"]}
-    if cell["kind"] == "build":
-        spec.update(reps=cfg["reps"], warmup=cfg["warmup"])
-    elif cell["kind"] == "render":
-        r = cfg["render"]
-        spec.update(spp=r["spp"], size=r["size"], reps=r["reps"], run=cell["run"])
+    spec = {"kind": cell.kind, "variant": cell.variant, "compiler": cell.compiler,
+            "threads": cell.threads, "scene": cell.scene.name}
+    if cell.kind == "build":
+        spec.update(reps=cfg.reps, warmup=cfg.warmup)
+    elif cell.kind == "render":
+        r = cfg.render
+        spec.update(spp=r.spp, size=r.size, reps=r.reps, run=cell.run)
     else:
-        cv = cfg["convergence"]
-        spec.update(size=cv["size"], ref_spp=cv["ref_spp"], reps=cv["reps"])
+        cv = cfg.convergence
+        spec.update(size=cv.size, ref_spp=cv.ref_spp, reps=cv.reps)
     return spec
 
 
-def cell_path(machine_dir, cell):
-    return os.path.join(machine_dir, "cells", cell["key"] + ".json")
+def cell_path(machine_dir, cell: Cell) -> str:
+    return os.path.join(machine_dir, "cells", cell.key + ".json")
 
 
-def cell_state(machine_dir, cell, args):
+def cell_state(machine_dir, cell: Cell, args):
     """'done', 'timed_out' (kept), or the reason it must run."""
     old = read_json(cell_path(machine_dir, cell))
     if old is None:
         return "pending", None
     if args.force:
         return "pending", "forced"
-    if old.get("spec") != cell["spec"]:
+    if old.get("spec") != cell.spec:
         return "pending", "settings changed"
     status = old.get("status")
     if status == "ok":
@@ -193,70 +268,67 @@ def cell_state(machine_dir, cell, args):
 
 # ---------------------------------------------------------------- estimates
 
-def est_build_s(scene, variant, threads, compiler, per_tri_s, baselines):
+def est_build_s(scene: scenelib.Scene, variant, threads, compiler, per_tri_s, baselines):
     """Rough seconds for one build (only steers the progress bar; tqdm rescales it)."""
-    base = baselines.get((scene["name"], compiler))
+    base = baselines.get((scene.name, compiler))
     if base is None:
-        base = per_tri_s * max(scene.get("triangles") or 100000, 1)
-    if variant == "NoOpenMP" or threads == 1:
-        return base * (1.0 if variant == "NoOpenMP" else 1.05)
-    if variant in ("TaskingOnly", "Tasks", "Taskloop"):
+        base = per_tri_s * max(scene.triangles or 100000, 1)
+    if variant == registry.BASE_VARIANT or threads == 1:
+        return base * (1.0 if variant == registry.BASE_VARIANT else 1.05)
+    v = registry.by_name().get(variant)
+    if v is not None and v.parallel_recursion:
+        # Nested parallel regions per split search: libgomp builds a team for each.
+        if "axis-parallel-for.patch" in v.patches:
+            return base * (6.0 if compiler == "gcc" else 1.5)
         return base * threads ** -0.75
-    if variant == "ParallelFor":
-        return base * (6.0 if compiler == "gcc" else 1.5)
     return base * min(threads, 3) ** -0.4
 
 
-def est_cell_s(cfg, cell, baselines, per_tri_s=9e-6, rays_per_s=4e6):
-    sc = cell["scene"]
-    tri = sc.get("triangles") or 100000
+def est_cell_s(cfg: SweepConfig, cell: Cell, baselines, per_tri_s=9e-6, rays_per_s=4e6):
+    sc = cell.scene
+    tri = sc.triangles or 100000
     load = 0.05 + 4e-7 * tri
-    b = est_build_s(sc, cell["variant"], cell["threads"], cell["compiler"], per_tri_s, baselines)
-    if cell["kind"] == "build":
-        s = load + b * (cfg["reps"] + cfg["warmup"])
-    elif cell["kind"] == "render":
-        r = cfg["render"]
-        w, h = (int(x) for x in r["size"].split("x"))
-        s = load + b + w * h * (r["spp"] + 1) * (r["reps"] + 1) / rays_per_s + 0.5
+    b = est_build_s(sc, cell.variant, cell.threads, cell.compiler, per_tri_s, baselines)
+    if cell.kind == "build":
+        s = load + b * (cfg.reps + cfg.warmup)
+    elif cell.kind == "render":
+        r = cfg.render
+        s = load + b + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / rays_per_s + 0.5
     else:
-        cv = cfg["convergence"]
-        w, h = (int(x) for x in cv["size"].split("x"))
-        s = load + b + w * h * cv["ref_spp"] * (1 + 2 * (cv["reps"] + 1)) / rays_per_s + 1.0
+        cv = cfg.convergence
+        s = load + b + pixels(cv.size) * cv.ref_spp * (1 + 2 * (cv.reps + 1)) / rays_per_s + 1.0
     return min(s, cell_timeout(cfg, cell, baselines, estimate_only=True))
 
 
-def cell_timeout(cfg, cell, baselines, estimate_only=False):
-    """Seconds before a cell is stopped: timeout_factor x what the same scene's NoOpenMP
-    build cell took (per build, times the builds this cell does), within [min, max]."""
-    base = baselines.get((cell["scene"]["name"], cell["compiler"]))
-    if base is None or cell["variant"] == "NoOpenMP":
-        return cfg["timeout_max"]
-    if cell["kind"] == "build":
-        need = base * (cfg["reps"] + cfg["warmup"])
-    elif cell["kind"] == "render":
-        r = cfg["render"]
-        w, h = (int(x) for x in r["size"].split("x"))
-        need = base + w * h * (r["spp"] + 1) * (r["reps"] + 1) / 1e6 + 2
+def cell_timeout(cfg: SweepConfig, cell: Cell, baselines, estimate_only=False):
+    """Seconds before a cell is stopped: timeout_factor x what the same scene's base build
+    cell took (per build, times the builds this cell does), within [min, max]."""
+    base = baselines.get((cell.scene.name, cell.compiler))
+    if base is None or cell.variant == registry.BASE_VARIANT:
+        return cfg.timeout_max
+    if cell.kind == "build":
+        need = base * (cfg.reps + cfg.warmup)
+    elif cell.kind == "render":
+        r = cfg.render
+        need = base + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / 1e6 + 2
     else:
-        return cfg["timeout_max"]
-    return max(cfg["timeout_min"], min(cfg["timeout_max"], cfg["timeout_factor"] * need))
+        return cfg.timeout_max
+    return max(cfg.timeout_min, min(cfg.timeout_max, cfg.timeout_factor * need))
 
 
-def baselines_from_results(machine_dir, scenes, compilers):
-    """(scene, compiler) -> seconds per NoOpenMP build, from finished baseline cells."""
+def baselines_from_results(machine_dir, scenes: list[scenelib.Scene], compilers):
+    """(scene, compiler) -> seconds per base build, from finished baseline cells."""
     out = {}
     for sc in scenes:
         for c in compilers:
-            d = read_json(os.path.join(machine_dir, "cells", cell_key("build", sc["name"], c, "NoOpenMP", 1) + ".json"))
+            key = cell_key("build", sc.name, c, registry.BASE_VARIANT, 1)
+            d = read_json(os.path.join(machine_dir, "cells", key + ".json"))
             if d and d.get("status") == "ok":
-                out[(sc["name"], c)] = d["report"]["build_ms_median"] / 1000.0
+                out[(sc.name, c)] = d["report"]["build_ms_median"] / 1000.0
     return out
 
 
 # ---------------------------------------------------------------- running
-
-_busy_prev = None
-
 
 def cpu_busy_fraction(window=0.25):
     """Share of all CPUs busy during `window` seconds while this sweep runs nothing: load
@@ -276,84 +348,49 @@ def cpu_busy_fraction(window=0.25):
     return None if dt <= 0 else 1.0 - (i1 - i0) / dt
 
 
-def run_process(cmd, timeout, workdir):
-    """Run cmd in its own process group; on time-out kill the whole group. Returns
-    (returncode or None on time-out, stdout, stderr, seconds)."""
-    out_path, err_path = os.path.join(workdir, "stdout"), os.path.join(workdir, "stderr")
-    start = time.monotonic()
-    with open(out_path, "wb") as out, open(err_path, "wb") as err:
-        p = subprocess.Popen(cmd, stdout=out, stderr=err, stdin=subprocess.DEVNULL, cwd=ROOT,
-                             start_new_session=True)
-        try:
-            rc = p.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            _kill_group(p)
-            rc = None
-        except BaseException:
-            _kill_group(p)
-            raise
-    seconds = time.monotonic() - start
-    with open(out_path, "rb") as f:
-        stdout = f.read().decode("utf-8", "replace")
-    with open(err_path, "rb") as f:
-        stderr = f.read().decode("utf-8", "replace")
-    return rc, stdout, stderr, seconds
-
-
-def _kill_group(p):
-    try:
-        os.killpg(p.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
-    try:
-        p.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        pass
-
-
-def camera_args(scene, manifest):
-    if scene.get("in_manifest") and scene.get("camera"):
+def camera_args(scene: scenelib.Scene, manifest):
+    if scene.in_manifest and scene.camera:
         return ["--manifest", manifest]
-    cam = scene.get("camera")
+    cam = scene.camera
     if isinstance(cam, dict) and cam.get("eye") and cam.get("target"):
         nums = list(cam["eye"]) + list(cam["target"]) + [cam.get("fov_deg", 45.0)]
         return ["--camera", ",".join(repr(float(x)) for x in nums)]
     return []  # the renderer's automatic camera
 
 
-def build_command(cfg, cell, exe, json_out, image_out):
-    sc = cell["scene"]["path"]
-    if cell["kind"] == "build":
-        return [exe, "build", sc, "--threads", str(cell["threads"]), "--warmup", str(cfg["warmup"]),
-                "--reps", str(cfg["reps"]), "--json", json_out]
-    cmd = [exe, "render", sc, "--threads", str(cell["threads"]), "--json", json_out, "--quiet"]
-    cmd += camera_args(cell["scene"], cfg["manifest"])
-    if cfg.get("device") is not None:
-        cmd += ["--device", str(cfg["device"])]
-    if cell["kind"] == "render":
-        r = cfg["render"]
-        cmd += ["--spp", str(r["spp"]), "--size", r["size"], "--reps", str(r["reps"])]
+def build_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
+    sc = str(cell.scene.path)
+    if cell.kind == "build":
+        return [exe, "build", sc, "--threads", str(cell.threads), "--warmup", str(cfg.warmup),
+                "--reps", str(cfg.reps), "--json", json_out]
+    cmd = [exe, "render", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet"]
+    cmd += camera_args(cell.scene, cfg.manifest)
+    if cfg.device is not None:
+        cmd += ["--device", str(cfg.device)]
+    if cell.kind == "render":
+        r = cfg.render
+        cmd += ["--spp", str(r.spp), "--size", r.size, "--reps", str(r.reps)]
     else:
-        cv = cfg["convergence"]
-        cmd += ["--convergence", "--ref-spp", str(cv["ref_spp"]), "--size", cv["size"], "--reps", str(cv["reps"]),
-                "--cache-dir", os.path.join(cfg["build"], "render-cache")]
+        cv = cfg.convergence
+        cmd += ["--convergence", "--ref-spp", str(cv.ref_spp), "--size", cv.size, "--reps", str(cv.reps),
+                "--cache-dir", os.path.join(cfg.build, "render-cache")]
     if image_out:
         cmd += ["--out", image_out]
     return cmd
 
 
-def keep_image(cfg, cell):
+def keep_image(cfg: SweepConfig, cell: Cell):
     """Which runs keep their PNG: the convergence reference, and run 0 of the first
     rendered variant per scene and compiler (the images of all variants are the same tree's)."""
-    if cell["kind"] == "convergence":
+    if cell.kind == "convergence":
         return True
-    return cell["kind"] == "render" and cell["run"] == 0 and cell["variant"] == cfg["variants"][0]
+    return cell.kind == "render" and cell.run == 0 and cell.variant == cfg.variants[0]
 
 
-def image_relpath(cell):
-    name = f"{cell['compiler']}-{cell['variant']}-t{cell['threads']:03d}"
-    name += "-reference.png" if cell["kind"] == "convergence" else f"-run{cell['run']:02d}.png"
-    return os.path.join("renders", cell["scene"]["name"], name)
+def image_relpath(cell: Cell):
+    name = f"{cell.compiler}-{cell.variant}-t{cell.threads:03d}"
+    name += "-reference.png" if cell.kind == "convergence" else f"-run{cell.run:02d}.png"
+    return os.path.join("renders", cell.scene.name, name)
 
 
 class BusyWarner:
@@ -375,17 +412,17 @@ class BusyWarner:
 BUSY = BusyWarner()
 
 
-def run_cell(cfg, cell, machine_meta, machine_dir, baselines, log):
-    exe = os.path.join(cfg["build"], cell["compiler"], "base", f"sbvh-{cell['variant']}")
+def run_cell(cfg: SweepConfig, cell: Cell, machine_meta, machine_dir, baselines, log):
+    exe = str(paths.sbvh_binary(cfg.build, cell.compiler, cell.variant))
     timeout = cell_timeout(cfg, cell, baselines)
     load1 = machinelib.load_average()
-    busy = cpu_busy_fraction() if cfg["probe"] else None
+    busy = cpu_busy_fraction() if cfg.probe else None
     ncpu = machine_meta["cpu"]["usable_cpus"] or 1
     record = {
-        "schema": SCHEMA, "key": cell["key"], "kind": cell["kind"], "scale": cfg["scale"],
-        "scene": cell["scene"]["name"], "scene_path": os.path.relpath(cell["scene"]["path"], ROOT),
-        "compiler": cell["compiler"], "variant": cell["variant"], "threads": cell["threads"],
-        "run": cell.get("run"), "spec": cell["spec"], "timeout_s": round(timeout, 1),
+        "schema": SCHEMA, "key": cell.key, "kind": cell.kind, "scale": cfg.scale,
+        "scene": cell.scene.name, "scene_path": os.path.relpath(cell.scene.path, ROOT),
+        "compiler": cell.compiler, "variant": cell.variant, "threads": cell.threads,
+        "run": cell.run, "spec": cell.spec, "timeout_s": round(timeout, 1),
         "machine": machine_meta, "git": machine_meta["git"],
         "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         "load_avg_1m_start": load1,
@@ -396,7 +433,7 @@ def run_cell(cfg, cell, machine_meta, machine_dir, baselines, log):
     # (CPU use in the 0.25 s before this cell, when the sweep runs nothing) to agree.
     record["machine_busy"] = bool(load1 is not None and load1 > 0.5 * ncpu and (busy is None or busy > 0.25))
     if record["machine_busy"]:
-        BUSY(log, f"warning: machine busy before {cell['key']}: 1-min load {load1:.2f} > {0.5 * ncpu:g} "
+        BUSY(log, f"warning: machine busy before {cell.key}: 1-min load {load1:.2f} > {0.5 * ncpu:g} "
             f"(half of {ncpu} CPUs), other programs use {record['busy_cpus_start']} CPUs; timings may be disturbed")
     if not os.access(exe, os.X_OK):
         record.update(status="failed", error=f"{exe} is not an executable (run `make`)")
@@ -409,13 +446,14 @@ def run_cell(cfg, cell, machine_meta, machine_dir, baselines, log):
         shown = {json_out: "REPORT.json", image_out: "IMAGE.png"}
         record["command"] = [shown.get(x) or (os.path.relpath(x, ROOT) if os.path.isabs(x) and x.startswith(ROOT)
                                               else x) for x in cmd]
-        rc, stdout, stderr, seconds = run_process(cmd, timeout, tmp)
-        record["wall_s"] = round(seconds, 3)
+        done = runner.run(cmd, timeout=timeout, cwd=ROOT)
+        stdout, stderr = done.stdout, done.stderr
+        record["wall_s"] = round(done.seconds, 3)
         record["finished"] = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
         progress = [(m.group(1), int(m.group(2)), float(m.group(4))) for m in PROGRESS_RE.finditer(stderr + stdout)]
-        if rc is None:
+        if done.timed_out:
             builds = [ms for _, _, ms in progress]
-            n = cfg["warmup"] + cfg["reps"] if cell["kind"] == "build" else 1
+            n = cfg.warmup + cfg.reps if cell.kind == "build" else 1
             record.update(status="timed_out", partial_build_ms=builds,
                           partial_reps_ms=[ms for k, i, ms in progress if k == "rep"],
                           # The builds together ran longer than the time-out, so their mean
@@ -423,6 +461,7 @@ def run_cell(cfg, cell, machine_meta, machine_dir, baselines, log):
                           build_ms_mean_lower_bound=round(timeout * 1000.0 / n, 1),
                           stderr_tail=stderr[-1500:])
             return record
+        rc = done.returncode
         report = read_json(json_out)
         if rc != 0 or report is None:
             record.update(status="failed", returncode=rc, stderr_tail=(stderr + stdout)[-3000:])
@@ -432,16 +471,13 @@ def run_cell(cfg, cell, machine_meta, machine_dir, baselines, log):
         rt = report.get("openmp_runtime") or report.get("runtime")
         if rt is not None:
             record["openmp_runtime"] = rt
-        if cell["kind"] != "build":
+        if cell.kind != "build":
             record["opencl"] = {k: report.get(k) for k in ("renderer", "platform", "platform_version", "device",
                                                             "device_type", "device_version", "driver",
                                                             "compute_units")}
         if keep and os.path.exists(image_out):
             rel = image_relpath(cell)
-            dest = os.path.join(machine_dir, rel)
-            os.makedirs(os.path.dirname(dest), exist_ok=True)
-            shutil.copyfile(image_out, dest + ".tmp")
-            os.replace(dest + ".tmp", dest)
+            copy_file_atomic(image_out, os.path.join(machine_dir, rel))
             record["image"] = rel
             report["image"] = rel
     return record
@@ -449,87 +485,61 @@ def run_cell(cfg, cell, machine_meta, machine_dir, baselines, log):
 
 # ---------------------------------------------------------------- configuration
 
-def resolve_scenes(names, catalog, quiet=False):
-    found, skipped = [], []
-    for n in names:
-        if n in catalog:
-            sc = dict(catalog[n])
-        elif os.path.isfile(n):
-            path = os.path.abspath(n)
-            stem = os.path.splitext(os.path.basename(path))[0]
-            known = [s for s in catalog.values() if s.get("path") and os.path.abspath(s["path"]) == path]
-            sc = dict(known[0]) if known else {"name": stem, "path": path, "triangles": None, "camera": None,
-                                               "in_manifest": False, "source": "file"}
-        else:
-            skipped.append((n, "not a scene of scenes/manifest.json or scenes/fetch.json, nor a file"))
-            continue
-        if not sc.get("path") or not os.path.isfile(sc["path"]):
-            hint = {"generated": "run `make scenes`", "shared": "../shared/scenes is absent on this machine",
-                    "fetch": "run `make fetch-scenes`"}.get(sc.get("source"), "file absent")
-            skipped.append((n, hint))
-            continue
-        found.append(sc)
-    return found, skipped
-
-
-def configure(args):
+def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, str]]]:
     scale = args.scale
-    preset = copy.deepcopy(PRESETS[scale])
+    preset = PRESETS[scale]
     ncpu = machinelib.cpu_count()
-    cfg = {"scale": scale, "build": os.path.abspath(args.build), "manifest": os.path.abspath(args.manifest),
-           "probe": not args.no_probe, "device": args.device}
-    cfg["compilers"] = args.compilers or COMPILERS
-    cfg["variants"] = args.variants or VARIANTS
-    unknown = [v for v in cfg["variants"] if v not in VARIANTS]
+    known = registry.names()
+    variants = args.variants or known
+    unknown = [v for v in variants if v not in known]
     if unknown:
-        raise SystemExit(f"sweep.py: unknown variants {unknown}; known: {VARIANTS}")
-    if args.threads:
-        cfg["threads"] = parse_threads(args.threads)
-    else:
-        cfg["threads"] = preset["threads"] or thread_ladder(ncpu)
-    cfg["reps"] = args.reps if args.reps is not None else preset["reps"]
-    cfg["warmup"] = args.warmup if args.warmup is not None else preset["warmup"]
-    for k in ("timeout_factor", "timeout_min", "timeout_max"):
-        v = getattr(args, k)
-        cfg[k] = v if v is not None else preset[k]
-    catalog = scene_catalog(args.manifest)
-    names = args.scenes or preset["scenes"]
-    scenes, skipped = resolve_scenes(names, catalog)
-    cfg["build_sweep"] = not args.no_build_sweep
+        raise SystemExit(f"sweep.py: unknown variants {unknown}; known: {known}")
+    compilers = args.compilers or COMPILERS
+    threads = parse_threads(args.threads) if args.threads else list(preset.threads or thread_ladder(ncpu))
+    catalog = scenelib.catalog(args.manifest)
+    scenes, skipped = scenelib.resolve(args.scenes or list(preset.scenes), catalog)
 
     def sub_scenes(want):
         if args.render_scenes:
-            chosen, more = resolve_scenes(args.render_scenes, catalog)
+            chosen, more = scenelib.resolve(args.render_scenes, catalog)
             skipped.extend(more)
             return chosen
         if want is None:
             return scenes
-        chosen = [s for s in scenes if s["name"] in want]
+        chosen = [s for s in scenes if s.name in want]
         return chosen or scenes[:1]
 
-    r = preset["render"]
-    if args.no_render:
-        cfg["render"] = None
-        cfg["convergence"] = None
-    else:
-        r["scenes"] = sub_scenes(r["scenes"])
-        for k in ("runs", "size", "spp"):
-            v = getattr(args, "render_" + k)
-            if v is not None:
-                r[k] = v
-        if args.render_reps is not None:
-            r["reps"] = args.render_reps
-        if args.render_compilers:
-            r["compilers"] = args.render_compilers
-        r["compilers"] = [c for c in r["compilers"] if c in cfg["compilers"]] or cfg["compilers"][:1]
-        cfg["render"] = r if r["runs"] > 0 else None
-        cv = preset["convergence"]
-        cv["scenes"] = sub_scenes(cv["scenes"])
-        if args.ref_spp is not None:
-            cv["ref_spp"] = args.ref_spp
-        cv["compilers"] = [c for c in cv["compilers"] if c in cfg["compilers"]] or cfg["compilers"][:1]
-        cv["variants"] = [v for v in cv["variants"] if v in cfg["variants"]] or cfg["variants"][:1]
-        cfg["convergence"] = None if args.no_convergence else cv
+    def override(value, default):
+        return default if value is None else value
+
+    render = convergence = None
+    render_scenes, convergence_scenes = [], []
+    if not args.no_render:
+        r = preset.render
+        render = dataclasses.replace(
+            r, compilers=tuple(c for c in (args.render_compilers or r.compilers) if c in compilers) or tuple(compilers[:1]),
+            runs=override(args.render_runs, r.runs), size=override(args.render_size, r.size),
+            spp=override(args.render_spp, r.spp), reps=override(args.render_reps, r.reps))
+        pixels(render.size)  # reject a bad --render-size before anything runs
+        render_scenes = sub_scenes(r.scenes)
+        if render.runs <= 0:
+            render = None
+        cv = preset.convergence
+        if not args.no_convergence:
+            convergence = dataclasses.replace(
+                cv, variants=tuple(v for v in cv.variants if v in variants) or tuple(variants[:1]),
+                compilers=tuple(c for c in cv.compilers if c in compilers) or tuple(compilers[:1]),
+                ref_spp=override(args.ref_spp, cv.ref_spp))
+            convergence_scenes = sub_scenes(cv.scenes)
+    cfg = SweepConfig(
+        scale=scale, build=os.path.abspath(args.build), manifest=os.path.abspath(args.manifest),
+        probe=not args.no_probe, device=args.device, compilers=compilers, variants=variants, threads=threads,
+        reps=override(args.reps, preset.reps), warmup=override(args.warmup, preset.warmup),
+        timeout_factor=override(args.timeout_factor, preset.timeout_factor),
+        timeout_min=override(args.timeout_min, preset.timeout_min),
+        timeout_max=override(args.timeout_max, preset.timeout_max),
+        build_sweep=not args.no_build_sweep, render=render, render_scenes=render_scenes,
+        convergence=convergence, convergence_scenes=convergence_scenes)
     return cfg, scenes, skipped
 
 
@@ -540,7 +550,7 @@ def parse_args(argv=None):
     ap.add_argument("--machine", help="folder name under the results root (default: $SBVH_MACHINE, else a "
                                       "slug of the CPU model and CPU count)")
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
-    ap.add_argument("--manifest", default=MANIFEST)
+    ap.add_argument("--manifest", default=str(paths.MANIFEST))
     ap.add_argument("--scenes", nargs="+", metavar="NAME|FILE")
     ap.add_argument("--compilers", nargs="+", choices=COMPILERS)
     ap.add_argument("--variants", nargs="+", metavar="VARIANT")
@@ -623,28 +633,28 @@ def main(argv=None):
         print("sweep.py: no scene to sweep" + (" (paper scale: run `make fetch-scenes` first)"
                                                if args.scale == "paper" else ""), file=sys.stderr)
         return 2
-    meta = machinelib.collect(cfg["build"], cfg["compilers"], args.machine)
+    meta = machinelib.collect(cfg.build, cfg.compilers, args.machine)
     machine_dir = os.path.join(os.path.abspath(args.results), meta["name"])
     cells = make_cells(cfg, scenes)
-    baselines = baselines_from_results(machine_dir, scenes, cfg["compilers"])
+    baselines = baselines_from_results(machine_dir, scenes, cfg.compilers)
 
     states = [cell_state(machine_dir, c, args) for c in cells]
     pending = [c for c, (st, _) in zip(cells, states) if st == "pending"]
     ndone = sum(1 for st, _ in states if st == "done")
     nto = sum(1 for st, _ in states if st == "timed_out")
-    est = {c["key"]: est_cell_s(cfg, c, baselines) for c in pending}
-    header = (f"sweep scale={cfg['scale']} machine={meta['name']} ({meta['cpu_model']}, "
+    est = {c.key: est_cell_s(cfg, c, baselines) for c in pending}
+    header = (f"sweep scale={cfg.scale} machine={meta['name']} ({meta['cpu_model']}, "
               f"{meta['cpu']['usable_cpus']} CPUs) -> {machine_dir}\n"
-              f"  scenes {', '.join(s['name'] for s in scenes)}; compilers {' '.join(cfg['compilers'])}; "
-              f"threads {' '.join(map(str, cfg['threads']))}; {cfg['warmup']} warm-up + {cfg['reps']} reps\n"
+              f"  scenes {', '.join(s.name for s in scenes)}; compilers {' '.join(cfg.compilers)}; "
+              f"threads {' '.join(map(str, cfg.threads))}; {cfg.warmup} warm-up + {cfg.reps} reps\n"
               f"  {len(cells)} cells: {ndone} done, {nto} timed out earlier (kept), {len(pending)} to run; "
               f"estimate {sum(est.values()) / 60:.1f} min (at this machine's speed, 9 us/triangle/build)")
     print(header, file=sys.stderr)
     if args.list or args.dry_run:
         for c, (st, why) in zip(cells, states):
             extra = f" ({why})" if why and isinstance(why, str) else ""
-            e = f"  ~{est[c['key']]:.1f} s" if c["key"] in est else ""
-            print(f"{st:9s} {c['key']}{extra}{e}")
+            e = f"  ~{est[c.key]:.1f} s" if c.key in est else ""
+            print(f"{st:9s} {c.key}{extra}{e}")
         return 0
     ncpu = meta["cpu"]["usable_cpus"] or 1
     load1 = machinelib.load_average()
@@ -670,19 +680,19 @@ def main(argv=None):
             write_json_atomic(cell_path(machine_dir, cell), record)
             ran += 1
             st = record["status"]
-            label = f"{cell['key']} {st}"
-            if st == "ok" and cell["kind"] == "build" and cell["variant"] == "NoOpenMP":
-                baselines[(cell["scene"]["name"], cell["compiler"])] = record["report"]["build_ms_median"] / 1000.0
+            label = f"{cell.key} {st}"
+            if st == "ok" and cell.kind == "build" and cell.variant == registry.BASE_VARIANT:
+                baselines[(cell.scene.name, cell.compiler)] = record["report"]["build_ms_median"] / 1000.0
             if st == "timed_out":
                 timed_out += 1
                 done_ms = ", ".join(f"{x:.0f} ms" for x in record["partial_build_ms"]) or "none"
-                progress.write(f"timed out after {record['timeout_s']:g} s: {cell['key']} (completed builds: {done_ms})")
+                progress.write(f"timed out after {record['timeout_s']:g} s: {cell.key} (completed builds: {done_ms})")
             elif st == "failed":
                 failed += 1
-                progress.write(f"FAILED {cell['key']}: {(record.get('error') or record.get('stderr_tail', '')).strip()[-400:]}")
+                progress.write(f"FAILED {cell.key}: {(record.get('error') or record.get('stderr_tail', '')).strip()[-400:]}")
             rest = pending[i + 1:]
             remaining = sum(est_cell_s(cfg, c, baselines) for c in rest)
-            progress.step(est[cell["key"]], label, remaining)
+            progress.step(est[cell.key], label, remaining)
     except KeyboardInterrupt:
         progress.close()
         print(f"\ninterrupted: {ran} cells finished in this run are stored; run the same command again to resume",

@@ -1,65 +1,137 @@
-#!/usr/bin/env python3
-"""`variants.py check` must reject what the project forbids in a patch: a removed line, an
-added line that is not an OpenMP directive, a missing DEP-3 header, a series that does not
-apply. Each case is a copy of patches/ with one fault; the check must fail and name it, and
-the untouched copy must pass."""
+"""The variant registry and `variants.py check` / `refresh`: the checker must reject what the
+project forbids in a patch or a series (a removed line, an added line that is not an OpenMP
+directive, a missing DEP-3 header, a file outside base/sbvh, a series without its header, a
+series that does not apply) and pass the untouched patches/; refresh must re-anchor every
+patch after an edit of the base so that the check passes again with the same pragmas."""
 import os
 import shutil
 import subprocess
 import sys
-import tempfile
+from pathlib import Path
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CHECK = [sys.executable, os.path.join(ROOT, "scripts", "variants.py"), "check"]
+import pytest
+
+from conftest import ROOT
+from sbvhlib import paths
+from sbvhlib import variants as registry
+
+VARIANTS_PY = [sys.executable, os.path.join(ROOT, "scripts", "variants.py")]
 
 
-def run(patches):
-    p = subprocess.run(CHECK, env=dict(os.environ, SBVH_PATCHES=patches), capture_output=True, text=True)
+def run(cmd, patches, builder=None):
+    env = dict(os.environ, SBVH_PATCHES=str(patches))
+    if builder:
+        env["SBVH_BUILDER"] = str(builder)
+    p = subprocess.run(VARIANTS_PY + [cmd], env=env, capture_output=True, text=True)
     return p.returncode, p.stdout + p.stderr
 
 
-def mutate(src, dst, name, fn):
-    shutil.copytree(src, dst)
-    path = os.path.join(dst, name)
-    with open(path) as f:
-        text = f.read()
-    with open(path, "w") as f:
-        f.write(fn(text))
+@pytest.fixture
+def patches(tmp_path):
+    d = tmp_path / "patches"
+    shutil.copytree(paths.PATCHES, d)
+    return d
 
 
-def main():
-    src = os.path.join(ROOT, "patches")
-    cases = {
-        "removed line": ("recursive-tasks.patch",
-                         lambda t: t.replace("+    #pragma omp task\n     build(left);", "+    #pragma omp task\n-    build(left);", 1),
-                         "removes a line"),
-        "non-OpenMP addition": ("critical-node-allocation.patch",
-                                lambda t: t.replace("+    #pragma omp critical", "+    std::lock_guard<std::mutex> lock(m);", 1),
-                                "not an OpenMP directive"),
-        "missing header": ("axis-tasks.patch", lambda t: t.replace("Forwarded: not-needed\n", "", 1), "header lacks Forwarded:"),
-        "does not apply": ("axis-taskloop.patch", lambda t: t.replace(" ObjectSplit object[3];", " ObjectSplit objekt[3];", 1),
-                           "failed"),
-    }
-    failures = 0
-    with tempfile.TemporaryDirectory() as tmp:
-        rc, out = run(src)
-        if rc != 0:
-            failures += 1
-            print(f"FAIL pristine patches/ should pass:\n{out}")
-        else:
-            print("ok   pristine patches/ pass")
-        for i, (label, (name, fn, expect)) in enumerate(cases.items()):
-            d = os.path.join(tmp, str(i))
-            mutate(src, d, name, fn)
-            rc, out = run(d)
-            if rc != 0 and expect in out:
-                print(f"ok   {label}: rejected ({expect})")
-            else:
-                failures += 1
-                print(f"FAIL {label}: exit {rc}, expected '{expect}' in:\n{out}")
-    print(f"{len(cases) + 1 - failures} passed, {failures} failed")
-    return 1 if failures else 0
+def mutate(path: Path, old: str, new: str):
+    text = path.read_text()
+    assert old in text, f"{old!r} not in {path.name}: the test case is stale"
+    path.write_text(text.replace(old, new, 1))
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+def test_pristine_patches_pass(patches):
+    rc, out = run("check", patches)
+    assert rc == 0, out
+    assert "0 failed" in out
+
+
+FAULTS = {
+    "removed line": ("recursive-tasks.patch", "+    #pragma omp task\n     build(left);",
+                     "+    #pragma omp task\n-    build(left);", "removes a line"),
+    "non-OpenMP addition": ("critical-node-allocation.patch", "+    #pragma omp critical",
+                            "+    std::lock_guard<std::mutex> lock(m);", "not an OpenMP directive"),
+    "missing header field": ("axis-tasks.patch", "Forwarded: not-needed\n", "", "header lacks Forwarded:"),
+    "file outside base/sbvh": ("axis-tasks.patch", "--- a/base/sbvh/builder.cpp\n+++ b/base/sbvh/builder.cpp",
+                               "--- a/base/core/tree.cpp\n+++ b/base/core/tree.cpp", "touches a file outside base/sbvh/"),
+    "does not apply": ("axis-taskloop.patch", " ObjectSplit object[3];", " ObjectSplit objekt[3];", "failed"),
+    "series without its header": ("series.Tasks", "# Group: tasking\n", "", "the header lacks # Group:"),
+    "series with an unknown group": ("series.Tasks", "# Group: tasking", "# Group: tasky", "is not one of"),
+}
+
+
+@pytest.mark.parametrize("case", FAULTS)
+def test_check_rejects(case, patches):
+    name, old, new, expect = FAULTS[case]
+    mutate(patches / name, old, new)
+    rc, out = run("check", patches)
+    assert rc != 0 and expect in out, out
+
+
+def test_patch_in_no_series_is_reported(patches):
+    shutil.copy(patches / "axis-tasks.patch", patches / "orphan.patch")
+    rc, out = run("check", patches)
+    assert rc != 0 and "orphan.patch: in no series" in out, out
+
+
+def test_registry_order_groups_and_names():
+    vs = registry.load()
+    assert vs[0].name == registry.BASE_VARIANT and vs[0].is_base and not vs[0].uses_openmp
+    assert [v.order for v in vs] == sorted(v.order for v in vs)
+    names = [v.name for v in vs]
+    assert len(names) == len(set(names))
+    for v in vs[1:]:
+        assert v.series.name == f"series.{v.name}" and v.patches and v.summary
+        assert all((paths.PATCHES / p).exists() for p in v.patches)
+    # The base and the axis-only variants keep the base's node order; the tasking ones do not.
+    assert all(v.deterministic_order != v.parallel_recursion for v in vs)
+
+
+def test_new_series_is_a_new_variant(patches):
+    (patches / "series.Extra").write_text("# Summary: a test\n# Group: future\n# Paper: no\n# Order: 99\n"
+                                          "root-parallel-region.patch\n")
+    vs = registry.load(patches)
+    assert vs[-1].name == "Extra" and vs[-1].group == "future" and vs[-1].parallel_recursion
+    rc, out = run("check", patches)
+    assert rc == 0 and "series.Extra (1 patches)" in out, out
+
+
+def test_refresh_re_anchors_patches_after_a_base_edit(tmp_path, patches):
+    """An edit of builder.cpp that shifts and rewrites the lines around every patched place
+    breaks the check; refresh rewrites the patches, the check passes again, and each variant
+    adds exactly the pragmas it added before, in the same places."""
+    builder = tmp_path / "sbvh"
+    shutil.copytree(paths.BUILDER, builder)
+
+    def added_pragmas(patches_dir, builder_dir):
+        out = {}
+        for v in registry.load(patches_dir)[1:]:
+            work = tmp_path / f"apply-{v.name}"
+            shutil.rmtree(work, ignore_errors=True)
+            registry.copy_builder(work, builder_dir)
+            r = registry.quilt_push(work, v, patches_dir)
+            assert r.returncode == 0, r.stdout + r.stderr
+            lines = (work / "base" / "sbvh" / "builder.cpp").read_text().splitlines()
+            # each pragma with the next line, which says where it went
+            out[v.name] = [(l.strip(), lines[i + 1].strip()) for i, l in enumerate(lines) if "#pragma omp" in l]
+        return out
+
+    before = added_pragmas(patches, builder)
+    src = builder / "builder.cpp"
+    text = src.read_text()
+    for marker in ("// PATCHES:", "    // PATCHES:", "        // PATCHES:"):
+        text = text.replace(marker, marker.replace("PATCHES:", "Where the OpenMP patches go. PATCHES:"))
+    text = text.replace("namespace sbvh {\n", "namespace sbvh {\n// An edit of the base: one more line.\n", 1)
+    src.write_text(text)
+
+    rc, out = run("check", patches, builder)
+    assert rc != 0, "the edit should break the patches' context: the test no longer tests refresh\n" + out
+    rc, out = run("refresh", patches, builder)
+    assert rc == 0, out
+    assert "0 failed" in out
+    assert added_pragmas(patches, builder) == before
+    for p in sorted(patches.glob("*.patch")):
+        header = (paths.PATCHES / p.name).read_text().partition("\n---\n")[0]
+        assert p.read_text().startswith(header + "\n---\n"), f"{p.name}: header not kept"
+    # Refreshing again changes nothing.
+    rc, out = run("refresh", patches, builder)
+    assert rc == 0 and out.count("up to date") == len(list(patches.glob("*.patch"))), out

@@ -10,7 +10,8 @@ import re
 import shutil
 import subprocess
 
-from .common import ROOT, slug
+from .files import slug
+from .paths import ROOT, sbvh_binary
 
 
 def _run(cmd, cwd=None, timeout=10):
@@ -125,7 +126,7 @@ def compiler_versions(build_dir, compilers):
     out = {}
     for c in compilers:
         entry = {}
-        exe = os.path.join(build_dir, c, "base", "sbvh-NoOpenMP")
+        exe = str(sbvh_binary(build_dir, c, "NoOpenMP"))
         if os.access(exe, os.X_OK):
             entry["sbvh_version"] = _run([exe, "--version"])
         cxx = None

@@ -1,7 +1,8 @@
 """Reading what sweep.py stored: RESULTS/<machine>/machine.json and cells/**/*.json."""
 import os
 
-from .common import VARIANTS, read_json
+from .files import read_json
+from .variants import names as variant_names
 
 
 class MachineResults:
@@ -54,7 +55,8 @@ class MachineResults:
 
     def variants(self):
         present = {k[2] for k in self.builds} | {k[2] for k in self.renders}
-        return [v for v in VARIANTS if v in present] + sorted(present - set(VARIANTS))
+        known = variant_names()
+        return [v for v in known if v in present] + sorted(present - set(known))
 
     def threads(self, scene=None, compiler=None):
         return sorted({k[3] for k in self.builds if (scene is None or k[0] == scene)
