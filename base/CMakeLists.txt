@@ -33,6 +33,10 @@ add_library(sbvh_app STATIC ${APP_SOURCES})
 target_link_libraries(sbvh_app PUBLIC sbvh_scene sbvh_render sbvh_core nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE sbvh_util)
 
+# main() is the same for every variant: compiled once (CLI11 is a heavy header).
+add_library(sbvh_main OBJECT app/main.cpp)
+target_link_libraries(sbvh_main PUBLIC sbvh_app)
+
 # One builder and one binary per variant. sbvh_identity_<V> says what the binary is: its
 # variant's name and its parallel runtime (app/runtime_none.cpp, or omp/runtime_openmp.cpp,
 # the only code that queries the OpenMP runtime).
@@ -59,7 +63,7 @@ foreach(entry IN LISTS SBVH_VARIANT_TABLE)
     target_sources(sbvh_identity_${variant} PRIVATE app/runtime_none.cpp)
   endif()
 
-  add_executable(sbvh-${variant} app/main.cpp)
+  add_executable(sbvh-${variant} $<TARGET_OBJECTS:sbvh_main>)
   target_link_libraries(sbvh-${variant} PRIVATE sbvh_identity_${variant} sbvh_app sbvh_builder_${variant})
 endforeach()
 

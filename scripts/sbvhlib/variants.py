@@ -173,7 +173,9 @@ def prepare(variant: Variant, out: Path | str, patches_dir: Path | str | None = 
     fp = fingerprint(variant, patches_dir)
     if stamp.exists() and stamp.read_text() == fp:
         return Prepared(variant, variant.source_dir(out))
-    tmp = dest.with_name(dest.name + ".tmp")
+    # A private temporary, renamed into place: two configures preparing at once (make -j)
+    # cannot see each other's half-patched copies.
+    tmp = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     copy_builder(tmp)
     r = quilt_push(tmp, variant, patches_dir)
@@ -181,6 +183,14 @@ def prepare(variant: Variant, out: Path | str, patches_dir: Path | str | None = 
         shutil.rmtree(tmp, ignore_errors=True)
         raise RegistryError(f"{Path(variant.series).name} does not apply:\n{r.stdout}{r.stderr}")
     (tmp / ".fingerprint").write_text(fp)
-    shutil.rmtree(dest, ignore_errors=True)
-    tmp.rename(dest)
+    old = dest.with_name(f".{dest.name}.{os.getpid()}.old")
+    if dest.exists():
+        dest.rename(old)
+    try:
+        tmp.rename(dest)
+    except OSError:  # another process put its copy there first; same inputs, same files
+        shutil.rmtree(tmp, ignore_errors=True)
+        if not (stamp.exists() and stamp.read_text() == fp):
+            raise
+    shutil.rmtree(old, ignore_errors=True)
     return Prepared(variant, variant.source_dir(out), redone=True)
