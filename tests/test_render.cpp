@@ -3,6 +3,7 @@
 // vertices of closed meshes, and bad arguments rejected. OpenCL tests skip (with a message)
 // on machines without an OpenCL platform.
 #include "app/cmd_render.h"
+#include "app/render_camera.h"
 #include "app/runtime.h"
 #include "render/ao_math.h"
 #include "render/ao_types.h"
@@ -632,6 +633,51 @@ TEST_F(RenderCommand, TakesTheCameraFromTheManifest) {
     args[1] = other;
     EXPECT_NE(run(args), 0);
     EXPECT_NE(last_error.find("no camera"), std::string::npos) << last_error;
+}
+
+// The manifest has one camera format, scenes/manifest.json's; anything else names the file,
+// the entry and the key at fault.
+TEST_F(RenderCommand, ManifestCamerasHaveOneFormat) {
+    const std::string manifest = (dir / "strict-manifest.json").string();
+    const auto camera_from = [&](const std::string& text, const std::string& scene) {
+        std::ofstream(manifest) << text;
+        return app::manifest_camera(manifest, scene);
+    };
+    const auto error_from = [&](const std::string& text) {
+        try {
+            camera_from(text, "a/sphere.glb");
+        } catch (const std::runtime_error& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    // By the path's file name, or by the name as the file's stem; up and fov_deg optional.
+    auto cam = camera_from(R"({"scenes": [{"name": "x", "path": "p/sphere.glb", "camera": {"eye": [1, 2, 3], "target": [0, 0, 0]}}]})",
+                           "elsewhere/sphere.glb");
+    ASSERT_TRUE(cam);
+    EXPECT_EQ(cam->eye, glm::vec3(1, 2, 3));
+    EXPECT_EQ(cam->vfov_deg, rt::Camera{}.vfov_deg);
+    cam = camera_from(R"({"scenes": [{"name": "sphere", "camera": {"eye": [0, 0, 5], "target": [0, 0, 0], "fov_deg": 20}}]})",
+                      "sphere.gltf");
+    ASSERT_TRUE(cam);
+    EXPECT_EQ(cam->vfov_deg, 20.0f);
+    // Listed without a camera, or not listed: no camera (the command then says so).
+    EXPECT_FALSE(camera_from(R"({"scenes": [{"name": "sphere", "camera": null}]})", "sphere.glb"));
+    EXPECT_FALSE(camera_from(R"({"scenes": []})", "sphere.glb"));
+
+    std::string e = error_from(R"({"scenes": [{"name": "o"}, {"name": "sphere", "camera": {"position": [0, 0, 5], "target": [0, 0, 0]}}]})");
+    EXPECT_NE(e.find(manifest), std::string::npos) << e;
+    EXPECT_NE(e.find("scenes[1].camera has an unknown key \"position\""), std::string::npos) << e;
+    e = error_from(R"({"scenes": [{"name": "sphere", "camera": {"eye": [0, 5], "target": [0, 0, 0]}}]})");
+    EXPECT_NE(e.find("scenes[0].camera.eye must be [x, y, z]"), std::string::npos) << e;
+    e = error_from(R"({"scenes": [{"name": "sphere", "camera": {"eye": [1, 1, 1], "target": [1, 1, 1]}}]})");
+    EXPECT_NE(e.find("scenes[0].camera: camera: eye and target coincide"), std::string::npos) << e;
+    e = error_from(R"({"scenes": [{"name": "sphere", "camera": [0, 0, 5, 0, 0, 0, 45]}]})");
+    EXPECT_NE(e.find("must be an object"), std::string::npos) << e;
+    e = error_from(R"([{"name": "sphere"}])");
+    EXPECT_NE(e.find("has no \"scenes\" list"), std::string::npos) << e;
+    e = error_from("{not json");
+    EXPECT_NE(e.find("is not JSON"), std::string::npos) << e;
 }
 
 TEST_F(RenderCommand, ConvergenceLadderAgainstCachedReference) {
