@@ -12,8 +12,8 @@ void add_build_command(CLI::App& app);     // cmd_build.cpp: build + report + du
 void add_verify_command(CLI::App& app);    // cmd_verify.cpp: independent tree checks
 void add_generate_command(CLI::App& app);  // cmd_generate.cpp: procedural GLB scenes
 
-// Variant, compiler and OpenMP runtime of this binary, for --version and JSON reports.
-std::string variant_name();
-std::string compiler_description();
+// What this binary is, for --version and the JSON reports (its runtime: app/runtime.h).
+std::string variant_name();          // variant_name.cpp, compiled once per variant
+std::string compiler_description();  // report.cpp
 
 }  // namespace app

@@ -28,7 +28,7 @@ struct Dump {
 
 // Reads a dump written by write_dump, bit for bit. Checks the magic, the version and that
 // the file length matches the counts in the header; throws std::runtime_error naming the
-// file otherwise. The tree itself is not checked: that is app::verify_tree's job.
+// file otherwise. The tree itself is not checked: that is sbvh::verify_tree's job.
 Dump read_dump(const std::string& path);
 
 }  // namespace app
