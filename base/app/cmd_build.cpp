@@ -9,6 +9,7 @@
 #include "scene/scene.h"
 #include "util/atomic_file.h"
 #include "util/hash.h"
+#include "util/resource_usage.h"
 #include "util/stopwatch.h"
 
 #include <cstdio>
@@ -35,11 +36,14 @@ void run_build(const BuildCommand& c) {
     sbvh::Tree tree;
     sbvh::BuildStats stats;
     std::vector<double> times;
+    nlohmann::json usage = nlohmann::json::array();
     const int total = c.warmup + c.reps;
     for (int i = 0; i < total; ++i) {
+        const util::UsageSnapshot before = util::usage_now();
         const util::Stopwatch build_clock;
         tree = sbvh::build(scene.triangles, c.params, &stats);
         const double ms = build_clock.ms();
+        usage.push_back(usage_json(util::usage_between(before, util::usage_now()), i < c.warmup));
         if (i >= c.warmup) times.push_back(ms);
         if (!c.quiet && total > 1)
             std::fprintf(stderr, "\r  %s %d/%d: %.1f ms   ", i < c.warmup ? "warm-up" : "rep", i + 1, total, ms);
@@ -62,6 +66,7 @@ void run_build(const BuildCommand& c) {
         j["warmup"] = c.warmup;
         j["build_ms"] = times;
         j["build_ms_median"] = median(times);
+        j["rep_usage"] = usage;  // warm-ups first
         j["load_ms"] = load_ms;
         j["params"] = params_json(c.params);
         j["tree_hash"] = structure_hash;

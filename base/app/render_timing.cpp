@@ -4,6 +4,7 @@
 #include "render/cpu_reference.h"
 #include "render/image_io.h"
 #include "util/hash.h"
+#include "util/resource_usage.h"
 #include "util/stopwatch.h"
 
 #include <cmath>
@@ -63,18 +64,24 @@ rt::AoImage AoRenderer::render(const rt::CameraRays& camera, const rt::AoParams&
 rt::AoImage time_renders(AoRenderer& renderer, const rt::CameraRays& camera, const rt::AoParams& params, int reps,
                          nlohmann::json& out) {
     double k = 0, w = 0;
+    nlohmann::json usage = nlohmann::json::array();
+    util::UsageSnapshot before = util::usage_now();
     const rt::AoImage first = renderer.render(camera, params, k, w);
+    usage.push_back(usage_json(util::usage_between(before, util::usage_now()), true));
     out["warmup_kernel_ms"] = k;
     out["warmup_wall_ms"] = w;
     std::vector<double> kernel_ms, wall_ms;
     bool same = true;
     rt::AoImage img;
     for (int i = 0; i < reps; ++i) {
+        before = util::usage_now();
         img = renderer.render(camera, params, k, w);
+        usage.push_back(usage_json(util::usage_between(before, util::usage_now()), false));
         kernel_ms.push_back(k);
         wall_ms.push_back(w);
         same = same && img.pixels == first.pixels;
     }
+    out["rep_usage"] = usage;  // the warm-up first
     const double km = median(kernel_ms), wm = median(wall_ms);
     out["spp"] = params.spp;
     out["reps"] = reps;

@@ -43,6 +43,18 @@ nlohmann::json stats_json(const sbvh::BuildStats& s) {
             {"sah", s.sah}};
 }
 
+nlohmann::json usage_json(const util::UsageDelta& u, bool warmup) {
+    nlohmann::json j = {{"warmup", warmup},
+                        {"wall_ms", u.wall_ms},
+                        {"cpu_ms", u.cpu_ms},
+                        {"involuntary_switches", u.involuntary_switches}};
+    if (u.machine_valid) {
+        j["steal_ms"] = u.steal_ms;
+        j["foreign_cpu_ms"] = u.foreign_cpu_ms;
+    }
+    return j;
+}
+
 double median(std::vector<double> v) {
     if (v.empty()) return 0.0;
     std::sort(v.begin(), v.end());
