@@ -2,6 +2,7 @@
 // atomic writes that leave the old file or the whole new one, never a part or a temporary.
 #include "util/atomic_file.h"
 #include "util/hash.h"
+#include "util/resource_usage.h"
 #include "util/stopwatch.h"
 
 #include "temp_files.h"
@@ -142,4 +143,21 @@ TEST(Stopwatch, CountsForward) {
     const double b = clock.ms();
     EXPECT_GE(a, 0.0);
     EXPECT_GE(b, a);
+}
+
+TEST(ResourceUsage, ABusyLoopIsCpuTimeOfThisProcess) {
+    const util::UsageSnapshot a = util::usage_now();
+    const util::Stopwatch clock;
+    volatile double x = 0;
+    while (clock.ms() < 60) x = x + 1.0;
+    const util::UsageDelta d = util::usage_between(a, util::usage_now());
+    EXPECT_GE(d.wall_ms, 60.0);
+    // One thread spinning: its CPU time is its wall time, give or take the clocks' resolution
+    // and a preemption on a busy machine.
+    EXPECT_GT(d.cpu_ms, 0.3 * d.wall_ms);
+    EXPECT_LT(d.cpu_ms, 1.2 * d.wall_ms + 10.0);
+    EXPECT_GE(d.involuntary_switches, 0);
+    ASSERT_TRUE(d.machine_valid) << "/proc/stat unreadable";
+    EXPECT_GE(d.steal_ms, 0.0);
+    EXPECT_GE(d.foreign_cpu_ms, 0.0);
 }
