@@ -688,9 +688,15 @@ TEST_F(RenderCommand, ConvergenceLadderAgainstCachedReference) {
     if (rt::list_cl_devices().empty()) args.push_back("--cpu");
     ASSERT_EQ(run(args), 0) << last_error;
     nlohmann::json j = nlohmann::json::parse(std::ifstream(json));
-    ASSERT_EQ(j["convergence"].size(), 7u);  // 1, 2, 4, ..., 64
+    ASSERT_EQ(j["convergence"].size(), 3u);  // 1, 2, 4: the reference has 16 x the largest
+    EXPECT_EQ(j["ladder_max_spp"], 4);
     EXPECT_FALSE(j["reference"]["cached"].get<bool>());
-    EXPECT_GT(j["convergence"][0]["rmse"].get<double>(), j["convergence"][6]["rmse"].get<double>());
+    EXPECT_GT(j["convergence"][0]["rmse"].get<double>(), j["convergence"][2]["rmse"].get<double>());
+    // A ladder reaching past ref_spp / 16 would be judged against the reference's own noise.
+    std::vector<std::string> too_far = args;
+    too_far.insert(too_far.end(), {"--ladder-max-spp", "8"});
+    EXPECT_NE(run(too_far), 0);
+    EXPECT_NE(last_error.find("reference's own noise"), std::string::npos) << last_error;
     ASSERT_EQ(run(args), 0) << last_error;
     j = nlohmann::json::parse(std::ifstream(json));
     EXPECT_TRUE(j["reference"]["cached"].get<bool>());

@@ -42,6 +42,7 @@ struct RenderCommand {
     std::string scene_path, size = "512x512", out_path, json_path, camera, manifest;
     std::string cache_dir = "build/render-cache", local_size = "8x8";
     int spp = 16, reps = 5, device = 0, cpu_threads = 0, ref_spp = 1024;
+    int ladder_max_spp = 0;  // 0: ref_spp / kReferenceToLadder
     float radius = 0.0f;  // 0: not given, 0.1 x the scene's diagonal
     float background = 1.0f;
     uint32_t seed = 0;
@@ -84,6 +85,14 @@ RenderSettings validate(const RenderCommand& c) {
                                      " in " + c.manifest);
         s.camera_source = "manifest";
     }
+    if (c.convergence && c.ref_spp < kReferenceToLadder)
+        throw std::runtime_error("render: --ref-spp " + std::to_string(c.ref_spp) + " must be at least " +
+                                 std::to_string(kReferenceToLadder) + " (" + std::to_string(kReferenceToLadder) +
+                                 " x the ladder's largest spp, which is at least 1)");
+    if (c.ladder_max_spp > c.ref_spp / kReferenceToLadder)
+        throw std::runtime_error("render: --ladder-max-spp " + std::to_string(c.ladder_max_spp) + " is above --ref-spp / " +
+                                 std::to_string(kReferenceToLadder) + " = " + std::to_string(c.ref_spp / kReferenceToLadder) +
+                                 ": the reference's own noise would dominate the errors measured against it");
     rt::AoParams probe;  // size and spp against the renderer's own limits
     probe.width = s.width;
     probe.height = s.height;
@@ -186,8 +195,9 @@ void run_render(const RenderCommand& c) {
     j["camera"] = {{"eye", vec_json(cam.eye)}, {"target", vec_json(cam.target)}, {"up", vec_json(cam.up)},
                    {"vfov_deg", cam.vfov_deg}, {"source", settings.camera_source}};
 
-    const rt::AoImage image = c.convergence ? convergence_ladder(renderer, rays, p, c.ref_spp, c.reps, c.cache_dir,
-                                                                 scene.name, scene.triangles, c.quiet, j)
+    const int max_spp = c.ladder_max_spp > 0 ? c.ladder_max_spp : c.ref_spp / kReferenceToLadder;
+    const rt::AoImage image = c.convergence ? convergence_ladder(renderer, rays, p, c.ref_spp, max_spp, c.reps,
+                                                                 c.cache_dir, scene.name, scene.triangles, c.quiet, j)
                                             : time_renders(renderer, rays, p, c.reps, j);
 
     if (!c.out_path.empty()) {
@@ -251,6 +261,9 @@ void add_render_command(CLI::App& app) {
     cmd->add_flag("--convergence", c->convergence, "Error of spp 1, 2, 4, ... against a high-spp reference");
     cmd->add_option("--ref-spp", c->ref_spp, "Samples per pixel of the convergence reference")
         ->check(CLI::Range(1, 1 << 20))->capture_default_str();
+    cmd->add_option("--ladder-max-spp", c->ladder_max_spp,
+                    "Largest spp of the convergence ladder (default and maximum: --ref-spp / 16)")
+        ->check(CLI::Range(1, 1 << 20));
     cmd->add_option("--cache-dir", c->cache_dir, "Where convergence references are cached")->capture_default_str();
     cmd->add_option("--local-size", c->local_size, "OpenCL work-group size WxH")->capture_default_str();
     cmd->add_flag("--quiet", c->quiet, "No summary on stdout");

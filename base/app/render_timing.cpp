@@ -104,8 +104,9 @@ rt::AoImage time_renders(AoRenderer& renderer, const rt::CameraRays& camera, con
 }
 
 rt::AoImage convergence_ladder(AoRenderer& renderer, const rt::CameraRays& camera, const rt::AoParams& params,
-                               int ref_spp, int reps, const std::string& cache_dir, const std::string& scene_name,
-                               const sbvh::TriangleSoup& triangles, bool quiet, nlohmann::json& out) {
+                               int ref_spp, int max_spp, int reps, const std::string& cache_dir,
+                               const std::string& scene_name, const sbvh::TriangleSoup& triangles, bool quiet,
+                               nlohmann::json& out) {
     // The reference uses its own random stream so that the ladder's error is not understated
     // by sharing samples with it.
     rt::AoParams ref = params;
@@ -142,7 +143,8 @@ rt::AoImage convergence_ladder(AoRenderer& renderer, const rt::CameraRays& camer
     out["reference"] = rj;
 
     nlohmann::json ladder = nlohmann::json::array();
-    for (int spp = 1; spp <= ref_spp; spp *= 2) {
+    out["ladder_max_spp"] = max_spp;
+    for (int spp = 1; spp <= max_spp; spp *= 2) {
         rt::AoParams lp = params;
         lp.spp = spp;
         nlohmann::json step;
@@ -160,7 +162,7 @@ rt::AoImage convergence_ladder(AoRenderer& renderer, const rt::CameraRays& camer
                         step["kernel_ms_median"].get<double>(), step["wall_ms_median"].get<double>(),
                         step["rmse"].get<double>(), max_err);
         ladder.push_back(step);
-        if (spp > ref_spp / 2) break;  // also stops the doubling before it overflows
+        if (spp > max_spp / 2) break;  // also stops the doubling before it overflows
     }
     out["convergence"] = ladder;
     return reference;

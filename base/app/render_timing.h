@@ -31,13 +31,19 @@ struct AoRenderer {
 rt::AoImage time_renders(AoRenderer& renderer, const rt::CameraRays& camera, const rt::AoParams& params, int reps,
                          nlohmann::json& out);
 
+// The reference's samples per pixel must be at least this many times the ladder's largest,
+// so that the reference's own noise (its RMSE falls as 1/sqrt(spp)) stays a quarter of the
+// smallest error measured against it.
+constexpr int kReferenceToLadder = 16;
+
 // The reference image for `params` at ref_spp samples (its own random stream), read from
 // cache_dir when a render with the same inputs is cached there, else rendered and cached;
-// then time_renders for spp 1, 2, 4, ... up to ref_spp, each with its RMSE and maximum error
-// against the reference. Writes out["reference"] and out["convergence"]; returns the
-// reference image. Prints one line per step unless quiet.
+// then time_renders for spp 1, 2, 4, ... up to max_spp (at most ref_spp / kReferenceToLadder),
+// each with its RMSE and maximum error against the reference. Writes out["reference"] and
+// out["convergence"]; returns the reference image. Prints one line per step unless quiet.
 rt::AoImage convergence_ladder(AoRenderer& renderer, const rt::CameraRays& camera, const rt::AoParams& params,
-                               int ref_spp, int reps, const std::string& cache_dir, const std::string& scene_name,
-                               const sbvh::TriangleSoup& triangles, bool quiet, nlohmann::json& out);
+                               int ref_spp, int max_spp, int reps, const std::string& cache_dir,
+                               const std::string& scene_name, const sbvh::TriangleSoup& triangles, bool quiet,
+                               nlohmann::json& out);
 
 }  // namespace app
