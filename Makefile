@@ -3,6 +3,7 @@
 #   make             build every variant with gcc and clang
 #   make test        build, generate the small scenes, run every test and check
 #   make reproduce   the timing and render sweeps, figures and results/REPORT.md
+#   make bench, make bench-variants, make noise   other presets of the same sweep
 # The variants come from the registry, patches/series.* (`python3 scripts/variants.py list`).
 SHELL := /bin/bash
 JOBS ?= $(shell nproc)
@@ -24,7 +25,7 @@ SCALE ?= default
 MACHINE ?=
 SWEEP_ARGS ?=
 .PHONY: all deps variants configure build scenes test test-python check-variants check-patches race-check \
-	bench bench-variants reproduce figures fetch-scenes clean
+	bench bench-variants noise reproduce figures fetch-scenes clean
 
 all: build
 
@@ -64,7 +65,7 @@ test: check-patches scenes
 	$(MAKE) test-python
 	$(MAKE) check-variants
 	$(MAKE) race-check
-	$(PYTHON) scripts/sweep.py --scale smoke --force --build $(BUILD) --results $(BUILD)/smoke-results --no-progress
+	$(PYTHON) scripts/sweep.py --preset smoke --force --build $(BUILD) --results $(BUILD)/smoke-results --no-progress
 	$(PYTHON) scripts/figures.py --results $(BUILD)/smoke-results
 	$(PYTHON) scripts/report.py --results $(BUILD)/smoke-results
 
@@ -86,16 +87,26 @@ race-check:
 	cmake --build $(BUILD)/tsan -j $(JOBS)
 	$(PYTHON) scripts/race_check.py --build $(BUILD)/tsan
 
+# Every timing is a preset of the one measurement engine, scripts/sweep.py (README "Measuring").
+SWEEP := $(PYTHON) scripts/sweep.py --build $(BUILD) $(if $(MACHINE),--machine $(MACHINE))
+
+# The serial builder on bunny and dragon, 1 thread; every variant at 1 and 2 threads.
 bench: build
-	$(PYTHON) scripts/bench_base.py --build $(BUILD) --compilers $(COMPILERS) --scenes $(SHARED_SCENES)/bunny.glb $(SHARED_SCENES)/dragon.glb
+	$(SWEEP) --preset bench $(SWEEP_ARGS)
+	$(PYTHON) scripts/figures.py --preset bench --out results/figures/bench
 
 bench-variants: build scenes
-	$(PYTHON) scripts/bench_variants.py --build $(BUILD) --compilers $(COMPILERS) --threads 1 2 \
-	  --scenes $(SHARED_SCENES)/dragon.glb scenes/generated/hairball-200k.glb
+	$(SWEEP) --preset bench-variants $(SWEEP_ARGS)
+	$(PYTHON) scripts/figures.py --preset bench-variants --out results/figures/bench-variants
+
+# The machine's noise floor: one binary as two identical arms, interleaved.
+noise: build scenes
+	$(SWEEP) --preset noise $(SWEEP_ARGS)
+	$(PYTHON) scripts/report.py --preset noise --noise-only
 
 # Sweeps, figures and results/REPORT.md (README "Reproducing the paper").
 reproduce: build scenes
-	$(PYTHON) scripts/sweep.py --scale $(SCALE) --build $(BUILD) $(if $(MACHINE),--machine $(MACHINE)) $(SWEEP_ARGS)
+	$(SWEEP) --preset $(SCALE) $(SWEEP_ARGS)
 	$(PYTHON) scripts/figures.py
 	$(PYTHON) scripts/report.py
 

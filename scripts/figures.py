@@ -3,23 +3,29 @@
 PNG and SVG into RESULTS/figures/, one set per machine (the machine's name is in each
 file name and title).
 
-  fig5_renders_<m>            AO renders of each scene (the PNGs the render sweep kept)
-  fig6_build_time_gcc_<m>     build time against threads per variant, gcc (paper fig. 6)
-  fig7_build_time_clang_<m>   the same for clang (paper fig. 7)
+  fig5_renders_<m>            AO renders of each scene: the convergence reference, on a grey
+                              background, tone-mapped (gamma 2.2) so that white objects show
+  fig6_build_time_gcc_<m>     build time (s, log scale) against threads per variant, gcc (paper fig. 6)
+  fig7_build_time_clang_<m>   the same for clang, same scale type (paper fig. 7)
   fig8_scaling_<m>_<scene>    speedup against threads on the machine with the most threads,
                               its largest scene (paper fig. 8: Powerplant on a Xeon w7-3465X)
   fig9_render_time_<m>        render time per variant's tree, box plots (paper fig. 9)
   error_vs_time_<m>           AO RMSE against render time per spp (--convergence)
+  time_to_image_<m>           build + render time against AO error, per variant and compiler
   sah_vs_build_<m>            SAH cost against build time, every variant x compiler
   speedup.md, speedup.csv     speedup table over NoOpenMP at 1 thread, every machine
 
-Medians with 95% percentile-bootstrap intervals; a cell that timed out is drawn at what its
-completed builds took (or the lower bound the time-out gives), with an upward triangle.
+A cell's point is the median of its samples (one per process) with the 95% order-statistic
+interval (the samples' range, dashed, where there are fewer than 6); a speedup is the
+Hodges-Lehmann ratio with its 95% interval. A cell that timed out is drawn at the lower bound
+of its time with an upward triangle (in speedups: an upper bound, downward triangle), in
+every figure that has it.
 
 Usage: figures.py [--results results] [--out results/figures] [--machines NAME ...]"""
 import argparse
 import csv
 import io
+import math
 import os
 import sys
 
@@ -78,10 +84,21 @@ def scene_title(mr, scene):
 
 
 def timed_out_value(cell):
+    """What a timed-out cell's build took at least (ms)."""
     part = cell.get("partial_build_ms") or []
     if part:
         return max(float(np.median(part)), cell.get("build_ms_mean_lower_bound") or 0)
     return cell.get("build_ms_mean_lower_bound")
+
+
+def interval(values):
+    """(median, low, high, exact): the 95% order-statistic interval, or the range when there
+    are too few samples for it (exact False)."""
+    m = stats.median(values)
+    lo, hi = stats.median_ci(values)
+    if lo == lo:
+        return m, lo, hi, True
+    return m, min(values), max(values), False
 
 
 # ---------------------------------------------------------------- figure 5
@@ -91,30 +108,30 @@ def fig_renders(mr, out_dir, written):
     for scene in mr.scenes("build") + [s for s in mr.scenes("render") + mr.scenes("convergence")
                                        if s not in mr.scenes("build")]:
         path = None
-        for k, c in sorted(mr.convergence.items()):
-            if k[0] == scene and c.get("status") == "ok" and c.get("image"):
-                path = os.path.join(mr.folder, c["image"])
-                break
-        if path is None or not os.path.exists(path):
-            for k, cs in sorted(mr.renders.items()):
-                for c in cs:
-                    if k[0] == scene and c.get("status") == "ok" and c.get("image"):
-                        path = os.path.join(mr.folder, c["image"])
-                        break
-                if path:
+        for table in (mr.convergence, mr.renders):
+            for k, c in sorted(table.items()):
+                if k[0] == scene and c.get("image") and os.path.exists(os.path.join(mr.folder, c["image"])):
+                    path = os.path.join(mr.folder, c["image"])
                     break
-        if path and os.path.exists(path) and all(p != path for _, p in images):
+            if path:
+                break
+        if path and all(p != path for _, p in images):
             images.append((scene, path))
     if not images:
         return
     rows, cols = grid(len(images))
-    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 4.3 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 5.5 * rows), squeeze=False)
     for ax in axes.flat:
         ax.axis("off")
     for ax, (scene, path) in zip(axes.flat, images):
-        ax.imshow(mpimg.imread(path), cmap="gray", vmin=0, vmax=1)
-        ax.set_title(scene_title(mr, scene), fontsize=10)
-    fig.suptitle(f"AO renders of the scenes (cf. paper fig. 5)\nmachine {mr.label()}", fontsize=11)
+        img = mpimg.imread(path)
+        if img.ndim == 3:
+            img = img[..., 0]
+        # AO is linear in [0, 1]; gamma 2.2 shows the creases of white objects.
+        ax.imshow(np.clip(img, 0, 1) ** (1 / 2.2), cmap="gray", vmin=0, vmax=1, interpolation="lanczos")
+        ax.set_title(f"{scene_title(mr, scene)}, {img.shape[1]}x{img.shape[0]}", fontsize=10)
+    fig.suptitle(f"AO renders of the scenes (cf. paper fig. 5), the convergence references on a grey background, "
+                 f"gamma 2.2\nmachine {mr.label()}", fontsize=11)
     save(fig, out_dir, f"fig5_renders_{mr.name}", written)
 
 
@@ -130,14 +147,12 @@ def fig_build_time(mr, compiler, number, out_dir, written):
         ax.axis("off")
     for ax, scene in zip(axes.flat, scenes):
         threads = mr.threads(scene, compiler)
-        values = []
         base = mr.build_ms(scene, compiler, "NoOpenMP", 1)
         if base:
-            m = stats.median(base)
-            lo, hi = stats.median_ci(base)
-            ax.axhline(m, color=color("NoOpenMP"), lw=1.2, ls=":", label="NoOpenMP (1 thread)")
-            ax.axhspan(lo, hi, color="#000000", alpha=0.08, lw=0)
-            values.append(m)
+            m, lo, hi, exact = interval(base)
+            ax.axhline(m / 1000, color=color("NoOpenMP"), lw=1.2, ls=":", label="NoOpenMP, 1 thread (median)")
+            ax.axhspan(lo / 1000, hi / 1000, color="#000000", alpha=0.10, lw=0,
+                       label="NoOpenMP " + ("95% interval" if exact else "range of samples"))
         for v in mr.variants():
             if v == "NoOpenMP":
                 continue
@@ -145,28 +160,25 @@ def fig_build_time(mr, compiler, number, out_dir, written):
             for t in threads:
                 b = mr.build_ms(scene, compiler, v, t)
                 if b:
-                    lo, hi = stats.median_ci(b)
+                    m, lo, hi, _ = interval(b)
                     xs.append(t)
-                    ms.append(stats.median(b))
-                    los.append(ms[-1] - lo)
-                    his.append(hi - ms[-1])
+                    ms.append(m / 1000)
+                    los.append((m - lo) / 1000)
+                    his.append((hi - m) / 1000)
                 elif mr.timed_out(scene, compiler, v, t):
                     val = timed_out_value(mr.timed_out(scene, compiler, v, t))
                     if val:
                         tx.append(t)
-                        ty.append(val)
+                        ty.append(val / 1000)
             if xs:
                 ax.errorbar(xs, ms, yerr=[los, his], color=color(v), ls=STYLES.get(v, "-"), marker="o", ms=4,
                             capsize=2, lw=1.4, label=v)
-                values += ms
             if tx:
                 ax.scatter(tx, ty, marker="^", s=60, color=color(v), edgecolors="k", zorder=5,
                            label=f"{v}: timed out (at least)")
-                values += ty
-        if values and max(values) / max(min(values), 1e-9) > 8:
-            ax.set_yscale("log")
+        ax.set_yscale("log")  # figures 6 and 7 alike: gcc's ParallelFor spans orders of magnitude
         ax.set_xlabel("threads")
-        ax.set_ylabel("build time (ms), median and 95% CI")
+        ax.set_ylabel("build time (s), median and 95% interval")
         ax.set_xticks(threads)
         ax.set_title(scene_title(mr, scene), fontsize=10)
         ax.grid(True, alpha=0.3)
@@ -194,18 +206,24 @@ def fig_scaling(mr, out_dir, written):
         for v in mr.variants():
             if v == "NoOpenMP":
                 continue
-            xs, ys, lo, hi = [], [], [], []
+            xs, ys, lo, hi, tx, ty = [], [], [], [], [], []
             for t in threads:
                 b = mr.build_ms(scene, c, v, t)
                 if b:
-                    r, (l, h) = stats.ratio_ci(base, b)
+                    r, (l, h) = stats.ratio(base, b)
                     xs.append(t)
                     ys.append(r)
                     lo.append(r - l)
-                    hi.append(h - r)
+                    hi.append(0 if math.isinf(h) else h - r)
+                elif mr.timed_out(scene, c, v, t) and timed_out_value(mr.timed_out(scene, c, v, t)):
+                    tx.append(t)
+                    ty.append(stats.median(base) / timed_out_value(mr.timed_out(scene, c, v, t)))
             if xs:
                 ax.errorbar(xs, ys, yerr=[lo, hi], color=color(v), ls=STYLES.get(v, "-"), marker="o", ms=3,
                             capsize=2, lw=1.3, label=v)
+            if tx:
+                ax.scatter(tx, ty, marker="v", s=50, color=color(v), edgecolors="k", zorder=5,
+                           label=f"{v}: timed out (at most)")
         tmax = max(threads)
         ax.plot([1, tmax], [1, tmax], color="#bbbbbb", lw=1, ls="-.", label="linear")
         ax.axhline(1, color="k", lw=0.8, ls=":")
@@ -216,7 +234,7 @@ def fig_scaling(mr, out_dir, written):
         ax.set_title(f"{c}", fontsize=10)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
-    fig.suptitle(f"Scaling, {scene_title(mr, scene)}: median ratio and 95% CI\n"
+    fig.suptitle(f"Scaling, {scene_title(mr, scene)}: Hodges-Lehmann speedup and 95% interval\n"
                  f"machine {mr.label()} (cf. paper fig. 8: Powerplant on a Xeon w7-3465X)", fontsize=11)
     fig.tight_layout()
     save(fig, out_dir, f"fig8_scaling_{mr.name}_{scene}", written)
@@ -237,14 +255,14 @@ def fig_render_time(mr, out_dir, written):
     for ax, (scene, c) in zip(axes.flat, panels):
         data, labels, meds, setup = [], [], [], None
         for v in mr.variants():
-            allk, per_run, runs = mr.render_samples(scene, c, v)
-            if not allk:
+            groups = mr.render_groups(scene, c, v)
+            if not groups:
                 continue
-            data.append(allk)
+            data.append([k for g in groups for k in g])
             labels.append(v)
-            meds.append(per_run)
-            r = runs[0]["report"]
-            setup = setup or f"{r.get('width')}x{r.get('height')}, {r.get('spp')} spp, {len(runs)} fresh builds"
+            meds.append([stats.median(g) for g in groups])
+            r = mr.render_cell(scene, c, v)["report"]
+            setup = setup or f"{r.get('width')}x{r.get('height')}, {r.get('spp')} spp, {len(groups)} fresh builds"
             device = device or f"{r.get('device')} ({r.get('platform')})"
         if not data:
             ax.axis("off")
@@ -300,6 +318,53 @@ def fig_error_vs_time(mr, out_dir, written):
     save(fig, out_dir, f"error_vs_time_{mr.name}", written)
 
 
+# ---------------------------------------------------------------- time to an image
+
+def fig_time_to_image(mr, out_dir, written):
+    """What a user choosing a variant needs: build + render time against AO error. Every
+    variant renders the same image (make test checks it), so the error per spp is the
+    convergence ladder's; the render time per spp is the ladder's, scaled by each variant's
+    measured render-time ratio to the base (render cells), and the build time is the
+    variant's median at the machine's most threads (1 for the base)."""
+    series = [(k, c) for k, c in sorted(mr.convergence.items()) if (c.get("report") or {}).get("convergence")]
+    if not series:
+        return
+    (scene, rc, _, _), conv = series[0]
+    ladder = conv["report"]["convergence"]
+    tmax = max(mr.threads(scene) or [1])
+    base_render = mr.render_groups(scene, rc, "NoOpenMP")
+    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    drawn = 0
+    for c in mr.compilers():
+        for v in mr.variants():
+            t = 1 if v == "NoOpenMP" else tmax
+            b = mr.build_ms(scene, c, v, t)
+            groups = mr.render_groups(scene, rc, v)
+            if not b or not groups or not base_render:
+                continue
+            factor = stats.median([k for g in groups for k in g]) / stats.median([k for g in base_render for k in g])
+            xs = [(stats.median(b) + factor * s["kernel_ms_median"]) / 1000 for s in ladder]
+            ax.plot(xs, [s["rmse"] for s in ladder], color=color(v), ls="-" if c == "gcc" else "--",
+                    marker=MARKERS.get(c, "x"), ms=3, lw=1.2, label=f"{v} ({c}, {t} thr.)")
+            drawn += 1
+    if not drawn:
+        plt.close(fig)
+        return
+    for s in ladder:
+        ax.annotate(f"{s['spp']} spp", (ax.get_xlim()[0], s["rmse"]), fontsize=6, textcoords="offset points",
+                    xytext=(2, 2))
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("time to an image (s): build + render")
+    ax.set_ylabel(f"AO RMSE against a {conv['report'].get('reference', {}).get('spp', '?')}-spp reference")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6, ncol=2)
+    ax.set_title(f"Time to an image against its error, {scene_title(mr, scene)}\nmachine {mr.label()}; render "
+                 f"times from the ladder scaled by each variant's measured render-time ratio", fontsize=9)
+    fig.tight_layout()
+    save(fig, out_dir, f"time_to_image_{mr.name}", written)
+
+
 # ---------------------------------------------------------------- SAH against build time
 
 def fig_sah_vs_build(mr, out_dir, written):
@@ -313,15 +378,24 @@ def fig_sah_vs_build(mr, out_dir, written):
     for ax, scene in zip(axes.flat, scenes):
         tmax = max(mr.threads(scene))
         sahs = []
+        sah_here = next((cell["report"]["sah"] for (s, *_), cell in mr.builds.items()
+                         if s == scene and cell.get("report")), None)
         for (s, c, v, t), cell in mr.builds.items():
-            if s != scene or cell.get("status") != "ok" or t not in (1, tmax):
+            if s != scene or t not in (1, tmax):
                 continue
-            rep = cell["report"]
-            sahs.append(rep["sah"])
-            ax.scatter(stats.median(rep["build_ms"]), rep["sah"], marker=MARKERS.get(c, "x"), s=36,
-                       facecolors=color(v) if t == tmax else "none", edgecolors=color(v), zorder=3)
+            b = mr.build_ms(s, c, v, t)
+            if b:
+                sahs.append(cell["report"]["sah"])
+                ax.scatter(stats.median(b) / 1000, cell["report"]["sah"], marker=MARKERS.get(c, "x"), s=36,
+                           facecolors=color(v) if t == tmax else "none", edgecolors=color(v), zorder=3)
+            elif cell.get("status") == "timed_out" and timed_out_value(cell) and sah_here is not None:
+                ax.annotate("", xy=(timed_out_value(cell) / 1000 * 1.6, sah_here),
+                            xytext=(timed_out_value(cell) / 1000, sah_here),
+                            arrowprops=dict(arrowstyle="->", color=color(v)))
+                ax.scatter(timed_out_value(cell) / 1000, sah_here, marker=">", s=40, color=color(v), edgecolors="k",
+                           zorder=4)
         ax.set_xscale("log")
-        ax.set_xlabel("build time (ms), median")
+        ax.set_xlabel("build time (s), median; > and arrow: timed out, at least")
         ax.set_ylabel("SAH cost (Ct = Ci = 1)")
         if sahs:
             spread = max(sahs) - min(sahs)
@@ -361,7 +435,7 @@ def speedup_rows(machines):
                             lo, hi = stats.median_ci(b)
                             row.update(median_ms=stats.median(b), ci_lo_ms=lo, ci_hi_ms=hi)
                             if base:
-                                r, (rl, rh) = stats.ratio_ci(base, b)
+                                r, (rl, rh) = stats.ratio(base, b)
                                 row.update(speedup=r, speedup_lo=rl, speedup_hi=rh)
                         elif cell.get("status") == "timed_out":
                             row.update(median_ms_at_least=timed_out_value(cell))
@@ -387,8 +461,9 @@ def write_speedup_table(machines, out_dir, written):
     written.append(path)
 
     md = ["# Speedup over NoOpenMP at 1 thread (same machine, scene and compiler)", "",
-          "Median build time in ms, and in brackets the speedup (median ratio) with its 95% bootstrap interval. "
-          "`>` marks a cell that timed out: its time is at least the value shown.", ""]
+          "Median build time in ms over the cell's samples (one per process), and in brackets the speedup "
+          "(Hodges-Lehmann ratio) with its 95% interval (`-inf` ends: too few samples). `>` marks a cell that timed "
+          "out: its time is at least the value shown.", ""]
     for mname in machines:
         mr = machines[mname]
         for scene in mr.scenes("build"):
@@ -410,7 +485,7 @@ def write_speedup_table(machines, out_dir, written):
                         if "median_ms" in r:
                             s = f"{r['median_ms']:.0f}"
                             if "speedup" in r:
-                                s += f" ({r['speedup']:.2f}x, {r['speedup_lo']:.2f}-{r['speedup_hi']:.2f})"
+                                s += f" ({r['speedup']:.2f}x, {r['speedup_lo']:.2f}-{r['speedup_hi']:.2f}, n={r['n']})"
                         elif r.get("median_ms_at_least"):
                             s = f"> {r['median_ms_at_least']:.0f}"
                             if r.get("speedup_at_most"):
@@ -431,11 +506,11 @@ def main(argv=None):
     ap.add_argument("--results", default=str(ROOT / "results"))
     ap.add_argument("--out", help="default: RESULTS/figures")
     ap.add_argument("--machines", nargs="+", help="only these result sets")
-    ap.add_argument("--scale", default="auto", help="auto (leave smoke cells out where larger ones exist), "
-                                                    "all, smoke, default or paper")
+    ap.add_argument("--preset", "--scale", dest="preset", default="auto",
+                    help="which preset's results (auto: the study's, paper > default > smoke)")
     args = ap.parse_args(argv)
     out_dir = args.out or os.path.join(args.results, "figures")
-    machines = resultslib.load(args.results, args.scale)
+    machines = resultslib.load(args.results, args.preset)
     if args.machines:
         machines = {k: v for k, v in machines.items() if k in args.machines}
     machines = {k: v for k, v in machines.items() if v.cells}
@@ -449,6 +524,7 @@ def main(argv=None):
             fig_build_time(mr, comp, number, out_dir, written)
         fig_render_time(mr, out_dir, written)
         fig_error_vs_time(mr, out_dir, written)
+        fig_time_to_image(mr, out_dir, written)
         fig_sah_vs_build(mr, out_dir, written)
     most = max(machines.values(), key=lambda m: (m.max_threads, m.name))
     fig_scaling(most, out_dir, written)

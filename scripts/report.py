@@ -1,15 +1,29 @@
 #!/usr/bin/env python3
-"""RESULTS/REPORT.md from the stored sweep results alone: for each claim of the paper a
-verdict (holds / partly holds / does not hold / cannot be tested on this machine, and why),
-the numbers behind it, and how sure we are (95% percentile-bootstrap intervals of medians
-and of ratios of medians; Mann-Whitney U rank tests where the paper says two variants
-differ or are equal).
+"""RESULTS/REPORT.md from the stored sweep results alone: for each claim of the paper (split
+into its parts where they need different data) a verdict that says what the data can show:
 
-Usage: report.py [--results results] [--out results/REPORT.md] [--scale auto|all|smoke|default|paper]"""
+  holds            every comparison that decides it lies on the claimed side
+  does not hold    some comparison lies on the other side, or inside the equivalence margin
+  inconclusive     neither, at the precision reached (the report says what would decide it)
+  cannot be tested on this machine   it needs more threads (or a device) than the data have
+
+How (see "Method" in the report): every sample is one process; two cells are compared by the
+Hodges-Lehmann ratio of their samples with its distribution-free 95% interval; a comparison is
+decided by one-sided Mann-Whitney tests against the claim's threshold, Holm-corrected over all
+the tests that decide one claim; equality claims need an equivalence test (TOST) against a
+stated margin. No effect smaller than the machine's noise floor (two identical arms of one
+binary, interleaved) is called a difference. Null controls (the base split in halves; renders
+of trees identical to the base's) must pass, or the verdicts resting on them are inconclusive.
+
+Usage: report.py [--results results] [--out results/REPORT.md] [--preset auto|NAME]"""
+from __future__ import annotations
+
 import argparse
 import datetime
+import math
 import os
 import sys
+from dataclasses import dataclass, field
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import results as resultslib  # noqa: E402
@@ -18,60 +32,37 @@ from sbvhlib import variants as registry  # noqa: E402
 from sbvhlib.files import write_text_atomic  # noqa: E402
 from sbvhlib.paths import ROOT  # noqa: E402
 
+BASE = registry.BASE_VARIANT
 NOTASKING = registry.group("axis-only")  # the variants that parallelise only the axis searches
 
 ALPHA = 0.05
-HOLDS, PARTLY, FAILS, UNTESTABLE = "holds", "partly holds", "does not hold", "cannot be tested on this machine"
-UNTESTABLE_DATA = "cannot be tested with these data"
+TIME_MARGIN = 0.05        # two times are "the same" within +-5% (or the noise floor, if larger)
+GAIN_MARGIN = 0.05        # a "gain" or an "addition" must exceed 5% (or the noise floor)
+RENDER_MARGIN = 0.02      # "slightly" slower renders: beyond 2% (or the render noise)
+SMALL_COST = 0.25         # claim 8: "a small penalty" is below +25%
+NOTEWORTHY = 0.01         # ... and "noteworthy" above +1% (claim 6b: a "minor lead" too)
+IN_LINE = 0.25            # claim 7: clang's ParallelFor "in line with" Tasks: within +-25%
+REGRESSION = 2.0          # claim 7: gcc's "dramatic regressions by several times": at least 2x
+SPEEDUP_8 = 3.0           # claim 1: at least 3x at 8 threads
+SAH_MARGIN = 0.001        # claim 9: SAH within 0.1%
+SUPERLINEAR = 1.10        # plausibility: a speedup above 1.1 x threads
+FIT_PRECISION = 0.10      # claim 4 fits medians known to +/-10% or better
+
+HOLDS, FAILS, INCONCLUSIVE, UNTESTABLE = "holds", "does not hold", "inconclusive", "cannot be tested on this machine"
+SUPPORT, CONTRA, UNDECIDED = "supports", "contradicts", "undecided"
 
 
 def fmt_ratio(r, ci):
-    return f"{r:.2f}x [{ci[0]:.2f}, {ci[1]:.2f}]"
+    if r != r:
+        return "n/a"
+    hi = "inf" if math.isinf(ci[1]) else f"{ci[1]:.3f}"
+    return f"{r:.3f} [{ci[0]:.3f}, {hi}]"
 
 
 def fmt_p(p):
-    if p != p:  # nan
+    if p != p:
         return "n/a"
     return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
-
-
-def fmt_ms(x):
-    return f"{x:.0f}" if x >= 100 else (f"{x:.1f}" if x >= 1 else f"{x:.3f}")
-
-
-def share_verdict(good, total, what):
-    """holds when at least 2/3 of the comparisons go the paper's way, does not hold at most 1/3."""
-    if total == 0:
-        return UNTESTABLE_DATA, f"no comparison possible ({what})"
-    f = good / total
-    v = HOLDS if f >= 2 / 3 else (FAILS if f <= 1 / 3 else PARTLY)
-    return v, f"{good} of {total} {what}"
-
-
-class Claim:
-    def __init__(self, number, title, paper):
-        self.number, self.title, self.paper = number, title, paper
-        self.per_machine = []  # (machine, verdict, why, lines)
-
-    def add(self, mr, verdict, why, lines):
-        self.per_machine.append((mr, verdict, why, lines))
-
-    def overall(self):
-        testable = [(mr, v, w) for mr, v, w, _ in self.per_machine if v not in (UNTESTABLE, UNTESTABLE_DATA)]
-        if not testable:
-            if not self.per_machine:
-                return UNTESTABLE, "no results"
-            mr, v, w, _ = max(self.per_machine, key=lambda x: x[0].max_threads)
-            return v, w
-        verdicts = {v for _, v, _ in testable}
-        mr, v, w = max(testable, key=lambda x: x[0].max_threads)
-        if len(verdicts) == 1:
-            return v, w + (f" (on {mr.name})" if len(self.per_machine) > 1 else "")
-        return v, f"on {mr.name}, the machine with the most threads that can test it: {w}; other machines differ"
-
-
-def base_and(mr, scene, c, v, t):
-    return mr.build_ms(scene, c, "NoOpenMP", 1), mr.build_ms(scene, c, v, t)
 
 
 def table(header, rows):
@@ -80,80 +71,270 @@ def table(header, rows):
     return out
 
 
-def too_few(n1, n2):
-    return stats.min_p_two_sided(n1, n2) > ALPHA
+# ---------------------------------------------------------------- comparisons
+
+@dataclass
+class Case:
+    """One comparison that decides part of a claim: a ratio of two cells' times, its interval,
+    and the tests for and against the claim (p values before Holm)."""
+    label: str
+    group: tuple | None          # (scene, compiler) whose null control it rests on
+    estimate: float
+    ci: tuple
+    support: list = field(default_factory=list)   # p values that must all be small to support
+    contra: list = field(default_factory=list)    # p values any of which small contradicts
+    threshold: str = ""
+    result: str = UNDECIDED
+    note: str = ""
+    fixed: str | None = None     # a result known without a test (deterministic data, lower bounds)
 
 
-def untested(x, y):
-    return f"n/a (n = {len(x)} and {len(y)}: p >= {stats.min_p_two_sided(len(x), len(y)):.2f} whatever the data)"
+# Two thresholds per comparison: calling a difference needs it beyond the noise floor as well
+# as the claim's margin (the support of a directional claim, the contradiction of an
+# equality), while calling no difference, or the other side, uses the claim's own stated
+# margin (the contradiction of a directional claim, the support of an equality). Between
+# them lies what the machine cannot resolve: inconclusive, never "does not hold".
+
+def greater_than(num, den, t_support, t_contra, label, group, what="") -> Case:
+    """The claim num/den > t: supported when the data show it above t_support (>= t_contra),
+    contradicted when they show it below t_contra."""
+    r, ci = stats.ratio(num, den)
+    return Case(label, group, r, ci, [stats.shifted_p(num, den, t_support, "greater")],
+                [stats.shifted_p(num, den, t_contra, "less")], what or f"> {t_contra:.3g}")
+
+
+def between(num, den, lo, hi, lo_contra, hi_contra, label, group, what="") -> Case:
+    """The claim lo < num/den < hi (an equality when lo = 1 - m, hi = 1 + m): supported by
+    both one-sided tests (TOST), contradicted when the data show it below lo_contra (<= lo)
+    or above hi_contra (>= hi)."""
+    r, ci = stats.ratio(num, den)
+    return Case(label, group, r, ci, [stats.shifted_p(num, den, lo, "greater"), stats.shifted_p(num, den, hi, "less")],
+                [stats.shifted_p(num, den, lo_contra, "less"), stats.shifted_p(num, den, hi_contra, "greater")],
+                what or f"in [{lo:.3g}, {hi:.3g}]")
+
+
+def decide(cases: list[Case], failed_controls: set) -> None:
+    """Holm over every test of the claim, then each case: supports when all its support
+    tests are significant, contradicts when one of its contra tests is."""
+    tested = [c for c in cases if c.fixed is None]
+    flat = [p for c in tested for p in c.support + c.contra]
+    adj = stats.holm(flat)
+    i = 0
+    for c in tested:
+        s = adj[i:i + len(c.support)]
+        i += len(c.support)
+        k = adj[i:i + len(c.contra)]
+        i += len(c.contra)
+        if s and all(p == p and p < ALPHA for p in s):
+            c.result = SUPPORT
+        elif any(p == p and p < ALPHA for p in k):
+            c.result = CONTRA
+        else:
+            c.result = UNDECIDED
+    for c in cases:
+        if c.fixed is not None:
+            c.result = c.fixed
+        if "*" in failed_controls and c.result != UNDECIDED:
+            c.note = (c.note + "; " if c.note else "") + f"was {c.result}, but the noise floor is unknown"
+            c.result = UNDECIDED
+        elif c.group in failed_controls and c.result != UNDECIDED:
+            c.note = (c.note + "; " if c.note else "") + f"was {c.result}, but the null control of {'/'.join(c.group)} failed"
+            c.result = UNDECIDED
+
+
+def verdict_of(cases: list[Case], claim_text: str) -> tuple[str, str]:
+    if not cases:
+        return INCONCLUSIVE, "no comparison could be made from these data"
+    con = [c for c in cases if c.result == CONTRA]
+    sup = [c for c in cases if c.result == SUPPORT]
+    und = [c for c in cases if c.result == UNDECIDED]
+    if con:
+        names = ", ".join(c.label for c in con[:4]) + (f" and {len(con) - 4} more" if len(con) > 4 else "")
+        return FAILS, f"{len(con)} of {len(cases)} comparisons contradict it ({names})"
+    if not und:
+        return HOLDS, f"all {len(cases)} comparisons support it ({claim_text})"
+    widths = [max(c.estimate - c.ci[0], c.ci[1] - c.estimate) / c.estimate for c in und
+              if c.estimate == c.estimate and not math.isinf(c.ci[1]) and c.estimate > 0]
+    need = f"; their intervals are up to +/-{100 * max(widths):.1f}% wide" if widths else \
+        "; too few samples for an interval (at least 6 per cell)"
+    return INCONCLUSIVE, f"{len(sup)} of {len(cases)} comparisons support it, {len(und)} undecided{need}"
+
+
+def case_rows(cases: list[Case]):
+    return [[c.label, c.threshold, fmt_ratio(c.estimate, c.ci), c.result + (f" ({c.note})" if c.note else "")]
+            for c in cases]
+
+
+# ---------------------------------------------------------------- the machine's noise and controls
+
+@dataclass
+class Context:
+    mr: resultslib.MachineResults
+    floor: float = 0.0                 # the noise floor: smallest effect called a difference
+    floor_text: str = "no noise arms measured: floor taken as 0"
+    render_floor: float = 0.0
+    failed_controls: set = field(default_factory=set)
+    failed_render_controls: set = field(default_factory=set)
+    control_lines: list = field(default_factory=list)
+
+    def margin(self, m):
+        """The smallest effect called a difference: the claim's margin, or the noise floor if
+        larger. An unknown floor (too few noise samples) makes every comparison inconclusive
+        through the "*" control (measure_noise); the thresholds only need to stay finite."""
+        return max(m, self.floor if math.isfinite(self.floor) else 0.5)
+
+
+def measure_noise(ctx: Context) -> list[str]:
+    arms = [a for a in ctx.mr.noise_arms() if a]
+    lines = []
+    if len(arms) >= 2:
+        r, ci = stats.ratio(arms[0], arms[1])
+        n0 = ctx.mr.noise[0]
+        if math.isinf(ci[1]):
+            ctx.floor = float("inf")
+            ctx.failed_controls.add("*")
+            ctx.failed_render_controls.add("*")
+            ctx.floor_text = (f"too few samples for an interval ({len(arms[0])} and {len(arms[1])}); every difference "
+                              f"is inconclusive")
+        else:
+            ctx.floor = max(1 - ci[0], ci[1] - 1)
+            ctx.floor_text = (f"{100 * ctx.floor:.1f}% (two arms of {n0['variant']} {n0['compiler']} on {n0['scene']}, "
+                              f"{len(arms[0])} and {len(arms[1])} samples, interleaved: ratio {fmt_ratio(r, ci)})")
+        lines.append(f"Noise floor: {ctx.floor_text}. No effect smaller than it is called a difference.")
+    else:
+        lines.append("Noise floor: not measured (no noise arms in this result set); no floor is applied.")
+    return lines
+
+
+def null_controls(ctx: Context) -> None:
+    mr = ctx.mr
+    rows, cases = [], []
+    for scene in mr.scenes():
+        for c in mr.compilers():
+            rs = mr.build_rounds(scene, c, BASE, 1)
+            odd = [v for r, v in rs if (r or 0) % 2]
+            even = [v for r, v in rs if not (r or 0) % 2]
+            if not odd or not even:
+                continue
+            r, ci = stats.ratio(odd, even)
+            case = Case(f"{BASE} {scene} {c}: odd / even rounds", (scene, c), r, ci)
+            # A control fails when the halves differ: a two-sided test, Holm-corrected below.
+            p_diff = min(1.0, 2 * min(stats.shifted_p(odd, even, 1.0, "greater"), stats.shifted_p(odd, even, 1.0, "less")))
+            cases.append((case, p_diff, len(odd), len(even)))
+    adj = stats.holm([p for _, p, _, _ in cases])
+    for (case, p, n1, n2), pa in zip(cases, adj):
+        failed = pa == pa and pa < ALPHA
+        if failed:
+            ctx.failed_controls.add(case.group)
+        rows.append([case.label, f"{n1} / {n2}", fmt_ratio(case.estimate, case.ci), fmt_p(pa),
+                     "FAILED" if failed else "passed"])
+    # renders of trees identical to the base's
+    rrows, rcases = [], []
+    for scene in mr.scenes("render"):
+        for c in mr.render_compilers(scene):
+            base = mr.render_groups(scene, c, BASE)
+            for v in NOTASKING:
+                g = mr.render_groups(scene, c, v)
+                if base and g:
+                    rcases.append(((scene, c), v, g, base))
+    level = 1 - ALPHA / max(1, len(rcases))  # Bonferroni: the bootstrap gives intervals, not p values
+    widths = []
+    for group, v, g, base in rcases:
+        n1, n2 = len(g), len(base)
+        r, ci = stats.hierarchical_ratio(g, base, level)
+        failed = not (ci[0] <= 1 <= ci[1])
+        widths.append(max(1 - ci[0], ci[1] - 1))
+        if failed:
+            ctx.failed_render_controls.add(group)
+        rrows.append([f"{v} / {BASE} renders, {group[0]} {group[1]}", f"{n1} / {n2} fresh builds",
+                      fmt_ratio(r, ci), "FAILED" if failed else "passed"])
+    ctx.render_floor = max(widths) if widths else 0.0
+    lines = []
+    if rows:
+        lines += [f"{BASE} split by round parity (the same cell, so the halves must not differ; two-sided "
+                  f"Mann-Whitney, Holm over the scenes x compilers):", ""]
+        lines += table(["control", "samples", "ratio [95% interval]", "p (Holm)", "result"], rows) + [""]
+    if rrows:
+        lines += [f"Renders of the axis-only variants' trees, which are {BASE}'s bit for bit (hierarchical "
+                  f"bootstrap, {100 * (1 - ALPHA)}% family-wise intervals): the ratio must include 1.", ""]
+        lines += table(["control", "samples", "time ratio [interval]", "result"], rrows) + [""]
+    if not rows and not rrows:
+        lines += ["No null control could be computed (too few samples or no renders).", ""]
+    ctx.control_lines = lines
 
 
 # ---------------------------------------------------------------- the claims
 
-def claim1(mr):
-    """tasking speeds the build up 3-5x on 8 threads"""
-    rows, good, total = [], 0, 0
-    t8 = 8 if mr.max_threads >= 8 else None
-    tshow = t8 or mr.max_threads
+@dataclass
+class Part:
+    """A claim or one of its parts, judged on one machine."""
+    verdict: str
+    why: str
+    lines: list = field(default_factory=list)
+
+
+def tasking_variants(mr):
+    return [v for v in ("TaskingOnly", "Tasks", "Taskloop") if v in mr.variants()]
+
+
+def claim1(ctx):
+    mr = ctx.mr
+    t = 8 if mr.max_threads >= 8 else mr.max_threads
+    cases, context = [], []
     for scene in mr.scenes():
         for c in mr.compilers():
+            base = mr.build_ms(scene, c, BASE, 1)
             best = None
-            for v in ("TaskingOnly", "Tasks", "Taskloop"):
-                base, b = base_and(mr, scene, c, v, tshow)
-                if base and b:
-                    r, ci = stats.ratio_ci(base, b)
-                    if best is None or r > best[1]:
-                        best = (v, r, ci)
-            if best:
-                rows.append([scene, c, tshow, best[0], fmt_ratio(best[1], best[2])])
-                if t8:
-                    total += 1
-                    good += best[1] >= 3.0
-    lines = table(["scene", "compiler", "threads", "fastest tasking variant", "speedup over NoOpenMP [95% CI]"], rows)
-    if not t8:
-        return UNTESTABLE, (f"needs 8 threads, this machine has {mr.cpus} CPUs (result sets up to {mr.max_threads} "
-                            f"threads); at {tshow} threads the speedups are in the table"), lines
-    v, why = share_verdict(good, total, "scene x compiler reach 3x at 8 threads")
-    return v, why, lines
+            for v in tasking_variants(mr):
+                b = mr.build_ms(scene, c, v, t)
+                if base and b and (best is None or stats.median(b) < stats.median(best[1])):
+                    best = (v, b)
+            if not best:
+                continue
+            if t >= 8:
+                cases.append(greater_than(base, best[1], max(SPEEDUP_8, 1 + ctx.margin(0)), SPEEDUP_8,
+                                          f"{scene} {c} {best[0]} at 8 threads", (scene, c), f"speedup >= {SPEEDUP_8:g}x"))
+            else:
+                r, ci = stats.ratio(base, best[1])
+                context.append([scene, c, t, best[0], fmt_ratio(r, ci)])
+    if t < 8:
+        return [Part(UNTESTABLE, f"needs 8 threads; the data go to {t}",
+                     ["Context, the fastest tasking variant at the most threads measured:", ""] +
+                     table(["scene", "compiler", "threads", "variant", "speedup over NoOpenMP [95% interval]"], context))]
+    decide(cases, ctx.failed_controls)
+    v, why = verdict_of(cases, f"speedup >= {SPEEDUP_8:g}x")
+    return [Part(v, why, table(["comparison", "claim", "speedup [95% interval]", "result"], case_rows(cases)))]
 
 
-def claim2(mr):
-    """per-axis tasks add to TaskingOnly (at the paper's 8 threads, or the most this machine has)"""
+def claim2(ctx):
+    mr = ctx.mr
     t = min(8, mr.max_threads)
-    if t < 2:
-        return UNTESTABLE, "needs 2 or more threads", []
-    rows, good, total, few = [], 0, 0, 0
+    cases, rows = [], []
+    m = ctx.margin(GAIN_MARGIN)
     for scene in mr.scenes():
         for c in mr.compilers():
             ref = mr.build_ms(scene, c, "TaskingOnly", t)
             for v in ("Tasks", "Taskloop"):
                 b = mr.build_ms(scene, c, v, t)
-                if not ref or not b:
-                    continue
-                r, ci = stats.ratio_ci(ref, b)
-                _, p = stats.mann_whitney(b, ref, "less")
-                if too_few(len(b), len(ref)):
-                    few += 1
-                    rows.append([scene, c, t, v, fmt_ratio(r, ci), untested(b, ref), "not tested"])
-                    continue
-                total += 1
-                good += p < ALPHA and r > 1
-                rows.append([scene, c, t, v, fmt_ratio(r, ci), fmt_p(p), "faster" if p < ALPHA and r > 1 else
-                             ("slower" if r < 1 and stats.mann_whitney(b, ref, "greater")[1] < ALPHA else "no difference")])
-    lines = table(["scene", "compiler", "threads", "variant", "TaskingOnly time / variant time [95% CI]",
-                   "p (variant faster, Mann-Whitney)", "result"], rows)
-    if total == 0:
-        return UNTESTABLE_DATA, f"too few repetitions for a rank test ({few} comparisons skipped)", lines
-    v, why = share_verdict(good, total, f"comparisons at {t} threads show the axis tasks faster than TaskingOnly "
-                                        f"(p < {ALPHA})")
-    if t < 8:
-        why += f"; the paper's gain is at up to 8 threads, this machine reaches {t}"
-    return v, why, lines
+                if ref and b:
+                    case = greater_than(ref, b, 1 + m, 1 + GAIN_MARGIN, f"{scene} {c} {v} vs TaskingOnly, {t} thr.",
+                                        (scene, c), f"TaskingOnly / {v} > {1 + GAIN_MARGIN:.3f}")
+                    cases.append(case)
+    if t < 4:
+        rows = [[c.label, fmt_ratio(c.estimate, c.ci)] for c in cases]
+        return [Part(UNTESTABLE, f"the paper's gain is a scaling effect (figures 6-8, up to 8 threads): needs at "
+                                 f"least 4 threads, the data go to {t}",
+                     ["Context at the threads measured (TaskingOnly time / variant time):", ""] +
+                     table(["comparison", "ratio [95% interval]"], rows))]
+    decide(cases, ctx.failed_controls)
+    v, why = verdict_of(cases, f"faster than TaskingOnly by more than {100 * m:.1f}%")  # noqa
+    return [Part(v, why, table(["comparison", "claim", "ratio [95% interval]", "result"], case_rows(cases)))]
 
 
-def claim3(mr):
-    """Tasks and Taskloop perform the same (and NoTaskingTasks and NoTaskingTaskloop)"""
-    rows, same, total, few = [], 0, 0, 0
+def claim3(ctx):
+    mr = ctx.mr
+    m = ctx.margin(TIME_MARGIN)
+    cases = []
     for scene in mr.scenes():
         for c in mr.compilers():
             for t in mr.threads(scene, c):
@@ -161,378 +342,349 @@ def claim3(mr):
                     continue
                 for a, b in (("Tasks", "Taskloop"), ("NoTaskingTasks", "NoTaskingTaskloop")):
                     xa, xb = mr.build_ms(scene, c, a, t), mr.build_ms(scene, c, b, t)
-                    if not xa or not xb:
-                        continue
-                    r, ci = stats.ratio_ci(xa, xb)
-                    if too_few(len(xa), len(xb)):
-                        few += 1
-                        rows.append([scene, c, t, f"{a} / {b}", fmt_ratio(r, ci), untested(xa, xb), "not tested"])
-                        continue
-                    _, p = stats.mann_whitney(xa, xb)
-                    total += 1
-                    same += p >= ALPHA
-                    eq = "within 10%" if 0.9 <= ci[0] and ci[1] <= 1.1 else ""
-                    rows.append([scene, c, t, f"{a} / {b}", fmt_ratio(r, ci), fmt_p(p),
-                                 ("same (p >= 0.05)" if p >= ALPHA else "differ") + (f", {eq}" if eq else "")])
-    lines = table(["scene", "compiler", "threads", "pair", "time ratio [95% CI]", "p (two-sided Mann-Whitney)",
-                   "result"], rows)
-    if total == 0:
-        return (UNTESTABLE if mr.max_threads < 2 else UNTESTABLE_DATA,
-                "needs 2 or more threads and at least 4 repetitions per cell" + (f" ({few} skipped)" if few else ""),
-                lines)
-    v, why = share_verdict(same, total, "pairs show no significant difference")
-    return v, why + " (a rank test with 5 repetitions finds only large differences: see the ratio intervals)", lines
+                    if xa and xb:
+                        cases.append(between(xa, xb, 1 - TIME_MARGIN, 1 + TIME_MARGIN, 1 - m, 1 + m,
+                                             f"{scene} {c} {a} / {b}, {t} thr.", (scene, c),
+                                             f"within +/-{100 * TIME_MARGIN:g}%"))
+    if mr.max_threads < 2:
+        return [Part(UNTESTABLE, "needs 2 or more threads")]
+    decide(cases, ctx.failed_controls)
+    v, why = verdict_of(cases, f"the same within +/-{100 * TIME_MARGIN:g}% (equivalence test)")
+    return [Part(v, why, table(["pair", "claim", "time ratio [95% interval]", "result"], case_rows(cases)))]
 
 
-def claim4(mr):
-    """scaling is logarithmic and stops near 10-20 threads on a many-core machine"""
+def claim4(ctx):
+    mr = ctx.mr
     if mr.max_threads < 4:
-        return (UNTESTABLE, f"needs a result set with many threads (at least 4 for the shape, 20 or more for where "
-                            f"it stops); this one goes to {mr.max_threads}", [])
+        return [Part(UNTESTABLE, f"needs a result set with at least 4 threads; this one goes to {mr.max_threads}"),
+                Part(UNTESTABLE, f"needs a result set with 20 or more threads; this one goes to {mr.max_threads}")]
     scene = mr.scenes()[0]
-    rows, verdicts = [], []
+    rows, fits, stops, loose = [], [], [], 0
     for c in mr.compilers():
-        base = mr.build_ms(scene, c, "NoOpenMP", 1)
-        if not base:
-            continue
-        for v in ("TaskingOnly", "Tasks", "Taskloop"):
-            best = [(t, stats.median(base) / stats.median(mr.build_ms(scene, c, v, t)))
-                    for t in mr.threads(scene, c) if mr.build_ms(scene, c, v, t)]
-            if len(best) < 3:
+        base = mr.build_ms(scene, c, BASE, 1)
+        for v in tasking_variants(mr):
+            pts = [(t, stats.median(base) / stats.median(mr.build_ms(scene, c, v, t)))
+                   for t in mr.threads(scene, c) if base and mr.build_ms(scene, c, v, t)]
+            loose += sum(1 for t, _ in pts if stats.relative_half_width(mr.build_ms(scene, c, v, t)) > FIT_PRECISION)
+            if len(pts) < 3:
                 continue
-            ts, ss = zip(*best)
+            ts, ss = zip(*pts)
             a, b, r2 = stats.log_fit(ts, ss)
-            smax = max(ss)
-            t90 = min(t for t, s in best if s >= 0.9 * smax)
-            rows.append([scene, c, v, " ".join(f"{t}:{s:.2f}" for t, s in best), f"{a:.2f} + {b:.2f} ln t",
-                         f"{r2:.3f}", t90])
-            log_ok = r2 >= 0.9
-            if mr.max_threads >= 20:
-                verdicts.append(log_ok and 8 <= t90 <= 24)
-            else:
-                verdicts.append(log_ok)
-    lines = table(["scene", "compiler", "variant", "threads:speedup", "log fit", "R^2", "90% of the top speedup at"],
-                  rows)
-    if not verdicts:
-        return UNTESTABLE_DATA, "no NoOpenMP baseline", lines
-    v, why = share_verdict(sum(verdicts), len(verdicts), "variant x compiler fit speedup = a + b ln(threads) with R^2 >= 0.9"
-                           + (" and reach 90% of their top speedup between 8 and 24 threads"
-                              if mr.max_threads >= 20 else ""))
+            t90 = min(t for t, s in pts if s >= 0.9 * max(ss))
+            rows.append([scene, c, v, " ".join(f"{t}:{s:.2f}" for t, s in pts), f"{a:.2f} + {b:.2f} ln t", f"{r2:.3f}", t90])
+            fits.append(r2 >= 0.9)
+            stops.append(8 <= t90 <= 24)
+    lines = ["Descriptive (fits of medians, not a test):", ""] + table(
+        ["scene", "compiler", "variant", "threads:speedup", "log fit", "R^2", "90% of the top speedup at"], rows)
+    if loose:  # a fit through medians known to no better than +/-10% says nothing
+        why = (f"{loose} of the medians fitted are known to no better than +/-{100 * FIT_PRECISION:g}% (95% interval); "
+               f"the fits cannot decide")
+        parts = [Part(INCONCLUSIVE, why, lines), Part(INCONCLUSIVE if mr.max_threads >= 20 else UNTESTABLE,
+                                                      why if mr.max_threads >= 20 else "needs 20 or more threads")]
+        return parts
+    parts = [Part(HOLDS if fits and all(fits) else (FAILS if fits else INCONCLUSIVE),
+                  f"{sum(fits)} of {len(fits)} variant x compiler fit speedup = a + b ln(threads) with R^2 >= 0.9", lines)]
     if mr.max_threads < 20:
-        v = PARTLY if v == HOLDS else v
-        why += f"; where scaling stops (10-20 threads) cannot be seen with {mr.max_threads} threads"
-    return v, why, lines
+        parts.append(Part(UNTESTABLE, f"where scaling stops (10-20 threads) needs 20 or more; the data go to "
+                                      f"{mr.max_threads}"))
+    else:
+        parts.append(Part(HOLDS if stops and all(stops) else FAILS,
+                          f"{sum(stops)} of {len(stops)} reach 90% of their top speedup between 8 and 24 threads"))
+    return parts
 
 
-def order_hashes(mr):
-    """variant -> (distinct node orders, builds compared, builds whose order differs from
-    NoOpenMP's), over the build cells at 2+ threads and the render runs (fresh builds)."""
-    serial = {}
+def order_summary(mr):
+    """variant -> (builds at 2+ threads, builds whose node order differs from the base's)."""
+    base_order = {}
     for (s, c, v, t), cell in mr.builds.items():
-        if v == "NoOpenMP" and cell.get("status") == "ok":
-            serial[s] = cell["report"].get("tree_order_hash")
+        if v == BASE and cell.get("report"):
+            base_order[(s, c)] = cell["report"].get("tree_order_hash")
     out = {}
     for (s, c, v, t), cell in mr.builds.items():
-        if cell.get("status") != "ok" or t < 2 or v == "NoOpenMP":
+        if v == BASE or t < 2:
             continue
-        h = cell["report"].get("tree_order_hash")
-        if h is None or serial.get(s) is None:
-            continue
-        d = out.setdefault(v, {"builds": 0, "differ": 0, "render_runs": 0, "render_orders": {}})
-        d["builds"] += 1
-        d["differ"] += h != serial[s]
-    for (s, c, v, t), cells in mr.renders.items():
-        for cell in cells:
-            if cell.get("status") != "ok":
+        for smp in resultslib.valid_samples(cell):
+            h = smp["report"].get("tree_order_hash")
+            if h is None or base_order.get((s, c)) is None:
                 continue
-            rep = cell["report"]
-            h = rep.get("tree_order_hash") or (rep.get("build") or {}).get("tree_order_hash")
-            if h is None:
-                continue
-            d = out.setdefault(v, {"builds": 0, "differ": 0, "render_runs": 0, "render_orders": {}})
-            d["render_runs"] += 1
-            d["render_orders"].setdefault((s, c), set()).add(h)
+            d = out.setdefault(v, [0, 0])
+            d[0] += 1
+            d[1] += h != base_order[(s, c)]
     return out
 
 
-def claim5(mr):
-    """Tasks/Taskloop make node order nondeterministic, and render time slightly worse and more variable"""
-    lines, parts = [], []
-    orders = order_hashes(mr)
-    if orders:
-        rows = []
-        for v, d in sorted(orders.items(), key=lambda kv: mr.variants().index(kv[0]) if kv[0] in mr.variants() else 99):
-            ro = d["render_orders"]
-            rows.append([v, f"{d['differ']} of {d['builds']}",
-                         ", ".join(f"{s}/{c}: {len(h)}" for (s, c), h in ro.items()) or "not recorded"])
-        lines += ["Node order (tree_order_hash) against NoOpenMP's, build cells at 2+ threads; distinct orders "
-                  "among the render sweep's fresh builds:", ""]
-        lines += table(["variant", "builds whose node order differs from NoOpenMP", "distinct orders in render runs"],
-                       rows) + [""]
-        tl = [orders[v]["differ"] > 0 for v in ("Tasks", "Taskloop") if v in orders]
-        det = [orders[v]["differ"] == 0 for v in NOTASKING if v in orders]
-        if tl:
-            parts.append(all(tl))
-            lines.append(f"Tasks/Taskloop change the node order: {'yes' if all(tl) else 'no'}; the NoTasking* "
-                         f"variants keep the serial order: {'yes' if det and all(det) else 'no'}.")
-            lines.append("")
-    if not any(d["render_runs"] for d in orders.values()):
-        lines.append("The render reports carry no tree_order_hash, so whether each fresh build rendered had its own "
-                     "node order is inferred from the build cells only.")
-        lines.append("")
-    # render times
-    rows, worse, more_var, total = [], 0, 0, 0
-    device = None
+def claim5(ctx):
+    mr = ctx.mr
+    parts = []
+    orders = order_summary(mr)
+    rows = [[v, f"{d[1]} of {d[0]}"] for v, d in orders.items()]
+    tl = [orders[v][1] > 0 for v in ("Tasks", "Taskloop") if v in orders]
+    det = [orders[v][1] == 0 for v in NOTASKING if v in orders]
+    lines = ["Node order (tree_order_hash) of every build sample at 2+ threads against the base's:", ""] + \
+        table(["variant", "samples whose node order differs from NoOpenMP's"], rows)
+    if mr.max_threads < 2 or not tl:
+        parts.append(Part(UNTESTABLE, "needs builds at 2 or more threads", lines))
+    else:
+        parts.append(Part(HOLDS if all(tl) else FAILS,
+                          f"Tasks/Taskloop change the node order: {'yes' if all(tl) else 'no'} (deterministic: tree "
+                          f"hashes); the axis-only variants keep the base's: {'yes' if det and all(det) else 'no'}",
+                          lines))
+    # render time and its variation, hierarchical bootstrap (fresh builds, then reps)
+    m = max(RENDER_MARGIN, ctx.render_floor, ctx.margin(0.0))  # calling it slower
+    comps = []
     for scene in mr.scenes("render"):
         for c in mr.render_compilers(scene):
-            ref_all, ref_runs, runs0 = mr.render_samples(scene, c, "NoOpenMP")
-            if not ref_all:
-                continue
-            device = device or runs0[0].get("opencl", {}).get("device")
-            for v in ("Tasks", "Taskloop"):
-                allk, per_run, runs = mr.render_samples(scene, c, v)
-                if not allk:
-                    continue
-                r, ci = stats.ratio_ci(allk, ref_all)
-                _, p = stats.mann_whitney(allk, ref_all, "greater")
-                cv_v, cv_r = stats.cv(allk), stats.cv(ref_all)
-                if too_few(len(allk), len(ref_all)):
-                    rows.append([scene, c, v, len(runs), fmt_ratio(r, ci), untested(allk, ref_all),
-                                 f"{cv_v * 100:.1f}% / {cv_r * 100:.1f}%"])
-                    continue
-                total += 1
-                w = p < ALPHA and r > 1
-                mv = cv_v > cv_r
-                worse += w
-                more_var += mv
-                rows.append([scene, c, v, len(runs), fmt_ratio(r, ci), fmt_p(p), f"{cv_v * 100:.1f}% / {cv_r * 100:.1f}%"])
-    if rows:
-        lines += [f"Render kernel time with each variant's tree against NoOpenMP's (all reps of all fresh builds; "
-                  f"OpenCL device: {device}):", ""]
-        lines += table(["scene", "trees by", "variant", "fresh builds", "time ratio to NoOpenMP [95% CI]",
-                        "p (slower, Mann-Whitney)", "variation (CV) variant / NoOpenMP"], rows)
-    if total == 0:
-        why_r = ("too few render repetitions for a rank test" if rows else
-                 "no render results (no OpenCL device, or renders not run)")
-        if not parts:
-            return UNTESTABLE_DATA, f"no multi-thread build cells; render time: {why_r}", lines
-        return (PARTLY if all(parts) else FAILS,
-                "node order: " + ("changes with Tasks/Taskloop" if all(parts) else "does not change") +
-                f"; render time cannot be tested: {why_r}", lines)
-    order_txt = ("node order changes with Tasks/Taskloop" if parts and all(parts) else
-                 "node order does not change" if parts else "node order not measured")
-    slower_txt = f"render time significantly higher in {worse} of {total}, more variable in {more_var} of {total}"
-    ok = (not parts or all(parts)) and worse >= 2 * total / 3 and more_var >= 2 * total / 3
-    some = (parts and all(parts)) or worse or more_var
-    v = HOLDS if ok else (PARTLY if some else FAILS)
-    why = f"{order_txt}; {slower_txt}"
-    if device and "gpu" not in str(runs0[0].get("opencl", {}).get("device_type", "")).lower():
-        why += f" (rendered on a CPU OpenCL device, {device}, not the paper's GPU: its caches differ)"
-    return v, why, lines
+            for ref in (BASE, "TaskingOnly"):
+                for v in ("Tasks", "Taskloop"):
+                    if mr.render_groups(scene, c, v) and mr.render_groups(scene, c, ref):
+                        comps.append((scene, c, v, ref))
+    if not comps:
+        parts.append(Part(UNTESTABLE, "no render results (no OpenCL device, or renders not run)"))
+        parts.append(Part(UNTESTABLE, "no render results"))
+        return parts
+    level = 1 - ALPHA / len(comps)  # Bonferroni over the comparisons: intervals, not p values
+    slow_cases, var_cases = [], []
+    for scene, c, v, ref in comps:
+        g, gref = mr.render_groups(scene, c, v), mr.render_groups(scene, c, ref)
+        label = f"{scene}, trees by {c}: {v} / {ref}"
+        r, ci = stats.hierarchical_ratio(g, gref, level)
+        slow = Case(label, (scene, c), r, ci, threshold=f"time ratio > {1 + RENDER_MARGIN:.3f}")
+        slow.fixed = SUPPORT if ci[0] > 1 + m else (CONTRA if ci[1] < 1 + RENDER_MARGIN else UNDECIDED)
+        rv, civ = stats.hierarchical_ratio(g, gref, level, stat="cv")
+        var = Case(label, (scene, c), rv, civ, threshold="CV ratio > 1")
+        var.fixed = SUPPORT if civ[0] > 1 else (CONTRA if civ[1] < 1 else UNDECIDED)
+        if len(g) < 2 or len(gref) < 2:
+            slow.fixed = var.fixed = UNDECIDED
+            slow.note = var.note = "fewer than 2 fresh builds"
+        slow_cases.append(slow)
+        var_cases.append(var)
+    decide(slow_cases, ctx.failed_render_controls)
+    decide(var_cases, ctx.failed_render_controls)
+    dev = next((cell.get("opencl", {}) for cell in mr.renders.values() if cell.get("opencl")), {})
+    where = (f" Rendered on {dev.get('device')} ({dev.get('device_type')}), not the paper's GPU: its caches differ."
+             if dev and "gpu" not in str(dev.get("device_type", "")).lower() else "")
+    v, why = verdict_of(slow_cases, f"slower by more than {100 * m:.1f}%")
+    parts.append(Part(v, why + "." + where, [f"Render kernel time, ratio of medians over all reps of all fresh builds "
+                                             f"({100 * level:.2f}% hierarchical-bootstrap intervals):", ""] +
+                      table(["comparison", "claim", "ratio [interval]", "result"], case_rows(slow_cases))))
+    v, why = verdict_of(var_cases, "more variable")
+    parts.append(Part(v, why, ["Coefficient of variation of the render time, ratio:", ""] +
+                      table(["comparison", "claim", "CV ratio [interval]", "result"], case_rows(var_cases))))
+    return parts
 
 
-def claim6(mr):
-    """NoTasking* give a moderate gain, NoTaskingFor best, and do not scale past 3 threads"""
+def claim6(ctx):
+    mr = ctx.mr
     if mr.max_threads < 2:
-        return UNTESTABLE, "needs 2 or more threads", []
-    rows, gain, best_for, total, few = [], 0, 0, 0, 0
+        return [Part(UNTESTABLE, "needs 2 or more threads")] * 3
     tq = min(3, mr.max_threads)
+    m = ctx.margin(GAIN_MARGIN)
+    gain, best = [], []
     for scene in mr.scenes():
         for c in mr.compilers():
-            base = mr.build_ms(scene, c, "NoOpenMP", 1)
-            meds = {}
+            base = mr.build_ms(scene, c, BASE, 1)
             for v in NOTASKING:
                 b = mr.build_ms(scene, c, v, tq)
-                if not base or not b:
-                    continue
-                r, ci = stats.ratio_ci(base, b)
-                _, p = stats.mann_whitney(b, base, "less")
-                meds[v] = stats.median(b)
-                if too_few(len(b), len(base)):
-                    few += 1
-                    rows.append([scene, c, tq, v, fmt_ratio(r, ci), untested(b, base)])
-                    continue
-                total += 1
-                gain += p < ALPHA and r > 1
-                rows.append([scene, c, tq, v, fmt_ratio(r, ci), fmt_p(p)])
-            if len(meds) == len(NOTASKING):
-                best_for += min(meds, key=meds.get) == "NoTaskingFor"
-    lines = table(["scene", "compiler", "threads", "variant", "speedup over NoOpenMP [95% CI]", "p (faster)"], rows)
-    if total == 0:
-        return UNTESTABLE_DATA, f"too few repetitions for a rank test ({few} skipped)", lines
-    ncases = total // len(NOTASKING) if total >= len(NOTASKING) else total
-    part_a = gain >= 2 * total / 3
-    part_b = best_for >= 2 * max(ncases, 1) / 3
-    why = (f"faster than NoOpenMP at {tq} threads in {gain} of {total}; NoTaskingFor the fastest of the three in "
-           f"{best_for} of {ncases} scene x compiler")
-    stops = None
-    if mr.max_threads >= 4:
-        flat, n = 0, 0
+                if base and b:
+                    gain.append(greater_than(base, b, 1 + m, 1 + GAIN_MARGIN, f"{scene} {c} {v}, {tq} thr.",
+                                             (scene, c), f"NoOpenMP / {v} > {1 + GAIN_MARGIN:.3f}"))
+            f = mr.build_ms(scene, c, "NoTaskingFor", tq)
+            for v in NOTASKING:
+                b = mr.build_ms(scene, c, v, tq)
+                if v != "NoTaskingFor" and f and b:
+                    best.append(greater_than(b, f, 1 + ctx.margin(NOTEWORTHY), 1 + NOTEWORTHY,
+                                             f"{scene} {c} {v} / NoTaskingFor, {tq} thr.", (scene, c),
+                                             f"> {1 + NOTEWORTHY:.3f}"))
+    decide(gain, ctx.failed_controls)
+    decide(best, ctx.failed_controls)
+    va, whya = verdict_of(gain, f"faster than NoOpenMP by more than {100 * m:.1f}%")
+    vb, whyb = verdict_of(best, "NoTaskingFor faster than the other two")
+    parts = [Part(va, whya, table(["comparison", "claim", "speedup [95% interval]", "result"], case_rows(gain))),
+             Part(vb, whyb, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(best)))]
+    if mr.max_threads < 4:
+        parts.append(Part(UNTESTABLE, f"needs 4 or more threads (past 3); the data go to {mr.max_threads}"))
+    else:
+        stop = []
+        mm = ctx.margin(TIME_MARGIN)
         for scene in mr.scenes():
             for c in mr.compilers():
                 for v in NOTASKING:
                     b3, bm = mr.build_ms(scene, c, v, 3), mr.build_ms(scene, c, v, mr.max_threads)
-                    if b3 and bm:
-                        n += 1
-                        flat += stats.median(bm) >= 0.95 * stats.median(b3)
-        stops = flat >= 2 * n / 3 if n else None
-        why += f"; no faster at {mr.max_threads} than at 3 threads in {flat} of {n}"
-    else:
-        why += f"; whether they stop scaling past 3 threads cannot be tested with {mr.max_threads} threads"
-    parts = [part_a, part_b] + ([stops] if stops is not None else [])
-    v = HOLDS if all(parts) else (FAILS if not any(parts) else PARTLY)
-    if stops is None and v == HOLDS:
-        v = PARTLY
-    return v, why, lines
+                    if b3 and bm:  # no faster with more threads: bm / b3 above 1 - margin
+                        stop.append(greater_than(bm, b3, 1 - TIME_MARGIN, 1 - mm,
+                                                 f"{scene} {c} {v}, {mr.max_threads} vs 3 thr.", (scene, c),
+                                                 f"time ratio > {1 - TIME_MARGIN:.3f}"))
+        decide(stop, ctx.failed_controls)
+        vc, whyc = verdict_of(stop, "no faster past 3 threads")
+        parts.append(Part(vc, whyc, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(stop))))
+    return parts
 
 
-def claim7(mr):
-    """nested ParallelFor regresses badly with gcc but not with clang"""
+def claim7(ctx):
+    mr = ctx.mr
     if mr.max_threads < 2:
-        return UNTESTABLE, "needs 2 or more threads (the nested region has one thread otherwise)", []
-    rows, gcc_bad, gcc_n, clang_ok, clang_n = [], 0, 0, 0, 0
+        return [Part(UNTESTABLE, "needs 2 or more threads (the nested region has one thread otherwise)")] * 2
+    gcc, clang = [], []
     for scene in mr.scenes():
         for c in mr.compilers():
-            base = mr.build_ms(scene, c, "NoOpenMP", 1)
+            base = mr.build_ms(scene, c, BASE, 1)
             for t in mr.threads(scene, c):
                 if t < 2 or not base:
                     continue
                 b = mr.build_ms(scene, c, "ParallelFor", t)
                 tasks = mr.build_ms(scene, c, "Tasks", t)
                 to = mr.timed_out(scene, c, "ParallelFor", t)
-                if b:
-                    slow, (lo, hi) = stats.ratio_ci(b, base)
-                    txt = fmt_ratio(slow, (lo, hi))
-                elif to:
-                    part = to.get("partial_build_ms") or []
-                    bound = max(stats.median(part) if part else 0, to.get("build_ms_mean_lower_bound") or 0)
-                    slow = bound / stats.median(base)
-                    txt = f"> {slow:.1f}x (timed out after {to['timeout_s']:.0f} s)"
-                else:
-                    continue
-                vs_tasks = fmt_ratio(*stats.ratio_ci(b, tasks)) if b and tasks else "-"
-                rows.append([scene, c, t, txt, vs_tasks])
+                label = f"{scene} {c} ParallelFor, {t} thr."
                 if c == "gcc":
-                    gcc_n += 1
-                    gcc_bad += slow >= 2.0
-                elif c == "clang":
-                    clang_n += 1
-                    r_tasks = stats.median(b) / stats.median(tasks) if b and tasks else float("inf")
-                    clang_ok += r_tasks <= 1.25
-    lines = table(["scene", "compiler", "threads", "ParallelFor time / NoOpenMP time [95% CI]",
-                   "ParallelFor / Tasks"], rows)
-    if gcc_n == 0 and clang_n == 0:
-        return UNTESTABLE_DATA, "no ParallelFor cells at 2+ threads", lines
-    a = gcc_bad >= 2 * gcc_n / 3 if gcc_n else None
-    b = clang_ok >= 2 * clang_n / 3 if clang_n else None
-    why = (f"gcc: at least 2x slower than NoOpenMP in {gcc_bad} of {gcc_n}; clang: within 25% of Tasks in "
-           f"{clang_ok} of {clang_n}")
-    parts = [x for x in (a, b) if x is not None]
-    v = HOLDS if parts and all(parts) and len(parts) == 2 else (FAILS if not any(parts) else PARTLY)
-    return v, why, lines
+                    if b:
+                        gcc.append(greater_than(b, base, max(REGRESSION, 1 + ctx.margin(0)), REGRESSION,
+                                                label + " / NoOpenMP", (scene, c), f">= {REGRESSION:g}x slower"))
+                    elif to:
+                        bound = to.get("build_ms_mean_lower_bound") or 0
+                        lo, hi = stats.median_ci(base)
+                        top = hi if hi == hi else max(base)
+                        case = Case(label + " / NoOpenMP (timed out)", (scene, c), bound / stats.median(base),
+                                    (bound / top, math.inf), threshold=f">= {REGRESSION:g}x slower")
+                        case.fixed = SUPPORT if bound / top >= REGRESSION else UNDECIDED
+                        case.note = f"a lower bound: timed out after {to.get('timeout_s', 0):.0f} s"
+                        gcc.append(case)
+                elif c == "clang" and b and tasks:
+                    wide = ctx.margin(IN_LINE)
+                    clang.append(between(b, tasks, 1 - IN_LINE, 1 + IN_LINE, 1 - wide, 1 + wide, label + " / Tasks",
+                                         (scene, c), f"within +/-{100 * IN_LINE:g}% of Tasks"))
+    decide(gcc, ctx.failed_controls)
+    decide(clang, ctx.failed_controls)
+    va, whya = verdict_of(gcc, f"at least {REGRESSION:g}x slower than NoOpenMP")
+    vb, whyb = verdict_of(clang, f"within +/-{100 * IN_LINE:g}% of Tasks")
+    return [Part(va, whya, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(gcc))),
+            Part(vb, whyb, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(clang)))]
 
 
-def claim8(mr):
-    """every OpenMP variant costs a little at 1 thread"""
-    rows, slower, total, few, ratios = [], 0, 0, 0, []
+def claim8(ctx):
+    mr = ctx.mr
+    m = ctx.margin(NOTEWORTHY)
+    cases = []
     for scene in mr.scenes():
         for c in mr.compilers():
-            base = mr.build_ms(scene, c, "NoOpenMP", 1)
+            base = mr.build_ms(scene, c, BASE, 1)
             for v in mr.variants():
-                if v == "NoOpenMP":
-                    continue
                 b = mr.build_ms(scene, c, v, 1)
-                if not base or not b:
+                if v == BASE or not base or not b:
                     continue
-                r, ci = stats.ratio_ci(b, base)
-                if too_few(len(b), len(base)):
-                    few += 1
-                    rows.append([scene, c, v, fmt_ratio(r, ci), untested(b, base)])
-                    continue
-                _, p = stats.mann_whitney(b, base, "greater")
-                total += 1
-                slower += p < ALPHA and r > 1
-                ratios.append(r)
-                rows.append([scene, c, v, fmt_ratio(r, ci), fmt_p(p)])
-    lines = table(["scene", "compiler", "variant", "1-thread time / NoOpenMP time [95% CI]", "p (slower)"], rows)
-    if total == 0:
-        return UNTESTABLE_DATA, f"too few repetitions for a rank test ({few} skipped)", lines
-    v, why = share_verdict(slower, total, "variant x compiler x scene are significantly slower than NoOpenMP at 1 thread")
-    med = stats.median(ratios)
-    why += f"; median cost {100 * (med - 1):+.1f}%"
-    if v == HOLDS and med > 1.25:
-        v, why = PARTLY, why + " (more than 'a little')"
-    return v, why, lines
+                case = between(b, base, 1 + m, 1 + SMALL_COST, 1 + NOTEWORTHY, 1 + max(SMALL_COST, m),
+                               f"{scene} {c} {v}, 1 thr.", (scene, c),
+                               f"slower by {100 * NOTEWORTHY:g}% to {100 * SMALL_COST:g}%")
+                cases.append(case)
+    decide(cases, ctx.failed_controls)
+    v, why = verdict_of(cases, f"each variant slower than NoOpenMP at 1 thread by more than {100 * m:.1f}% and less "
+                               f"than {100 * SMALL_COST:g}%")
+    return [Part(v, why, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(cases)))]
 
 
-def claim9(mr):
-    """the tree's quality is not reduced: SAH and tree_hash equal"""
+def claim9(ctx):
+    mr = ctx.mr
     rows, bad = [], 0
-    for scene in mr.scenes() + [s for s in mr.scenes("render") if s not in mr.scenes()]:
-        hashes, sahs, n = set(), [], 0
-        for (s, c, v, t), cell in mr.builds.items():
-            if s == scene and cell.get("status") == "ok":
-                n += 1
-                hashes.add(cell["report"].get("tree_hash"))
-                sahs.append(cell["report"]["sah"])
-        for (s, c, v, t), cells in mr.renders.items():
-            for cell in cells:
-                if s == scene and cell.get("status") == "ok":
-                    b = cell["report"].get("build") or {}
-                    if "sah" in b:
-                        n += 1
-                        sahs.append(b["sah"])
-                    if cell["report"].get("tree_hash"):
-                        hashes.add(cell["report"]["tree_hash"])
+    for scene in sorted(set(mr.scenes()) | set(mr.scenes("render")), key=lambda s: -(mr.triangles(s) or 0)):
+        hashes, sahs = set(), []
+        for cell in list(mr.builds.values()) + list(mr.renders.values()):
+            if cell["scene"] != scene:
+                continue
+            for smp in resultslib.valid_samples(cell):
+                rep = smp["report"]
+                sah = rep.get("sah", (rep.get("build") or {}).get("sah"))
+                if sah is not None:
+                    sahs.append(sah)
+                if rep.get("tree_hash"):
+                    hashes.add(rep["tree_hash"])
         if not sahs:
             continue
         spread = (max(sahs) - min(sahs)) / max(abs(min(sahs)), 1e-300)
-        ok = len(hashes) <= 1 and spread <= 1e-9
+        ok = len(hashes) <= 1 and spread <= SAH_MARGIN
         bad += not ok
-        rows.append([scene, n, len(hashes), f"{min(sahs):.6f}", f"{spread:.1e}", "equal" if ok else "DIFFER"])
-    lines = table(["scene", "trees (cells)", "distinct tree_hash", "SAH", "relative SAH spread", "result"], rows)
+        rows.append([scene, len(sahs), len(hashes), f"{min(sahs):.6f}", f"{spread:.1e}", "equal" if ok else "DIFFER"])
+    lines = table(["scene", "trees (samples)", "distinct tree_hash", "SAH", "relative SAH spread", "result"], rows)
     if not rows:
-        return UNTESTABLE_DATA, "no finished cells", lines
-    return (HOLDS if bad == 0 else FAILS,
-            f"{len(rows) - bad} of {len(rows)} scenes: one tree structure and one SAH over every variant, compiler and "
-            f"thread count", lines)
+        return [Part(INCONCLUSIVE, "no finished samples", lines)]
+    return [Part(HOLDS if bad == 0 else FAILS,
+                 f"{len(rows) - bad} of {len(rows)} scenes: one tree and an SAH within {100 * SAH_MARGIN:g}% over every "
+                 f"variant, compiler, thread count and sample (deterministic: tree hashes)", lines)]
 
 
 CLAIMS = [
-    (1, "Tasking speeds the build up 3-5x on 8 threads",
+    (1, ["Tasking speeds the build up 3-5x on 8 threads"],
      "\"Up to 5 times faster than the single thread result on our 8-core setup\" (section 5)", claim1),
-    (2, "Per-axis tasks add to TaskingOnly",
+    (2, ["Per-axis tasks add to TaskingOnly"],
      "\"the additional task parallelization of the object and spatial axis searches ... is able to provide some "
      "additional benefits\" (section 5)", claim2),
-    (3, "Tasks and Taskloop perform the same",
+    (3, ["Tasks and Taskloop perform the same"],
      "\"only a non-significant difference between using plain tasks (Tasks and NoTaskingTasks) or using the taskloop "
      "directive (Taskloop and NoTaskingTaskloop)\" (section 5)", claim3),
-    (4, "Scaling is logarithmic and stops near 10-20 threads on a many-core machine",
+    (4, ["Scaling is logarithmic", "Scaling stops near 10-20 threads on a many-core machine"],
      "\"the scaling is logarithmic ... on a heavily multi-threaded machine scaling almost completely stops between 10 "
      "and 20 threads\" (section 6, figure 8)", claim4),
-    (5, "Tasks/Taskloop make node order nondeterministic and render time slightly worse and more variable",
+    (5, ["Tasks/Taskloop make the node order nondeterministic", "... and render time slightly worse",
+         "... and render time more variable"],
      "\"particularly noticeable for the Tasks and Taskloop variants ... a minor increase in the average and variation "
      "of the rendering time\" (section 6, figure 9)", claim5),
-    (6, "NoTasking* give a moderate gain, NoTaskingFor best, and do not scale past 3 threads",
+    (6, ["NoTasking* give a moderate gain", "... with a lead for NoTaskingFor", "... and do not scale past 3 threads"],
      "\"a moderate gain from only parallelizing the object and spatial split axis searches, with a minor lead for the "
      "NoTaskingFor variant ... none of these approaches scale beyond three threads\" (section 6)", claim6),
-    (7, "Nested ParallelFor regresses badly with gcc but not with clang",
+    (7, ["Nested ParallelFor regresses badly with gcc", "... but is in line with Tasks with clang"],
      "\"when using the clang compiler, it works well to create nested parallel regions ... the gcc implementations "
      "experience dramatic regressions by several times the baseline\" (section 6, figures 6 and 7)", claim7),
-    (8, "Every OpenMP variant costs a little at 1 thread",
+    (8, ["Every OpenMP variant costs a little at 1 thread"],
      "\"If the code is serialized, i.e., only a single thread is being used, effectively all variants have a small "
      "but noteworthy penalty\" (section 6)", claim8),
-    (9, "The tree's quality is not reduced",
+    (9, ["The tree's quality is not reduced"],
      "Parallelism only reorders nodes (section 6): the same tree, so the same SAH, from every variant", claim9),
 ]
 
 
 # ---------------------------------------------------------------- the report
 
-def machine_section(mr):
+@dataclass
+class Judged:
+    number: int
+    part: int
+    title: str
+    paper: str
+    per_machine: list   # (MachineResults, Part)
+
+    @property
+    def key(self):
+        return f"{self.number}" + (chr(ord("a") + self.part) if self.part is not None else "")
+
+    def overall(self):
+        testable = [(mr, p) for mr, p in self.per_machine if p.verdict != UNTESTABLE]
+        pool = testable or self.per_machine
+        if not pool:
+            return UNTESTABLE, "no results"
+        mr, p = max(pool, key=lambda x: x[0].max_threads)
+        verdicts = {q.verdict for _, q in testable}
+        if len(verdicts) > 1:
+            return p.verdict, f"on {mr.name}, the machine with the most threads that can test it: {p.why}; other machines differ"
+        return p.verdict, p.why + (f" (on {mr.name})" if len(self.per_machine) > 1 else "")
+
+
+def plausibility(mr, floor):
+    rows = []
+    for (scene, c, v, t), cell in mr.builds.items():
+        b = mr.build_ms(scene, c, v, t)
+        base = mr.build_ms(scene, c, BASE, 1)
+        if not b or not base or v == BASE:
+            continue
+        r, ci = stats.ratio(base, b)
+        if t > 1 and ci[0] > SUPERLINEAR * t:
+            rows.append([f"{scene} {c} {v}, {t} thr.", f"speedup {fmt_ratio(r, ci)} above {SUPERLINEAR:g} x {t} threads"])
+        if t == 1 and ci[0] > 1 + max(floor, GAIN_MARGIN):
+            rows.append([f"{scene} {c} {v}, 1 thr.", f"faster than {BASE} at 1 thread: {fmt_ratio(r, ci)}"])
+    return rows
+
+
+def machine_section(mr, ctx):
     m = mr.meta
     cpu = m.get("cpu", {})
-    lines = [f"### {mr.name}", ""]
+    lines = [f"### {mr.name} (preset `{mr.preset}`)", ""]
     mem = m.get("memory_bytes")
     lines.append(f"- CPU: {m.get('cpu_model', '?')}; {cpu.get('physical_cores', '?')} cores, "
                  f"{cpu.get('logical_cpus', '?')} hardware threads, {cpu.get('usable_cpus', '?')} usable"
@@ -550,40 +702,62 @@ def machine_section(mr):
     for c, rt in sorted(runtimes.items()):
         lines.append(f"- OpenMP ({c}): {rt.get('name')} `{rt.get('library')}`, OpenMP {rt.get('openmp_version')}, "
                      f"max_active_levels {rt.get('max_active_levels')}, proc_bind {rt.get('proc_bind')}, "
-                     f"wait_policy {rt.get('wait_policy')}, OMP_NUM_THREADS {rt.get('OMP_NUM_THREADS')}, "
-                     f"OMP_PLACES {rt.get('OMP_PLACES')}")
+                     f"wait_policy {rt.get('wait_policy')}")
     ocl = next((c.get("opencl") for c in mr.cells if c.get("opencl")), None)
     if ocl:
         lines.append(f"- OpenCL: {ocl.get('platform')} / {ocl.get('device')} ({ocl.get('device_type')}), driver "
                      f"{ocl.get('driver')}")
     commits = sorted({(c.get("git") or {}).get("commit") or "?" for c in mr.cells})
     dirty = any((c.get("git") or {}).get("dirty") for c in mr.cells)
-    lines.append(f"- project commit(s): {', '.join(x[:12] for x in commits)}"
-                 + (" (with uncommitted changes)" if dirty else ""))
-    dates = sorted(c.get("started", "") for c in mr.cells if c.get("started"))
-    if dates:
-        lines.append(f"- measured: {dates[0]} to {dates[-1]}")
-    scales = sorted({c.get("scale", "?") for c in mr.cells})
-    n = {k: sum(1 for c in mr.cells if c.get("status") == k) for k in ("ok", "timed_out", "failed")}
-    lines.append(f"- cells: {len(mr.cells)} (scale {', '.join(scales)}): {n['ok']} finished, {n['timed_out']} timed "
-                 f"out, {n['failed']} failed")
-    busy = [c for c in mr.cells if c.get("machine_busy")]
-    loads = [c["load_avg_1m_start"] for c in mr.cells if c.get("load_avg_1m_start") is not None]
-    if loads:
-        lines.append(f"- 1-minute load average at the start of a cell: {min(loads):.2f} to {max(loads):.2f}; "
-                     f"{len(busy)} cells started while other programs kept the machine busy"
-                     + (" (their timings are less trustworthy)" if busy else ""))
+    lines.append(f"- project commit(s): {', '.join(x[:12] for x in commits)}" + (" (with uncommitted changes)" if dirty else ""))
+    samples = list(mr.samples())
+    starts = sorted(s.get("started", "") for _, s in samples if s.get("started"))
+    if starts:
+        lines.append(f"- measured: {starts[0]} to {starts[-1]}, {len((mr.rounds or {}).get('rounds', []))} rounds "
+                     f"(order seed {(mr.rounds or {}).get('seed')}); stopped because {(mr.rounds or {}).get('stopped')}")
+    dist = sum(1 for _, s in samples if s.get("disturbed"))
+    retries = sum(1 for _, s in samples if s.get("retry_of") is not None)
+    th = m.get("disturbance_thresholds") or {}
+    lines.append(f"- samples: {len(samples)} processes; {dist} disturbed (a timed rep with steal above "
+                 f"{100 * th.get('steal', 0):g}% or other processes' CPU above {100 * th.get('foreign', 0):g}% of its wall "
+                 f"time, or off the CPU above {100 * th.get('off_cpu', 0):g}% at 1 thread), {retries} of them measured "
+                 f"again; statistics use the undisturbed samples")
     to = [c["key"] for c in mr.cells if c.get("status") == "timed_out"]
     if to:
-        lines.append(f"- timed out: {', '.join('`' + k + '`' for k in to)}")
+        lines.append(f"- timed out (lower bounds only): {', '.join('`' + k + '`' for k in to)}")
     fl = [c["key"] for c in mr.cells if c.get("status") == "failed"]
     if fl:
         lines.append(f"- failed: {', '.join('`' + k + '`' for k in fl[:20])}{' ...' if len(fl) > 20 else ''}")
-    scenes = mr.scenes()
-    if scenes:
-        lines.append("- scenes: " + ", ".join(f"{s} ({mr.triangles(s) or 0:,} triangles)" for s in scenes))
+    lines.append("- scenes: " + ", ".join(f"{s} ({mr.triangles(s) or 0:,} triangles)" for s in mr.scenes()))
     lines.append("")
+    lines += measure_noise_lines(ctx) + [""]
+    # precision reached per build cell
+    rows, reached, total = [], 0, 0
+    for (scene, c, v, t), cell in sorted(mr.builds.items()):
+        p = cell.get("precision") or {}
+        vals = mr.build_ms(scene, c, v, t)
+        if not vals:
+            continue
+        total += 1
+        reached += bool(p.get("reached"))
+        lo, hi = stats.median_ci(vals)
+        hw = p.get("relative_half_width")
+        rows.append([f"{scene} {c} {v} {t}", len(vals), f"{stats.median(vals):.0f}",
+                     "n/a" if lo != lo else f"[{lo:.0f}, {hi:.0f}]", "n/a" if hw is None else f"+/-{100 * hw:.1f}%",
+                     p.get("disturbed_samples", 0)])
+    lines += [f"Precision reached: {reached} of {total} build cells within their target "
+              f"(95% interval of the median within +/-{100 * ((mr.cells[0].get('precision') or {}).get('target') or 0.03):g}%).",
+              "", "<details><summary>Every build cell</summary>", ""]
+    lines += table(["cell", "samples", "median ms", "95% interval", "precision", "disturbed"], rows)
+    lines += ["", "</details>", ""]
+    flags = plausibility(mr, ctx.floor)
+    if flags:
+        lines += ["Implausible results (flagged, not removed):", ""] + table(["cell", "why"], flags) + [""]
     return lines
+
+
+def measure_noise_lines(ctx):
+    return [f"- noise floor: {ctx.floor_text}"]
 
 
 def figure_links(results_root, out_path):
@@ -595,82 +769,116 @@ def figure_links(results_root, out_path):
     return [f"- [{f}]({rel}/{f})" for f in names] + [""]
 
 
-def make_report(results_root, out_path, scale="auto"):
-    machines = {k: v for k, v in resultslib.load(results_root, scale).items() if v.cells}
+def judge(machines) -> list[Judged]:
+    contexts = {}
+    for name, mr in machines.items():
+        ctx = Context(mr)
+        measure_noise(ctx)
+        null_controls(ctx)
+        contexts[name] = ctx
+    judged = []
+    for number, titles, paper, fn in CLAIMS:
+        per = [[] for _ in titles]
+        for name, mr in machines.items():
+            try:
+                parts = fn(contexts[name])
+            except Exception as e:  # a claim that cannot be computed must not hide the others
+                parts = [Part(INCONCLUSIVE, f"could not be evaluated: {type(e).__name__}: {e}")] * len(titles)
+            for i, p in enumerate(parts[:len(titles)]):
+                per[i].append((mr, p))
+        for i, title in enumerate(titles):
+            judged.append(Judged(number, i if len(titles) > 1 else None, title, paper, per[i]))
+    return judged, contexts
+
+
+def make_report(results_root, out_path, preset="auto"):
+    skipped = []
+    machines = {k: v for k, v in resultslib.load(results_root, preset, skipped).items() if v.cells}
     lines = ["# Reproduction report: Parallel Axis Split Tasks for Bounding Volume Construction with OpenMP", ""]
-    lines.append(f"Generated by `scripts/report.py` on "
-                 f"{datetime.datetime.now().astimezone().isoformat(timespec='seconds')} from "
-                 f"`{os.path.relpath(results_root, ROOT) if results_root.startswith(str(ROOT)) else results_root}` alone; "
-                 f"rerun `make figures` and this script after a sweep to update it.")
+    lines.append(f"Generated by `scripts/report.py` on {datetime.datetime.now().astimezone().isoformat(timespec='seconds')} "
+                 f"from `{os.path.relpath(results_root, ROOT) if results_root.startswith(str(ROOT)) else results_root}` "
+                 f"alone; rerun `make figures` after a sweep to update it.")
     lines.append("")
+    for s in skipped:
+        lines += [f"Not used: `{s.machine}`, {s.why}.", ""]
     if not machines:
         lines += ["No results yet: run `make reproduce` (or `python3 scripts/sweep.py`).", ""]
         write_text_atomic(out_path, "\n".join(lines))
         return None
-    claims = []
-    for number, title, paper, fn in CLAIMS:
-        cl = Claim(number, title, paper)
-        for mr in machines.values():
-            try:
-                v, why, body = fn(mr)
-            except Exception as e:  # a claim that cannot be computed must not hide the others
-                v, why, body = UNTESTABLE_DATA, f"could not be evaluated: {type(e).__name__}: {e}", []
-            cl.add(mr, v, why, body)
-        claims.append(cl)
-
+    judged, contexts = judge(machines)
     lines += ["## Verdicts", ""]
     lines += table(["#", "claim of the paper", "verdict", "why"],
-                   [[cl.number, cl.title, f"**{cl.overall()[0]}**", cl.overall()[1]] for cl in claims])
-    lines += ["", "Verdicts: *holds* when at least two thirds of the comparisons go the paper's way with p < 0.05 "
-              "(or, for an equality, p >= 0.05), *does not hold* when at most a third do, *partly holds* in between "
-              "or when only part of the claim can be tested; *cannot be tested on this machine* when it needs more "
-              "threads (or an OpenCL device) than any result set has.", ""]
-    lines += ["## Machines", ""]
-    for mr in machines.values():
-        lines += machine_section(mr)
+                   [[j.key, j.title, f"**{j.overall()[0]}**", j.overall()[1]] for j in judged])
+    lines += ["", "*holds*: every comparison that decides it lies on the claimed side (Holm-corrected one-sided tests "
+              "at 5%, or an equivalence test for an equality); *does not hold*: a comparison lies on the other side or "
+              "inside the equivalence margin; *inconclusive*: neither, at the precision reached; *cannot be tested on "
+              "this machine*: it needs more threads (or a device) than the data have.", ""]
+    lines += ["## Machines, noise and controls", ""]
+    for name, mr in machines.items():
+        lines += machine_section(mr, contexts[name])
+        lines += ["Null controls:", ""] + contexts[name].control_lines
     lines += ["## Figures", ""] + figure_links(results_root, out_path)
     lines += ["## Claims", ""]
-    for cl in claims:
-        v, why = cl.overall()
-        lines += [f"### {cl.number}. {cl.title}", "", f"Paper: {cl.paper}.", "", f"**Verdict: {v}** ({why}).", ""]
-        for mr, mv, mwhy, body in cl.per_machine:
-            if len(cl.per_machine) > 1:
-                lines += [f"On {mr.label()}: **{mv}** ({mwhy}).", ""]
-            if body:
-                lines += body + [""]
+    for j in judged:
+        v, why = j.overall()
+        lines += [f"### {j.key}. {j.title}", "", f"Paper: {j.paper}.", "", f"**Verdict: {v}** ({why}).", ""]
+        for mr, p in j.per_machine:
+            if len(j.per_machine) > 1:
+                lines += [f"On {mr.label()}: **{p.verdict}** ({p.why}).", ""]
+            if p.lines:
+                lines += p.lines + [""]
     lines += ["## Method", "",
-              "- Every cell is one process: `sbvh-<Variant> build` with a warm-up build and the timed builds "
-              "after it (scene loading excluded), or `sbvh-<Variant> render` with a fresh build and timed renders "
-              "(OpenCL kernel time from profiling events).",
-              "- Intervals are 95% percentile-bootstrap intervals (4000 resamples, fixed seed) of the median, or of "
-              "the ratio of two medians with both samples resampled. With 5 repetitions they are coarse.",
-              "- Rank tests are Mann-Whitney U (scipy.stats.mannwhitneyu), one-sided where the paper says one "
-              "variant is faster or slower, two-sided where it says two perform the same. With n repetitions per "
-              "cell the smallest possible two-sided p is 2 / C(2n, n) (0.008 for n = 5, 0.33 for n = 2): cells with "
-              "fewer than 4 repetitions are not tested.",
-              "- A cell that timed out counts with a lower bound of its time (the mean of its builds is above "
-              "time-out / number of builds; completed builds are kept), never as a measurement.",
-              "- 'Busy' cells started while the 1-minute load average was above half the CPUs and a short probe "
-              "saw other programs using the CPUs.", ""]
+              "- A sample is one process: `sbvh-<Variant> build` with a warm-up build and its timed builds (scene loading "
+              "excluded; the sample is the median of its timed builds), or `sbvh-<Variant> render` with a fresh build "
+              "(a fresh node order) and timed renders (OpenCL kernel time from profiling events). Cells are visited in "
+              "rounds, each in an order shuffled afresh (seed and orders in rounds.json), the base of each scene x "
+              "compiler in every round; disturbed samples are measured again and left out.",
+              "- A cell's median gets the distribution-free 95% interval of order statistics (6 samples at least); "
+              "two cells are compared by the Hodges-Lehmann ratio of their samples with the distribution-free 95% "
+              "interval that inverts the Mann-Whitney test.",
+              "- A comparison supports a claim when one-sided Mann-Whitney tests of the log times, shifted by the claim's "
+              "threshold, are significant at 5% after Holm's correction over every test of that claim; it contradicts "
+              "when a test the other way is. An equality (claims 3, 7b) needs both one-sided tests of an equivalence "
+              f"test (TOST) against +/-{100 * TIME_MARGIN:g}% (7b: +/-{100 * IN_LINE:g}%); claim 8's \"small but "
+              f"noteworthy\" cost lies between +{100 * NOTEWORTHY:g}% and +{100 * SMALL_COST:g}%; a \"gain\" (claims 2, "
+              f"6a) exceeds {100 * GAIN_MARGIN:g}%. Calling a difference needs it beyond the noise floor too; calling no "
+              "difference (or the other side) uses the stated margin alone, so an effect the machine cannot resolve is "
+              "inconclusive, not contradicted.",
+              "- Renders are compared with a two-level bootstrap (fresh builds, then reps; 4000 resamples, fixed seed) "
+              "and Bonferroni-adjusted intervals, Tasks and Taskloop against NoOpenMP and against TaskingOnly; "
+              f"\"slightly\" slower means beyond {100 * RENDER_MARGIN:g}% or the render noise.",
+              "- The noise floor is the widest distance from 1 of the 95% interval of two identical arms of one "
+              "binary, interleaved with the rest. Null controls: the base split by round parity (must not differ) "
+              "and renders of the axis-only variants, whose trees are the base's bit for bit (must include 1); a failing "
+              "control turns the comparisons of its scene x compiler inconclusive.",
+              "- A cell that timed out counts with a lower bound of its time (its builds' mean is above time-out / "
+              "builds), never as a measurement.", ""]
     write_text_atomic(out_path, "\n".join(lines) + "\n")
-    return claims
+    return judged
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", default=str(ROOT / "results"))
     ap.add_argument("--out", help="default: RESULTS/REPORT.md")
-    ap.add_argument("--scale", default="auto")
+    ap.add_argument("--preset", "--scale", dest="preset", default="auto")
+    ap.add_argument("--noise-only", action="store_true", help="print the noise floor of each machine and stop")
     args = ap.parse_args(argv)
     results_root = os.path.abspath(args.results)
+    if args.noise_only:
+        machines = resultslib.load(results_root, args.preset)
+        for name, mr in machines.items():
+            ctx = Context(mr)
+            print(f"{name}: " + " ".join(measure_noise(ctx)))
+        return 0 if machines else 1
     out = args.out or os.path.join(results_root, "REPORT.md")
-    claims = make_report(results_root, out, args.scale)
-    if claims is None:
+    judged = make_report(results_root, out, args.preset)
+    if judged is None:
         print(f"report.py: no results under {results_root}; wrote an empty {out}", file=sys.stderr)
         return 1
-    for cl in claims:
-        v, why = cl.overall()
-        print(f"claim {cl.number}: {v}: {cl.title}")
+    for j in judged:
+        v, _ = j.overall()
+        print(f"claim {j.key}: {v}: {j.title}")
     print(f"wrote {out}", file=sys.stderr)
     return 0
 

@@ -1,37 +1,53 @@
 #!/usr/bin/env python3
-"""The reproduction sweep: variants x compilers x scenes x thread counts, one process per
-cell, each cell's result in its own file under RESULTS/<machine>/cells/, written atomically
-(temporary file + rename), so that an interrupted sweep resumes where it stopped: a rerun
-skips every cell whose file says it finished (or timed out) with the same settings.
+"""The measurement engine: every timing of the project (the study's sweeps, the builder and
+variant benchmarks, the noise floor) is a preset of this one runner, with one cell schema.
 
-Three kinds of cell:
-  build        `sbvh-V build SCENE --threads N --warmup W --reps R` (figures 6, 7, 8)
-  render       `sbvh-V render SCENE --threads N ...`: a fresh build, so a fresh node order,
-               then R timed renders; several runs per variant (figure 9)
-  convergence  `sbvh-V render --convergence`: AO RMSE against render time per spp, and the
-               high-spp reference image (figure 5)
+Samples are independent and comparable:
+  - a sample is one process (`sbvh-V build` with warm-up builds, then `reps` timed builds;
+    or `sbvh-V render`: a fresh build, so a fresh node order, then timed renders); every
+    rep is stored and the process's median is its sample;
+  - the sweep runs in rounds; each round visits every cell that still needs samples once, in
+    an order shuffled afresh per round (seeded; seed and orders are stored in rounds.json);
+    the base variant of a scene x compiler is visited in every round in which any of its
+    cells is, so every comparison with it is interleaved;
+  - per rep the binary records wall and CPU time, involuntary context switches, and the
+    machine's steal and foreign CPU time; a rep is disturbed when (see DISTURBED) the
+    hypervisor stole, or other programs used, more than a set share of it, or, at 1 thread,
+    the process was off the CPU for a tenth of it. A disturbed sample is measured again
+    (at most RETRIES times in a round) and kept, marked; statistics use the undisturbed ones;
+  - rounds continue until every cell's 95% interval of the median (order statistics, needs
+    6 samples) is within +/- the preset's precision, its max samples are reached, or the
+    preset's time budget is spent; each cell stores the precision it reached.
 
-Scale presets (--scale, or $SCALE):
-  smoke    3 tiny generated scenes, threads 1 2, 2 reps, both compilers, all variants, one
-           small render per variant; a few minutes on a 2-core machine (run by `make test`)
-  default  hairball-200k, interior-100k, and dragon from ../shared/scenes when present;
-           5 reps after a warm-up; renders of each scene, 3 fresh builds per variant
-  paper    the paper's six scenes, once `make fetch-scenes` has fetched them
+Cell files: RESULTS/<machine>/<preset>/cells/<kind>/<scene>/<compiler>/<variant>/t<NNN>.json
+(kind: build, render, convergence, noise), written atomically after every sample, so an
+interrupted sweep loses nothing and resumes where it stopped (same command). A cell whose
+sample runs longer than its time-out (a multiple of its scene's base build) is stopped,
+stored as timed out with the builds it finished (a lower bound, never a measurement) and
+not run again unless --retry-timeouts.
 
-A cell that runs longer than its time-out (a multiple of the same scene's NoOpenMP cell,
-see --timeout-factor) is stopped and stored as timed out, with the builds it completed,
-instead of holding the sweep up: gcc's nested ParallelFor can take 20x the serial time.
+Presets (--preset, or $SCALE; --scale is the same option):
+  smoke           3 tiny scenes, 2 samples per cell; part of `make test` (about 2 minutes)
+  default         the study on hairball-200k, interior-100k and dragon (when ../shared/scenes
+                  is there), renders, convergence and the noise arms; budget 55 minutes
+  paper           the paper's six scenes once `make fetch-scenes` has fetched them
+  bench           the serial builder on bunny and dragon, 1 thread (`make bench`)
+  bench-variants  every variant at 1 and 2 threads on dragon and hairball-200k
+  noise           the machine's noise floor: one binary as two identical arms (`make noise`)
 
-Usage: sweep.py [--scale smoke|default|paper] [--results results] [--machine NAME]
-                [--build build] [--scenes NAME|FILE ...] [--threads 1 2 4-8] [--reps 5]
-                [--compilers gcc clang] [--variants ...] [--no-render] [--list] [--dry-run]
-                [--max-cells N] [--time-budget S] [--force] [--retry-timeouts]"""
+Usage: sweep.py [--preset NAME] [--results results] [--machine NAME] [--build build]
+                [--scenes NAME|FILE ...] [--threads 1 2 4-8] [--compilers gcc clang]
+                [--variants ...] [--budget S] [--min-samples N] [--max-samples N]
+                [--seed S] [--no-render] [--list] [--dry-run] [--max-cells N] [--force]
+                [--retry-timeouts]"""
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import datetime
+import math
 import os
+import random
 import re
 import sys
 import tempfile
@@ -44,13 +60,25 @@ from sbvhlib import paths, runner  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
 from sbvhlib.files import copy_file_atomic, read_json, write_json_atomic  # noqa: E402
+from sbvhlib.stats import median, relative_half_width  # noqa: E402
 
 ROOT = str(paths.ROOT)
 COMPILERS = list(paths.COMPILERS)
-SCHEMA = 1
+BASE = registry.BASE_VARIANT
+SCHEMA = 2
 PAPER_SCENES = ["crytek-sponza", "san-miguel", "bistro", "nvidia-hairball", "happy-buddha", "powerplant"]
+PROGRESS_RE = re.compile(r"(warm-up|rep) (\d+)/(\d+): ([0-9.]+) ms")
+
+# A rep is disturbed when the hypervisor stole more than STEAL of its wall time (summed over
+# the machine's CPUs), other processes used more than FOREIGN of one CPU over it, or, in a
+# 1-thread cell, its wall time exceeds its CPU time by more than OFF_CPU; each with a floor
+# of a few jiffies, /proc/stat's resolution (10 ms per CPU).
+DISTURBED = {"steal": 0.05, "steal_floor_ms": 20.0, "foreign": 0.10, "foreign_floor_ms": 30.0,
+             "off_cpu": 0.10, "off_cpu_floor_ms": 20.0}
+RETRIES = 2  # extra samples a cell may take in one round to replace disturbed ones
 
 
+# ---------------------------------------------------------------- presets
 
 def pixels(size: str) -> int:
     """Pixels of a 'WxH' image size, as sbvh render --size reads it."""
@@ -61,105 +89,153 @@ def pixels(size: str) -> int:
 
 
 @dataclass(frozen=True)
+class Sampling:
+    """How many samples (processes) a cell gets: at least min_samples, then more while its
+    median's 95% interval is wider than +/- precision, up to max_samples."""
+    min_samples: int
+    max_samples: int
+    precision: float = 0.03
+
+
+@dataclass(frozen=True)
 class RenderPreset:
-    """Render cells: `runs` fresh builds per variant (each a fresh node order), `reps` timed
-    renders each (figure 9). scenes None: every scene of the build sweep."""
+    """Render cells: each sample a fresh build (so a fresh node order) and `reps` timed renders
+    (figure 9). scenes None: every scene of the build sweep."""
     scenes: tuple[str, ...] | None
     compilers: tuple[str, ...]
-    runs: int
     size: str
     spp: int
     reps: int
+    sampling: Sampling
 
 
 @dataclass(frozen=True)
 class ConvergencePreset:
-    """Convergence cells: AO error against a high-spp reference per spp (figure 5, error vs time)."""
+    """Convergence cells, one sample: AO error against a high-spp reference per spp, whose image
+    is figure 5 (rendered on a grey background so that white objects show)."""
     scenes: tuple[str, ...] | None
     variants: tuple[str, ...]
     compilers: tuple[str, ...]
     size: str
     ref_spp: int
     reps: int
+    background: float = 0.3
+
+
+@dataclass(frozen=True)
+class NoisePreset:
+    """The noise floor: one binary on one scene as `arms` identical cells, interleaved like
+    any other; their ratio would be 1 on a quiet machine, and its spread is the smallest
+    effect the machine can show."""
+    scene: str
+    compiler: str
+    variant: str
+    arms: int
+    sampling: Sampling
 
 
 @dataclass(frozen=True)
 class Preset:
     scenes: tuple[str, ...]
-    threads: tuple[int, ...] | None    # None: thread_ladder(CPUs of this machine)
-    reps: int
+    threads: tuple[int, ...] | None     # None: thread_ladder(CPUs of this machine)
     warmup: int
-    render: RenderPreset
-    convergence: ConvergencePreset
-    timeout_factor: float
-    timeout_min: float
-    timeout_max: float
+    reps: int                           # timed builds per process
+    sampling: Sampling                  # of build cells
+    budget_s: float                     # the sweep stops starting samples after this
+    variants: tuple[str, ...] | None = None   # None: every variant of the registry
+    render: RenderPreset | None = None
+    convergence: ConvergencePreset | None = None
+    noise: NoisePreset | None = None
+    timeout_factor: float = 4.0
+    timeout_min: float = 60.0
+    timeout_max: float = 900.0
 
 
 PRESETS = {
     "smoke": Preset(
-        scenes=("interior-10k", "hairball-10k", "spanning"), threads=(1, 2), reps=2, warmup=1,
-        render=RenderPreset(("interior-10k",), ("clang",), runs=1, size="64x64", spp=4, reps=2),
-        convergence=ConvergencePreset(("interior-10k",), ("NoOpenMP",), ("clang",), size="64x64", ref_spp=32, reps=1),
-        timeout_factor=4.0, timeout_min=20.0, timeout_max=120.0),
-    # Measured on the 2-core reference machine (amd-epyc-2c): one NoOpenMP build takes 2.3 s
-    # (hairball-200k), 0.9 s (interior-100k), 5.6 s (dragon); see README.
+        scenes=("interior-10k", "hairball-10k", "spanning"), threads=(1, 2), warmup=1, reps=2,
+        sampling=Sampling(2, 2), budget_s=240,
+        render=RenderPreset(("interior-10k",), ("clang",), "64x64", 4, 2, Sampling(1, 1)),
+        convergence=ConvergencePreset(("interior-10k",), (BASE,), ("clang",), "64x64", 32, 1),
+        noise=NoisePreset("interior-10k", "gcc", BASE, 2, Sampling(2, 2)),
+        timeout_min=20.0, timeout_max=120.0),
+    # One NoOpenMP build on the 2-core VM: 3.0 s (hairball-200k), 0.8 s (interior-100k),
+    # 4.5 s (dragon), gcc; gcc's ParallelFor takes 20-160 s at 2 threads and times out.
+    # A round of its build cells takes about 8 minutes here, so 6 rounds (the fewest that give
+    # a 95% interval of a median), the renders and the convergence ladders fill the budget.
     "default": Preset(
-        scenes=("hairball-200k", "interior-100k", "dragon"), threads=None, reps=5, warmup=1,
-        render=RenderPreset(None, ("clang",), runs=3, size="256x256", spp=16, reps=5),
-        convergence=ConvergencePreset(None, ("NoOpenMP",), ("clang",), size="256x256", ref_spp=256, reps=2),
-        timeout_factor=4.0, timeout_min=60.0, timeout_max=900.0),
+        scenes=("hairball-200k", "interior-100k", "dragon"), threads=None, warmup=1, reps=1,
+        sampling=Sampling(6, 10), budget_s=56 * 60,
+        render=RenderPreset(None, ("clang",), "256x256", 16, 5, Sampling(3, 3)),
+        convergence=ConvergencePreset(None, (BASE,), ("clang",), "512x512", 512, 2),
+        noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(6, 10)), timeout_min=20.0),
     "paper": Preset(
-        scenes=tuple(PAPER_SCENES), threads=None, reps=5, warmup=1,
-        render=RenderPreset(None, ("gcc", "clang"), runs=5, size="512x512", spp=32, reps=5),
-        convergence=ConvergencePreset(None, ("NoOpenMP", "Tasks"), ("clang",), size="512x512", ref_spp=1024, reps=3),
+        scenes=tuple(PAPER_SCENES), threads=None, warmup=1, reps=1, sampling=Sampling(6, 12), budget_s=12 * 3600,
+        render=RenderPreset(None, ("gcc", "clang"), "512x512", 32, 5, Sampling(5, 5)),
+        convergence=ConvergencePreset(None, (BASE, "Tasks"), ("clang",), "512x512", 2048, 3),
+        noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(6, 12)),
         timeout_factor=6.0, timeout_min=120.0, timeout_max=3600.0),
+    "bench": Preset(
+        scenes=("bunny", "dragon"), threads=(1,), warmup=1, reps=1, sampling=Sampling(6, 10), budget_s=20 * 60,
+        variants=(BASE,)),
+    "bench-variants": Preset(
+        scenes=("dragon", "hairball-200k"), threads=(1, 2), warmup=1, reps=1, sampling=Sampling(6, 8),
+        budget_s=60 * 60),
+    "noise": Preset(
+        scenes=("interior-100k",), threads=(1,), warmup=1, reps=1, sampling=Sampling(0, 0), budget_s=15 * 60,
+        variants=(BASE,), noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(12, 30, 0.01))),
 }
 
 
+# ---------------------------------------------------------------- cells
+
 @dataclass
 class SweepConfig:
-    scale: str
+    preset: str
     build: str
     manifest: str
-    probe: bool
     device: int | None
     compilers: list[str]
     variants: list[str]
     threads: list[int]
-    reps: int
     warmup: int
+    reps: int
+    sampling: Sampling
+    budget_s: float
     timeout_factor: float
     timeout_min: float
     timeout_max: float
+    seed: int
     build_sweep: bool
-    render: RenderPreset | None             # as overridden by the command line
+    render: RenderPreset | None
     render_scenes: list[scenelib.Scene]
     convergence: ConvergencePreset | None
     convergence_scenes: list[scenelib.Scene]
+    noise: NoisePreset | None
+    noise_scene: scenelib.Scene | None
 
 
 @dataclass
 class Cell:
-    """One process of the sweep: a build, a render (fresh build + timed renders) or a
-    convergence ladder of one variant x compiler x scene x thread count."""
+    """One thing measured: a variant x compiler x scene x thread count, of one kind (build,
+    render, convergence, or noise arm). Its samples are processes."""
     kind: str
     scene: scenelib.Scene
     compiler: str
     variant: str
     threads: int
-    run: int | None = None
-    spec: dict = field(default_factory=dict)  # what it measures; set by make_cells
+    sampling: Sampling
+    arm: int | None = None                    # noise cells: which of the identical arms
+    spec: dict = field(default_factory=dict)  # what one sample measures; set by make_cells
 
     @property
     def key(self) -> str:
-        return cell_key(self.kind, self.scene.name, self.compiler, self.variant, self.threads, self.run)
+        return cell_key(self.kind, self.scene.name, self.compiler, self.variant, self.threads, self.arm)
 
+    @property
+    def group(self) -> tuple[str, str]:
+        return (self.scene.name, self.compiler)
 
-PROGRESS_RE = re.compile(r"(warm-up|rep) (\d+)/(\d+): ([0-9.]+) ms")
-
-
-# ---------------------------------------------------------------- cells
 
 def thread_ladder(n):
     """Every thread count up to 8 (1..nproc on machines of up to 8 CPUs), sparser above:
@@ -189,163 +265,158 @@ def parse_threads(items):
     return sorted(out)
 
 
-def cell_key(kind, scene, compiler, variant, threads, run=None):
+def cell_key(kind, scene, compiler, variant, threads, arm=None):
     key = f"{kind}/{scene}/{compiler}/{variant}/t{threads:03d}"
-    return key + (f"/run{run:02d}" if run is not None else "")
+    return key + (f"/arm{arm}" if arm is not None else "")
 
 
 def make_cells(cfg: SweepConfig, scenes: list[scenelib.Scene]) -> list[Cell]:
-    """The ordered cell list: per scene and compiler the base's 1-thread build first (it
-    sets the others' time-outs), then every variant at each thread count, interleaved;
-    renders and convergence runs after all builds."""
-    base = registry.BASE_VARIANT
     cells: list[Cell] = []
     if cfg.build_sweep:
         for sc in scenes:
             for c in cfg.compilers:
-                if base in cfg.variants:
-                    cells.append(Cell("build", sc, c, base, 1))
-                for t in cfg.threads:
-                    for v in cfg.variants:
-                        if v != base:  # the base ignores --threads: measured once, at 1 thread
-                            cells.append(Cell("build", sc, c, v, t))
+                for v in cfg.variants:
+                    for t in ([1] if v == BASE else cfg.threads):  # the base ignores --threads
+                        cells.append(Cell("build", sc, c, v, t, cfg.sampling))
     rt = max(cfg.threads)
-    r = cfg.render
-    if r is not None:
-        for run in range(r.runs):
-            for sc in cfg.render_scenes:
-                for c in r.compilers:
-                    for v in cfg.variants:
-                        cells.append(Cell("render", sc, c, v, 1 if v == base else rt, run))
-    cv = cfg.convergence
-    if cv is not None:
+    if cfg.render is not None:
+        for sc in cfg.render_scenes:
+            for c in cfg.render.compilers:
+                for v in cfg.variants:
+                    cells.append(Cell("render", sc, c, v, 1 if v == BASE else rt, cfg.render.sampling))
+    if cfg.convergence is not None:
         for sc in cfg.convergence_scenes:
-            for c in cv.compilers:
-                for v in cv.variants:
-                    cells.append(Cell("convergence", sc, c, v, 1 if v == base else rt))
+            for c in cfg.convergence.compilers:
+                for v in cfg.convergence.variants:
+                    cells.append(Cell("convergence", sc, c, v, 1 if v == BASE else rt, Sampling(1, 1)))
+    if cfg.noise is not None and cfg.noise_scene is not None:
+        n = cfg.noise
+        for arm in range(n.arms):
+            cells.append(Cell("noise", cfg.noise_scene, n.compiler, n.variant, 1, n.sampling, arm))
     for cell in cells:
         cell.spec = cell_spec(cfg, cell)
     return cells
 
 
 def cell_spec(cfg: SweepConfig, cell: Cell) -> dict:
-    """Everything that decides what a cell measures; a stored cell with another spec is rerun."""
-    spec = {"kind": cell.kind, "variant": cell.variant, "compiler": cell.compiler,
-            "threads": cell.threads, "scene": cell.scene.name}
-    if cell.kind == "build":
+    """Everything that decides what one sample of a cell measures; stored samples with
+    another spec are not mixed with new ones (the cell starts again)."""
+    spec = {"kind": cell.kind, "variant": cell.variant, "compiler": cell.compiler, "threads": cell.threads,
+            "scene": cell.scene.name, "schema": SCHEMA}
+    if cell.kind in ("build", "noise"):
         spec.update(reps=cfg.reps, warmup=cfg.warmup)
     elif cell.kind == "render":
         r = cfg.render
-        spec.update(spp=r.spp, size=r.size, reps=r.reps, run=cell.run)
+        spec.update(spp=r.spp, size=r.size, reps=r.reps)
     else:
         cv = cfg.convergence
-        spec.update(size=cv.size, ref_spp=cv.ref_spp, reps=cv.reps)
+        spec.update(size=cv.size, ref_spp=cv.ref_spp, reps=cv.reps, background=cv.background)
     return spec
 
 
-def cell_path(machine_dir, cell: Cell) -> str:
-    return os.path.join(machine_dir, "cells", cell.key + ".json")
+# ---------------------------------------------------------------- cell state
+
+def cell_path(pdir, cell: Cell) -> str:
+    return os.path.join(pdir, "cells", cell.key + ".json")
 
 
-def cell_state(machine_dir, cell: Cell, args):
-    """'done', 'timed_out' (kept), or the reason it must run."""
-    old = read_json(cell_path(machine_dir, cell))
-    if old is None:
-        return "pending", None
-    if args.force:
-        return "pending", "forced"
-    if old.get("spec") != cell.spec:
-        return "pending", "settings changed"
-    status = old.get("status")
-    if status == "ok":
-        return "done", old
-    if status == "timed_out":
-        if args.retry_timeouts:
-            return "pending", "retrying a time-out"
-        return "timed_out", old
-    return "pending", f"previous run {status}"
+def empty_record(cfg: SweepConfig, cell: Cell) -> dict:
+    return {"schema": SCHEMA, "key": cell.key, "kind": cell.kind, "preset": cfg.preset, "scene": cell.scene.name,
+            "scene_path": os.path.relpath(cell.scene.path, ROOT), "compiler": cell.compiler, "variant": cell.variant,
+            "threads": cell.threads, "arm": cell.arm, "spec": cell.spec, "status": "pending", "samples": []}
 
 
-# ---------------------------------------------------------------- estimates
-
-def est_build_s(scene: scenelib.Scene, variant, threads, compiler, per_tri_s, baselines):
-    """Rough seconds for one build (only steers the progress bar; tqdm rescales it)."""
-    base = baselines.get((scene.name, compiler))
-    if base is None:
-        base = per_tri_s * max(scene.triangles or 100000, 1)
-    if variant == registry.BASE_VARIANT or threads == 1:
-        return base * (1.0 if variant == registry.BASE_VARIANT else 1.05)
-    v = registry.by_name().get(variant)
-    if v is not None and v.parallel_recursion:
-        # Nested parallel regions per split search: libgomp builds a team for each.
-        if "axis-parallel-for.patch" in v.patches:
-            return base * (6.0 if compiler == "gcc" else 1.5)
-        return base * threads ** -0.75
-    return base * min(threads, 3) ** -0.4
+def load_record(cfg: SweepConfig, pdir, cell: Cell, force: bool) -> dict:
+    old = read_json(cell_path(pdir, cell))
+    if force or old is None or old.get("spec") != cell.spec:
+        return empty_record(cfg, cell)
+    if old.get("status") == "failed":  # a new run tries a failed cell again; its samples stay
+        old["status"] = "ok" if valid_values(old) else "pending"
+    return old
 
 
-def est_cell_s(cfg: SweepConfig, cell: Cell, baselines, per_tri_s=9e-6, rays_per_s=4e6):
-    sc = cell.scene
-    tri = sc.triangles or 100000
-    load = 0.05 + 4e-7 * tri
-    b = est_build_s(sc, cell.variant, cell.threads, cell.compiler, per_tri_s, baselines)
-    if cell.kind == "build":
-        s = load + b * (cfg.reps + cfg.warmup)
-    elif cell.kind == "render":
-        r = cfg.render
-        s = load + b + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / rays_per_s + 0.5
-    else:
-        cv = cfg.convergence
-        s = load + b + pixels(cv.size) * cv.ref_spp * (1 + 2 * (cv.reps + 1)) / rays_per_s + 1.0
-    return min(s, cell_timeout(cfg, cell, baselines, estimate_only=True))
+def rep_disturbance(rep: dict, threads: int) -> list[str]:
+    """Why the machine disturbed one timed rep (empty: it did not)."""
+    why = []
+    wall = rep.get("wall_ms") or 0.0
+    steal, foreign = rep.get("steal_ms"), rep.get("foreign_cpu_ms")
+    if steal is not None and steal > max(DISTURBED["steal"] * wall, DISTURBED["steal_floor_ms"]):
+        why.append(f"steal {steal:.0f} ms")
+    if foreign is not None and foreign > max(DISTURBED["foreign"] * wall, DISTURBED["foreign_floor_ms"]):
+        why.append(f"other processes {foreign:.0f} ms of CPU")
+    cpu = rep.get("cpu_ms")
+    if threads == 1 and cpu is not None and wall - cpu > max(DISTURBED["off_cpu"] * wall, DISTURBED["off_cpu_floor_ms"]):
+        why.append(f"off the CPU {wall - cpu:.0f} ms")
+    return why
 
 
-def cell_timeout(cfg: SweepConfig, cell: Cell, baselines, estimate_only=False):
-    """Seconds before a cell is stopped: timeout_factor x what the same scene's base build
-    cell took (per build, times the builds this cell does), within [min, max]."""
-    base = baselines.get((cell.scene.name, cell.compiler))
-    if base is None or cell.variant == registry.BASE_VARIANT:
+def sample_value(kind: str, report: dict) -> float | None:
+    """A sample's value: the median of its timed reps (build ms, render kernel ms; for a
+    convergence ladder the kernel ms of its 1-spp step)."""
+    if kind in ("build", "noise"):
+        return report.get("build_ms_median")
+    if kind == "render":
+        return report.get("kernel_ms_median")
+    ladder = report.get("convergence") or [{}]
+    return ladder[0].get("kernel_ms_median")
+
+
+def valid_values(record: dict) -> list[float]:
+    """The samples statistics use: the undisturbed ones, or all of them when fewer than 3
+    samples are undisturbed (the cell is then marked disturbed in the report)."""
+    ok = [s for s in record["samples"] if s.get("status") == "ok" and s.get("value") is not None]
+    clean = [s["value"] for s in ok if not s.get("disturbed")]
+    return clean if len(clean) >= 3 or len(clean) == len(ok) else [s["value"] for s in ok]
+
+
+def precision_of(record: dict, target: float) -> dict:
+    values = valid_values(record)
+    hw = relative_half_width(values)
+    return {"n": len(values), "median": median(values) if values else None,
+            "relative_half_width": None if math.isinf(hw) else round(hw, 5), "target": target,
+            "reached": bool(values) and hw <= target,
+            "disturbed_samples": sum(1 for s in record["samples"] if s.get("disturbed"))}
+
+
+def needs_sample(record: dict, cell: Cell) -> bool:
+    """More samples while fewer than min_samples are undisturbed, or while the interval is
+    wider than the target and fewer than max_samples are; never more than max_samples x
+    (1 + RETRIES) samples in all, so a machine that disturbs everything cannot hold a sweep."""
+    if record["status"] in ("timed_out", "failed"):
+        return False
+    ok = [s for s in record["samples"] if s.get("status") == "ok" and s.get("value") is not None]
+    clean = [s for s in ok if not s.get("disturbed")]
+    if len(ok) >= cell.sampling.max_samples * (1 + RETRIES):
+        return False
+    if len(clean) < cell.sampling.min_samples:
+        return True
+    if len(clean) >= cell.sampling.max_samples:
+        return False
+    return relative_half_width(valid_values(record)) > cell.sampling.precision
+
+
+# ---------------------------------------------------------------- running one sample
+
+def base_ms(records: dict, group) -> float | None:
+    """Median ms of one base build of this scene x compiler, from the samples so far."""
+    scene, compiler = group
+    rec = records.get(cell_key("build", scene, compiler, BASE, 1))
+    vals = valid_values(rec) if rec else []
+    return median(vals) if vals else None
+
+
+def sample_timeout(cfg: SweepConfig, cell: Cell, base: float | None) -> float:
+    """Seconds before a sample is stopped: timeout_factor x what this sample would take at
+    the base's speed, within [timeout_min, timeout_max]. The base itself and cells without a
+    base measurement yet get timeout_max."""
+    if base is None or cell.variant == BASE or cell.kind == "convergence":
         return cfg.timeout_max
-    if cell.kind == "build":
-        need = base * (cfg.reps + cfg.warmup)
-    elif cell.kind == "render":
-        r = cfg.render
-        need = base + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / 1e6 + 2
+    if cell.kind in ("build", "noise"):
+        need = base / 1000.0 * (cfg.reps + cfg.warmup)
     else:
-        return cfg.timeout_max
+        r = cfg.render
+        need = base / 1000.0 + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / 1e6 + 2
     return max(cfg.timeout_min, min(cfg.timeout_max, cfg.timeout_factor * need))
-
-
-def baselines_from_results(machine_dir, scenes: list[scenelib.Scene], compilers):
-    """(scene, compiler) -> seconds per base build, from finished baseline cells."""
-    out = {}
-    for sc in scenes:
-        for c in compilers:
-            key = cell_key("build", sc.name, c, registry.BASE_VARIANT, 1)
-            d = read_json(os.path.join(machine_dir, "cells", key + ".json"))
-            if d and d.get("status") == "ok":
-                out[(sc.name, c)] = d["report"]["build_ms_median"] / 1000.0
-    return out
-
-
-# ---------------------------------------------------------------- running
-
-def cpu_busy_fraction(window=0.25):
-    """Share of all CPUs busy during `window` seconds while this sweep runs nothing: load
-    from other programs. None where /proc/stat is absent."""
-    def snap():
-        with open("/proc/stat") as f:
-            vals = [int(x) for x in f.readline().split()[1:]]
-        idle = vals[3] + (vals[4] if len(vals) > 4 else 0)
-        return sum(vals[:8]), idle
-    try:
-        t0, i0 = snap()
-        time.sleep(window)
-        t1, i1 = snap()
-    except (OSError, ValueError, IndexError):
-        return None
-    dt = t1 - t0
-    return None if dt <= 0 else 1.0 - (i1 - i0) / dt
 
 
 def camera_args(scene: scenelib.Scene, manifest):
@@ -358,9 +429,9 @@ def camera_args(scene: scenelib.Scene, manifest):
     return []  # the renderer's automatic camera
 
 
-def build_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
+def sample_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
     sc = str(cell.scene.path)
-    if cell.kind == "build":
+    if cell.kind in ("build", "noise"):
         return [exe, "build", sc, "--threads", str(cell.threads), "--warmup", str(cfg.warmup),
                 "--reps", str(cfg.reps), "--json", json_out]
     cmd = [exe, "render", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet"]
@@ -373,234 +444,140 @@ def build_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
     else:
         cv = cfg.convergence
         cmd += ["--convergence", "--ref-spp", str(cv.ref_spp), "--size", cv.size, "--reps", str(cv.reps),
-                "--cache-dir", os.path.join(cfg.build, "render-cache")]
+                "--background", str(cv.background), "--cache-dir", os.path.join(cfg.build, "render-cache")]
     if image_out:
         cmd += ["--out", image_out]
     return cmd
 
 
-def keep_image(cfg: SweepConfig, cell: Cell):
-    """Which runs keep their PNG: the convergence reference, and run 0 of the first
-    rendered variant per scene and compiler (the images of all variants are the same tree's)."""
+def keep_image(cfg: SweepConfig, cell: Cell, record: dict) -> bool:
+    """Which samples keep their PNG: the convergence reference (figure 5), and the first
+    sample of the first variant's render cells (every variant renders the same image)."""
     if cell.kind == "convergence":
         return True
-    return cell.kind == "render" and cell.run == 0 and cell.variant == cfg.variants[0]
+    return cell.kind == "render" and not record["samples"] and cell.variant == cfg.variants[0]
 
 
-def image_relpath(cell: Cell):
+def image_relpath(cell: Cell) -> str:
     name = f"{cell.compiler}-{cell.variant}-t{cell.threads:03d}"
-    name += "-reference.png" if cell.kind == "convergence" else f"-run{cell.run:02d}.png"
+    name += "-reference.png" if cell.kind == "convergence" else "-render.png"
     return os.path.join("renders", cell.scene.name, name)
 
 
-class BusyWarner:
-    """Says that the machine is busy on the first busy cell, then at most once a minute."""
-
-    def __init__(self):
-        self.last = None
-        self.count = 0
-
-    def __call__(self, log, msg):
-        self.count += 1
-        now = time.monotonic()
-        if self.last is None or now - self.last > 60:
-            more = f" ({self.count} busy cells so far)" if self.count > 1 else ""
-            log(msg + more)
-            self.last = now
-
-
-BUSY = BusyWarner()
-
-
-def run_cell(cfg: SweepConfig, cell: Cell, machine_meta, machine_dir, baselines, log):
+def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir, round_index: int, position: int,
+               timeout: float, retry_of: int | None) -> dict:
     exe = str(paths.sbvh_binary(cfg.build, cell.compiler, cell.variant))
-    timeout = cell_timeout(cfg, cell, baselines)
-    load1 = machinelib.load_average()
-    busy = cpu_busy_fraction() if cfg.probe else None
-    ncpu = machine_meta["cpu"]["usable_cpus"] or 1
-    record = {
-        "schema": SCHEMA, "key": cell.key, "kind": cell.kind, "scale": cfg.scale,
-        "scene": cell.scene.name, "scene_path": os.path.relpath(cell.scene.path, ROOT),
-        "compiler": cell.compiler, "variant": cell.variant, "threads": cell.threads,
-        "run": cell.run, "spec": cell.spec, "timeout_s": round(timeout, 1),
-        "machine": machine_meta, "git": machine_meta["git"],
-        "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-        "load_avg_1m_start": load1,
-        "busy_cpus_start": None if busy is None else round(busy * ncpu, 2),
-    }
-    # Busy: the 1-minute load average is above half the cores. The sweep's own previous
-    # cell keeps that average up for a minute, so the warning also needs the short probe
-    # (CPU use in the 0.25 s before this cell, when the sweep runs nothing) to agree.
-    record["machine_busy"] = bool(load1 is not None and load1 > 0.5 * ncpu and (busy is None or busy > 0.25))
-    if record["machine_busy"]:
-        BUSY(log, f"warning: machine busy before {cell.key}: 1-min load {load1:.2f} > {0.5 * ncpu:g} "
-            f"(half of {ncpu} CPUs), other programs use {record['busy_cpus_start']} CPUs; timings may be disturbed")
+    sample = {"round": round_index, "position": position, "retry_of": retry_of, "timeout_s": round(timeout, 1),
+              "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+              "load_avg_1m_start": machinelib.load_average()}
     if not os.access(exe, os.X_OK):
-        record.update(status="failed", error=f"{exe} is not an executable (run `make`)")
-        return record
+        sample.update(status="failed", error=f"{exe} is not an executable (run `make`)")
+        return sample
     with tempfile.TemporaryDirectory(prefix="sweep-") as tmp:
         json_out = os.path.join(tmp, "report.json")
-        keep = keep_image(cfg, cell)
-        image_out = os.path.join(tmp, "image.png") if keep else None
-        cmd = build_command(cfg, cell, exe, json_out, image_out)
+        image_out = os.path.join(tmp, "image.png") if keep_image(cfg, cell, record) else None
+        cmd = sample_command(cfg, cell, exe, json_out, image_out)
         shown = {json_out: "REPORT.json", image_out: "IMAGE.png"}
-        record["command"] = [shown.get(x) or (os.path.relpath(x, ROOT) if os.path.isabs(x) and x.startswith(ROOT)
+        sample["command"] = [shown.get(x) or (os.path.relpath(x, ROOT) if os.path.isabs(x) and x.startswith(ROOT)
                                               else x) for x in cmd]
         done = runner.run(cmd, timeout=timeout, cwd=ROOT)
-        stdout, stderr = done.stdout, done.stderr
-        record["wall_s"] = round(done.seconds, 3)
-        record["finished"] = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
-        progress = [(m.group(1), int(m.group(2)), float(m.group(4))) for m in PROGRESS_RE.finditer(stderr + stdout)]
+        sample["wall_s"] = round(done.seconds, 3)
         if done.timed_out:
-            builds = [ms for _, _, ms in progress]
-            n = cfg.warmup + cfg.reps if cell.kind == "build" else 1
-            record.update(status="timed_out", partial_build_ms=builds,
-                          partial_reps_ms=[ms for k, i, ms in progress if k == "rep"],
-                          # The builds together ran longer than the time-out, so their mean
-                          # is above this (a bound, not a measurement):
+            progress = [(m.group(1), float(m.group(4))) for m in PROGRESS_RE.finditer(done.output)]
+            n = cfg.warmup + cfg.reps if cell.kind in ("build", "noise") else 1
+            sample.update(status="timed_out", partial_build_ms=[ms for _, ms in progress],
+                          partial_reps_ms=[ms for k, ms in progress if k == "rep"],
+                          # The builds together ran longer than the time-out, so their mean is
+                          # above this (a bound, not a measurement):
                           build_ms_mean_lower_bound=round(timeout * 1000.0 / n, 1),
-                          stderr_tail=stderr[-1500:])
-            return record
-        rc = done.returncode
+                          stderr_tail=done.stderr[-1500:])
+            return sample
         report = read_json(json_out)
-        if rc != 0 or report is None:
-            record.update(status="failed", returncode=rc, stderr_tail=(stderr + stdout)[-3000:])
-            return record
+        if done.returncode != 0 or report is None:
+            sample.update(status="failed", returncode=done.returncode, stderr_tail=done.output[-3000:])
+            return sample
+        sample["status"] = "ok"
+        sample["report"] = report
+        sample["value"] = sample_value(cell.kind, report)
+        timed = [r for r in report.get("rep_usage", []) if not r.get("warmup")]
+        why = [w for r in timed for w in rep_disturbance(r, cell.threads)]
+        sample["disturbed_reps"] = sum(1 for r in timed if rep_disturbance(r, cell.threads))
+        sample["disturbed"] = bool(why) and cell.kind != "convergence"
+        if why:
+            sample["disturbance"] = why[:6]
+        if image_out and os.path.exists(image_out):
+            rel = image_relpath(cell)
+            copy_file_atomic(image_out, os.path.join(pdir, rel))
+            sample["image"] = rel
+    return sample
+
+
+def finish_record(record: dict, cell: Cell, sample: dict, machine_meta: dict) -> None:
+    record["samples"].append(sample)
+    record["machine"] = machine_meta
+    record["git"] = machine_meta["git"]
+    if sample["status"] in ("timed_out", "failed"):
+        record["status"] = sample["status"]
+        for k in ("partial_build_ms", "build_ms_mean_lower_bound", "timeout_s", "error", "stderr_tail"):
+            if k in sample:
+                record[k] = sample[k]
+    else:
         record["status"] = "ok"
-        record["report"] = report
-        rt = report.get("openmp_runtime") or report.get("runtime")
+        record["report"] = sample["report"]  # the latest process's report, for its tree and settings
+        rt = sample["report"].get("openmp_runtime") or sample["report"].get("runtime")
         if rt is not None:
             record["openmp_runtime"] = rt
-        if cell.kind != "build":
-            record["opencl"] = {k: report.get(k) for k in ("renderer", "platform", "platform_version", "device",
-                                                            "device_type", "device_version", "driver",
-                                                            "compute_units")}
-        if keep and os.path.exists(image_out):
-            rel = image_relpath(cell)
-            copy_file_atomic(image_out, os.path.join(machine_dir, rel))
-            record["image"] = rel
-            report["image"] = rel
-    return record
+        if cell.kind in ("render", "convergence"):
+            rep = sample["report"]
+            record["opencl"] = {k: rep.get(k) for k in ("renderer", "platform", "platform_version", "device",
+                                                        "device_type", "device_version", "driver", "compute_units")}
+        if "image" in sample:
+            record["image"] = sample["image"]
+    record["precision"] = precision_of(record, cell.sampling.precision)
 
 
-# ---------------------------------------------------------------- configuration
+# ---------------------------------------------------------------- estimates and progress
 
-def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, str]]]:
-    scale = args.scale
-    preset = PRESETS[scale]
-    ncpu = machinelib.cpu_count()
-    known = registry.names()
-    variants = args.variants or known
-    unknown = [v for v in variants if v not in known]
-    if unknown:
-        raise SystemExit(f"sweep.py: unknown variants {unknown}; known: {known}")
-    compilers = args.compilers or COMPILERS
-    threads = parse_threads(args.threads) if args.threads else list(preset.threads or thread_ladder(ncpu))
-    catalog = scenelib.catalog(args.manifest)
-    scenes, skipped = scenelib.resolve(args.scenes or list(preset.scenes), catalog)
-
-    def sub_scenes(want):
-        if args.render_scenes:
-            chosen, more = scenelib.resolve(args.render_scenes, catalog)
-            skipped.extend(more)
-            return chosen
-        if want is None:
-            return scenes
-        chosen = [s for s in scenes if s.name in want]
-        return chosen or scenes[:1]
-
-    def override(value, default):
-        return default if value is None else value
-
-    render = convergence = None
-    render_scenes, convergence_scenes = [], []
-    if not args.no_render:
-        r = preset.render
-        render = dataclasses.replace(
-            r, compilers=tuple(c for c in (args.render_compilers or r.compilers) if c in compilers) or tuple(compilers[:1]),
-            runs=override(args.render_runs, r.runs), size=override(args.render_size, r.size),
-            spp=override(args.render_spp, r.spp), reps=override(args.render_reps, r.reps))
-        pixels(render.size)  # reject a bad --render-size before anything runs
-        render_scenes = sub_scenes(r.scenes)
-        if render.runs <= 0:
-            render = None
-        cv = preset.convergence
-        if not args.no_convergence:
-            convergence = dataclasses.replace(
-                cv, variants=tuple(v for v in cv.variants if v in variants) or tuple(variants[:1]),
-                compilers=tuple(c for c in cv.compilers if c in compilers) or tuple(compilers[:1]),
-                ref_spp=override(args.ref_spp, cv.ref_spp))
-            convergence_scenes = sub_scenes(cv.scenes)
-    cfg = SweepConfig(
-        scale=scale, build=os.path.abspath(args.build), manifest=os.path.abspath(args.manifest),
-        probe=not args.no_probe, device=args.device, compilers=compilers, variants=variants, threads=threads,
-        reps=override(args.reps, preset.reps), warmup=override(args.warmup, preset.warmup),
-        timeout_factor=override(args.timeout_factor, preset.timeout_factor),
-        timeout_min=override(args.timeout_min, preset.timeout_min),
-        timeout_max=override(args.timeout_max, preset.timeout_max),
-        build_sweep=not args.no_build_sweep, render=render, render_scenes=render_scenes,
-        convergence=convergence, convergence_scenes=convergence_scenes)
-    return cfg, scenes, skipped
-
-
-def parse_args(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scale", choices=sorted(PRESETS), default=os.environ.get("SCALE") or "default")
-    ap.add_argument("--results", default=os.path.join(ROOT, "results"), help="results root (default: results/)")
-    ap.add_argument("--machine", help="folder name under the results root (default: $SBVH_MACHINE, else a "
-                                      "slug of the CPU model and CPU count)")
-    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
-    ap.add_argument("--manifest", default=str(paths.MANIFEST))
-    ap.add_argument("--scenes", nargs="+", metavar="NAME|FILE")
-    ap.add_argument("--compilers", nargs="+", choices=COMPILERS)
-    ap.add_argument("--variants", nargs="+", metavar="VARIANT")
-    ap.add_argument("--threads", nargs="+", metavar="N|A-B", help="thread counts (default: 1..nproc, sparser above 8)")
-    ap.add_argument("--reps", type=int, help="timed builds per build cell")
-    ap.add_argument("--warmup", type=int, help="untimed builds first, in the same process")
-    ap.add_argument("--no-build-sweep", action="store_true", help="renders only")
-    ap.add_argument("--no-render", action="store_true", help="no render or convergence cells")
-    ap.add_argument("--no-convergence", action="store_true")
-    ap.add_argument("--render-scenes", nargs="+", metavar="NAME|FILE")
-    ap.add_argument("--render-runs", type=int, help="fresh builds rendered per variant")
-    ap.add_argument("--render-size", help="WxH")
-    ap.add_argument("--render-spp", type=int)
-    ap.add_argument("--render-reps", type=int)
-    ap.add_argument("--render-compilers", nargs="+", choices=COMPILERS)
-    ap.add_argument("--ref-spp", type=int, help="samples per pixel of the convergence reference")
-    ap.add_argument("--device", type=int, help="OpenCL device index passed to sbvh render")
-    ap.add_argument("--timeout-factor", type=float, help="a cell may take this many times its NoOpenMP cell")
-    ap.add_argument("--timeout-min", type=float, help="seconds, lower bound of a cell's time-out")
-    ap.add_argument("--timeout-max", type=float, help="seconds, upper bound (and the time-out without a baseline)")
-    ap.add_argument("--max-cells", type=int, help="stop after running this many cells (resume later)")
-    ap.add_argument("--time-budget", type=float, help="start no cell after this many seconds (resume later)")
-    ap.add_argument("--force", action="store_true", help="rerun finished cells too")
-    ap.add_argument("--retry-timeouts", action="store_true", help="rerun cells that timed out")
-    ap.add_argument("--list", action="store_true", help="list the cells and their state; run nothing")
-    ap.add_argument("--dry-run", action="store_true", help="print what would run and an estimate; run nothing")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar (one line per cell)")
-    ap.add_argument("--no-probe", action="store_true", help="skip the 0.25 s idle-CPU probe before each cell")
-    return ap.parse_args(argv)
+def est_sample_s(cfg: SweepConfig, cell: Cell, records: dict) -> float:
+    """Rough seconds for one sample (only steers the progress bar and --dry-run)."""
+    rec = records.get(cell.key)
+    walls = [s["wall_s"] for s in (rec or {}).get("samples", []) if s.get("status") == "ok"]
+    if walls:
+        return median(walls)
+    tri = cell.scene.triangles or 100000
+    build = 9e-6 * tri * (1.0 if cell.threads == 1 else 0.7)
+    if cell.kind in ("build", "noise"):
+        return 0.1 + 4e-7 * tri + build * (cfg.warmup + cfg.reps)
+    if cell.kind == "render":
+        r = cfg.render
+        return 1.0 + build + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / 4e6
+    cv = cfg.convergence
+    return 2.0 + build + pixels(cv.size) * cv.ref_spp * 1.2 / 4e6
 
 
 class Progress:
-    """tqdm over the estimated seconds of the pending cells, so that its rate and time left
-    follow the real cost of the cells rather than their number."""
+    """tqdm over the estimated seconds of a round's samples."""
 
-    def __init__(self, total_s, ncells, enabled):
+    def __init__(self, enabled):
+        self.enabled = enabled
         self.bar = None
-        self.ncells = ncells
-        self.done = 0
-        if enabled:
-            try:
-                from tqdm import tqdm
-            except ImportError:
-                print("note: tqdm is not installed (pip install -r scripts/requirements.txt): no progress bar",
-                      file=sys.stderr)
-            else:
-                self.bar = tqdm(total=max(total_s, 1e-3), unit="s", unit_scale=False, dynamic_ncols=True,
-                                bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]{postfix}",
-                                file=sys.stderr, mininterval=0.5 if sys.stderr.isatty() else 30)
-                self.bar.set_description_str(f"0/{ncells} cells")
+
+    def start_round(self, index, total_s, n):
+        self.close()
+        if not self.enabled:
+            return
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            self.enabled = False
+            print("note: tqdm is not installed (pip install -r scripts/requirements.txt): no progress bar",
+                  file=sys.stderr)
+            return
+        self.bar = tqdm(total=max(total_s, 1e-3), unit="s", dynamic_ncols=True, file=sys.stderr,
+                        bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]{postfix}",
+                        mininterval=0.5 if sys.stderr.isatty() else 30)
+        self.bar.set_description_str(f"round {index + 1}: 0/{n}")
+        self.n, self.done = n, 0
 
     def write(self, msg):
         if self.bar is not None:
@@ -608,20 +585,207 @@ class Progress:
         else:
             print(msg, file=sys.stderr, flush=True)
 
-    def step(self, est_s, label, remaining_total=None):
+    def step(self, est_s, label):
+        if self.bar is None:
+            print(label, file=sys.stderr, flush=True)
+            return
         self.done += 1
-        if self.bar is not None:
-            if remaining_total is not None:
-                self.bar.total = max(self.bar.n + est_s + remaining_total, 1e-3)
-            self.bar.set_description_str(f"{self.done}/{self.ncells} cells", refresh=False)
-            self.bar.set_postfix_str(f"last {label}", refresh=False)
-            self.bar.update(est_s)
-        else:
-            print(f"[{self.done}/{self.ncells}] {label}", file=sys.stderr, flush=True)
+        self.bar.set_description_str(f"round {label.split(' ', 1)[0]}", refresh=False)
+        self.bar.set_postfix_str(label.split(" ", 1)[1] if " " in label else "", refresh=False)
+        self.bar.update(est_s)
 
     def close(self):
         if self.bar is not None:
             self.bar.close()
+            self.bar = None
+
+
+# ---------------------------------------------------------------- rounds
+
+def round_cells(cells: list[Cell], records: dict) -> list[Cell]:
+    """The cells a new round visits: those that need samples, plus the base build of every
+    scene x compiler that has one of them, while the base can take more samples."""
+    want = [c for c in cells if needs_sample(records[c.key], c)]
+    groups = {c.group for c in want if c.kind == "build"}
+    for c in cells:
+        if (c.kind == "build" and c.variant == BASE and c.group in groups and c not in want
+                and records[c.key]["status"] == "ok" and len(valid_values(records[c.key])) < c.sampling.max_samples):
+            want.append(c)
+    return want
+
+
+def shuffled(cells: list[Cell], seed: int, index: int) -> list[Cell]:
+    order = sorted(cells, key=lambda c: c.key)
+    random.Random(f"{seed}/{index}").shuffle(order)
+    return order
+
+
+def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict, args) -> int:
+    by_key = {c.key: c for c in cells}
+    records = {c.key: load_record(cfg, pdir, c, args.force) for c in cells}
+    rounds_path = os.path.join(pdir, "rounds.json")
+    state = read_json(rounds_path) if not args.force else None
+    if not state or state.get("seed") != cfg.seed:
+        state = {"seed": cfg.seed, "rounds": []}
+    progress = Progress(not args.no_progress)
+    start = time.monotonic()
+    samples_run = failed = timed_out = retried = 0
+    stopped = None
+    try:
+        while True:
+            rounds = state["rounds"]
+            if rounds and not rounds[-1].get("finished"):
+                rnd = rounds[-1]  # resume the interrupted round in its stored order
+                order = [by_key[k] for k in rnd["order"] if k in by_key]
+                done_keys = {k for k in rnd["order"] if any(s.get("round") == rnd["index"]
+                                                           for s in records.get(k, {}).get("samples", []))}
+                order = [c for c in order if c.key not in done_keys]
+            else:
+                todo = round_cells(cells, records)
+                if not todo:
+                    stopped = "every cell has its samples"
+                    break
+                index = len(rounds)
+                order = shuffled(todo, cfg.seed, index)
+                rnd = {"index": index, "order": [c.key for c in order],
+                       "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
+                rounds.append(rnd)
+                write_json_atomic(rounds_path, state)
+            progress.start_round(rnd["index"], sum(est_sample_s(cfg, c, records) for c in order), len(order))
+            for cell in order:
+                pos = rnd["order"].index(cell.key)
+                if time.monotonic() - start > cfg.budget_s:
+                    stopped = f"the time budget of {cfg.budget_s / 60:g} min is spent"
+                    break
+                if args.max_cells is not None and samples_run >= args.max_cells:
+                    stopped = f"--max-cells {args.max_cells}"
+                    break
+                record = records[cell.key]
+                if record["status"] in ("timed_out", "failed"):
+                    continue
+                timeout = sample_timeout(cfg, cell, base_ms(records, cell.group))
+                retry_of = None
+                for attempt in range(1 + RETRIES):
+                    sample = run_sample(cfg, cell, record, pdir, rnd["index"], pos, timeout, retry_of)
+                    finish_record(record, cell, sample, machine_meta)
+                    write_json_atomic(cell_path(pdir, cell), record)
+                    samples_run += 1
+                    if sample["status"] == "timed_out":
+                        timed_out += 1
+                        progress.write(f"timed out after {timeout:g} s: {cell.key} (builds done: "
+                                       f"{', '.join(f'{x:.0f} ms' for x in sample['partial_build_ms']) or 'none'})")
+                    elif sample["status"] == "failed":
+                        failed += 1
+                        progress.write(f"FAILED {cell.key}: {(sample.get('error') or sample.get('stderr_tail', ''))[-400:]}")
+                    if not sample.get("disturbed") or sample["status"] != "ok":
+                        break
+                    retried += attempt < RETRIES
+                    retry_of = len(record["samples"]) - 1
+                progress.step(est_sample_s(cfg, cell, records),
+                              f"{rnd['index'] + 1}: {pos + 1}/{len(rnd['order'])} {cell.key} {record['status']}")
+            if stopped:
+                break
+            rnd["finished"] = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
+            write_json_atomic(rounds_path, state)
+    except KeyboardInterrupt:
+        progress.close()
+        print(f"\ninterrupted: {samples_run} samples taken in this run are stored; run the same command again "
+              f"to resume", file=sys.stderr)
+        return 130
+    progress.close()
+    state["stopped"] = stopped
+    write_json_atomic(rounds_path, state)
+    reached = sum(1 for c in cells if records[c.key].get("precision", {}).get("reached"))
+    print(f"took {samples_run} samples in {(time.monotonic() - start) / 60:.1f} min over {len(state['rounds'])} "
+          f"rounds ({retried} retried as disturbed, {timed_out} timed out, {failed} failed); stopped: {stopped}; "
+          f"{reached} of {len(cells)} cells reached their precision", file=sys.stderr)
+    print(f"results in {pdir}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+# ---------------------------------------------------------------- configuration
+
+def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, str]]]:
+    name = args.preset
+    preset = PRESETS[name]
+    known = registry.names()
+    variants = args.variants or list(preset.variants or known)
+    unknown = [v for v in variants if v not in known]
+    if unknown:
+        raise SystemExit(f"sweep.py: unknown variants {unknown}; known: {known}")
+    compilers = args.compilers or COMPILERS
+    threads = parse_threads(args.threads) if args.threads else list(preset.threads or
+                                                                    thread_ladder(machinelib.cpu_count()))
+    catalog = scenelib.catalog(args.manifest)
+    scenes, skipped = scenelib.resolve(args.scenes or list(preset.scenes), catalog)
+
+    def sub_scenes(want):
+        if want is None:
+            return scenes
+        return [s for s in scenes if s.name in want] or scenes[:1]
+
+    sampling = preset.sampling
+    if args.min_samples is not None or args.max_samples is not None:
+        lo = args.min_samples if args.min_samples is not None else sampling.min_samples
+        hi = max(lo, args.max_samples if args.max_samples is not None else sampling.max_samples)
+        sampling = dataclasses.replace(sampling, min_samples=lo, max_samples=hi)
+    render = convergence = noise = None
+    render_scenes, convergence_scenes, noise_scene = [], [], None
+    if preset.render and not args.no_render:
+        r = preset.render
+        render = dataclasses.replace(r, compilers=tuple(c for c in r.compilers if c in compilers) or tuple(compilers[:1]))
+        render_scenes = sub_scenes(r.scenes)
+    if preset.convergence and not args.no_render:
+        cv = preset.convergence
+        convergence = dataclasses.replace(
+            cv, variants=tuple(v for v in cv.variants if v in variants) or tuple(variants[:1]),
+            compilers=tuple(c for c in cv.compilers if c in compilers) or tuple(compilers[:1]))
+        convergence_scenes = sub_scenes(cv.scenes)
+    if preset.noise and not args.no_noise:
+        noise = preset.noise
+        found, more = scenelib.resolve([noise.scene], catalog)
+        skipped.extend(more)
+        noise_scene = found[0] if found else None
+    cfg = SweepConfig(
+        preset=name, build=os.path.abspath(args.build), manifest=os.path.abspath(args.manifest), device=args.device,
+        compilers=compilers, variants=variants, threads=threads, warmup=preset.warmup, reps=preset.reps,
+        sampling=sampling, budget_s=args.budget if args.budget is not None else preset.budget_s,
+        timeout_factor=preset.timeout_factor, timeout_min=args.timeout_min or preset.timeout_min,
+        timeout_max=args.timeout_max or preset.timeout_max, seed=args.seed, build_sweep=preset.sampling.max_samples > 0,
+        render=render, render_scenes=render_scenes, convergence=convergence, convergence_scenes=convergence_scenes,
+        noise=noise, noise_scene=noise_scene)
+    return cfg, scenes, skipped
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--preset", "--scale", dest="preset", choices=sorted(PRESETS),
+                    default=os.environ.get("SCALE") or "default")
+    ap.add_argument("--results", default=os.path.join(ROOT, "results"), help="results root (default: results/)")
+    ap.add_argument("--machine", help="folder name under the results root (default: $SBVH_MACHINE, else a "
+                                      "slug of the CPU model and CPU count)")
+    ap.add_argument("--build", default=str(paths.BUILD))
+    ap.add_argument("--manifest", default=str(paths.MANIFEST))
+    ap.add_argument("--scenes", nargs="+", metavar="NAME|FILE")
+    ap.add_argument("--compilers", nargs="+", choices=COMPILERS)
+    ap.add_argument("--variants", nargs="+", metavar="VARIANT")
+    ap.add_argument("--threads", nargs="+", metavar="N|A-B", help="thread counts (default: 1..nproc, sparser above 8)")
+    ap.add_argument("--min-samples", type=int, help="samples per build cell at least")
+    ap.add_argument("--max-samples", type=int, help="samples per build cell at most")
+    ap.add_argument("--budget", type=float, help="seconds after which no sample is started (resume later)")
+    ap.add_argument("--seed", type=int, default=20261215, help="seed of the rounds' orders")
+    ap.add_argument("--no-render", action="store_true", help="no render or convergence cells")
+    ap.add_argument("--no-noise", action="store_true", help="no noise-floor arms")
+    ap.add_argument("--device", type=int, help="OpenCL device index passed to sbvh render")
+    ap.add_argument("--timeout-min", type=float, help="seconds, lower bound of a sample's time-out")
+    ap.add_argument("--timeout-max", type=float, help="seconds, upper bound (and the time-out without a base)")
+    ap.add_argument("--max-cells", type=int, help="stop after this many samples (resume later)")
+    ap.add_argument("--force", action="store_true", help="start every cell again")
+    ap.add_argument("--retry-timeouts", action="store_true", help="measure timed-out cells again")
+    ap.add_argument("--list", action="store_true", help="list the cells and their state; run nothing")
+    ap.add_argument("--dry-run", action="store_true", help="print what would run and an estimate; run nothing")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar (one line per sample)")
+    return ap.parse_args(argv)
 
 
 def main(argv=None):
@@ -630,83 +794,45 @@ def main(argv=None):
     for name, why in skipped:
         print(f"skip scene {name}: {why}", file=sys.stderr)
     if not scenes:
-        print("sweep.py: no scene to sweep" + (" (paper scale: run `make fetch-scenes` first)"
-                                               if args.scale == "paper" else ""), file=sys.stderr)
+        print("sweep.py: no scene to sweep" + (" (paper preset: run `make fetch-scenes` first)"
+                                               if args.preset == "paper" else ""), file=sys.stderr)
         return 2
     meta = machinelib.collect(cfg.build, cfg.compilers, args.machine)
-    machine_dir = os.path.join(os.path.abspath(args.results), meta["name"])
+    pdir = os.path.join(os.path.abspath(args.results), meta["name"], cfg.preset)
     cells = make_cells(cfg, scenes)
-    baselines = baselines_from_results(machine_dir, scenes, cfg.compilers)
-
-    states = [cell_state(machine_dir, c, args) for c in cells]
-    pending = [c for c, (st, _) in zip(cells, states) if st == "pending"]
-    ndone = sum(1 for st, _ in states if st == "done")
-    nto = sum(1 for st, _ in states if st == "timed_out")
-    est = {c.key: est_cell_s(cfg, c, baselines) for c in pending}
-    header = (f"sweep scale={cfg.scale} machine={meta['name']} ({meta['cpu_model']}, "
-              f"{meta['cpu']['usable_cpus']} CPUs) -> {machine_dir}\n"
-              f"  scenes {', '.join(s.name for s in scenes)}; compilers {' '.join(cfg.compilers)}; "
-              f"threads {' '.join(map(str, cfg.threads))}; {cfg.warmup} warm-up + {cfg.reps} reps\n"
-              f"  {len(cells)} cells: {ndone} done, {nto} timed out earlier (kept), {len(pending)} to run; "
-              f"estimate {sum(est.values()) / 60:.1f} min (at this machine's speed, 9 us/triangle/build)")
-    print(header, file=sys.stderr)
+    if args.retry_timeouts:
+        for c in cells:
+            rec = read_json(cell_path(pdir, c))
+            if rec and rec.get("status") == "timed_out":
+                rec.update(status="ok" if valid_values(rec) else "pending")
+                write_json_atomic(cell_path(pdir, c), rec)
+    records = {c.key: load_record(cfg, pdir, c, args.force) for c in cells}
+    pending = [c for c in cells if needs_sample(records[c.key], c)]
+    est_min = sum(est_sample_s(cfg, c, records) * max(1, c.sampling.min_samples - len(valid_values(records[c.key])))
+                  for c in pending) / 60
+    print(f"sweep preset={cfg.preset} machine={meta['name']} ({meta['cpu_model']}, {meta['cpu']['usable_cpus']} CPUs) "
+          f"-> {pdir}\n  scenes {', '.join(s.name for s in scenes)}; compilers {' '.join(cfg.compilers)}; threads "
+          f"{' '.join(map(str, cfg.threads))}; {cfg.warmup} warm-up + {cfg.reps} timed build(s) per sample\n"
+          f"  {len(cells)} cells, {len(pending)} need samples; build cells get {cfg.sampling.min_samples}-"
+          f"{cfg.sampling.max_samples} samples (to +/-{cfg.sampling.precision * 100:g}%); estimate of the minimum "
+          f"{est_min:.1f} min; budget {cfg.budget_s / 60:g} min", file=sys.stderr)
     if args.list or args.dry_run:
-        for c, (st, why) in zip(cells, states):
-            extra = f" ({why})" if why and isinstance(why, str) else ""
-            e = f"  ~{est[c.key]:.1f} s" if c.key in est else ""
-            print(f"{st:9s} {c.key}{extra}{e}")
+        for c in cells:
+            r = records[c.key]
+            p = precision_of(r, c.sampling.precision)
+            state = r["status"] if r["samples"] else "pending"
+            print(f"{state:9s} {c.key} samples {p['n']}/{c.sampling.min_samples}-{c.sampling.max_samples}"
+                  f"  ~{est_sample_s(cfg, c, records):.1f} s each")
         return 0
     ncpu = meta["cpu"]["usable_cpus"] or 1
     load1 = machinelib.load_average()
     if load1 is not None and load1 > 0.5 * ncpu:
         print(f"warning: 1-minute load average {load1:.2f} is above half of the {ncpu} CPUs: another program "
-              f"may be running, and timings taken now may be disturbed", file=sys.stderr)
-    os.makedirs(machine_dir, exist_ok=True)
-    write_json_atomic(os.path.join(machine_dir, "machine.json"), meta)
-
-    progress = Progress(sum(est.values()), len(pending), not args.no_progress)
-    start = time.monotonic()
-    ran = failed = timed_out = 0
-    stopped = None
-    try:
-        for i, cell in enumerate(pending):
-            if args.max_cells is not None and ran >= args.max_cells:
-                stopped = f"--max-cells {args.max_cells}"
-                break
-            if args.time_budget is not None and time.monotonic() - start > args.time_budget:
-                stopped = f"--time-budget {args.time_budget:g} s"
-                break
-            record = run_cell(cfg, cell, meta, machine_dir, baselines, progress.write)
-            write_json_atomic(cell_path(machine_dir, cell), record)
-            ran += 1
-            st = record["status"]
-            label = f"{cell.key} {st}"
-            if st == "ok" and cell.kind == "build" and cell.variant == registry.BASE_VARIANT:
-                baselines[(cell.scene.name, cell.compiler)] = record["report"]["build_ms_median"] / 1000.0
-            if st == "timed_out":
-                timed_out += 1
-                done_ms = ", ".join(f"{x:.0f} ms" for x in record["partial_build_ms"]) or "none"
-                progress.write(f"timed out after {record['timeout_s']:g} s: {cell.key} (completed builds: {done_ms})")
-            elif st == "failed":
-                failed += 1
-                progress.write(f"FAILED {cell.key}: {(record.get('error') or record.get('stderr_tail', '')).strip()[-400:]}")
-            rest = pending[i + 1:]
-            remaining = sum(est_cell_s(cfg, c, baselines) for c in rest)
-            progress.step(est[cell.key], label, remaining)
-    except KeyboardInterrupt:
-        progress.close()
-        print(f"\ninterrupted: {ran} cells finished in this run are stored; run the same command again to resume",
-              file=sys.stderr)
-        return 130
-    progress.close()
-    elapsed = time.monotonic() - start
-    left = len(pending) - ran
-    print(f"ran {ran} cells in {elapsed / 60:.1f} min ({timed_out} timed out, {failed} failed); "
-          f"{ndone} were already done", file=sys.stderr)
-    if stopped:
-        print(f"stopped by {stopped} with {left} cells left: run the same command again to resume", file=sys.stderr)
-    print(f"results in {machine_dir}", file=sys.stderr)
-    return 1 if failed else 0
+              f"may be running; disturbed samples will be measured again", file=sys.stderr)
+    os.makedirs(pdir, exist_ok=True)
+    meta["disturbance_thresholds"] = DISTURBED
+    write_json_atomic(os.path.join(pdir, "machine.json"), meta)
+    return run_sweep(cfg, cells, pdir, meta, args)
 
 
 if __name__ == "__main__":

@@ -66,21 +66,28 @@ if fault["crash"]:
 fixed = variant in os.environ.get("FAKE_FIXED_ORDER", "").split()
 order = "0" * 16 if (fixed or threads == 1) and not fault["scrambled_order"] \
         else "%016x" % (hash((time.time(), os.getpid())) & 0xffffffffffffffff)
+import random
+jitter = float(os.environ.get("FAKE_JITTER", "0"))  # relative spread of the reported times
+stolen = os.environ.get("FAKE_STEAL_VARIANT") == variant  # the machine steals time from its reps
+def usage(ms, warmup):
+    return {"warmup": warmup, "wall_ms": ms, "cpu_ms": ms * threads, "involuntary_switches": 1,
+            "steal_ms": 0.5 * ms if stolen else 0.0, "foreign_cpu_ms": 0.0}
 if cmd == "build":
     warm, reps = int(opt("--warmup", "0")), int(opt("--reps", "1"))
-    times = []
+    times, rep_usage = [], []
     for i in range(warm + reps):
         time.sleep(per_build)
-        ms = per_build * 1000 * (1 + 0.01 * i)
+        ms = per_build * 1000 * (1 + 0.01 * i) * (1 + jitter * random.uniform(-1, 1))
         kind = "warm-up" if i < warm else "rep"
         sys.stderr.write(f"  {kind} {i + 1}/{warm + reps}: {ms:.1f} ms\r")
         sys.stderr.flush()
+        rep_usage.append(usage(ms, i < warm))
         if i >= warm:
             times.append(ms)
     rep = {"build_ms": times, "build_ms_median": sorted(times)[len(times) // 2], "sah": 12.5, "triangles": 100,
            "references": 110, "nodes": 99, "leaves": 50, "depth": 9, "variant": variant, "compiler": compiler,
            "threads": threads, "openmp_runtime": rt, "tree_hash": "dcba" if fault["other_tree"] else "abcd", "tree_order_hash": order,
-           "scene": scene, "scene_name": os.path.basename(scene)}
+           "scene": scene, "scene_name": os.path.basename(scene), "rep_usage": rep_usage}
     if "--verify" in args:
         rep["verify"] = {"ok": not fault["bad_verify"], "errors": ["node 3: planted"] if fault["bad_verify"] else []}
     with open(opt("--json"), "w") as f:
@@ -94,7 +101,8 @@ if cmd == "render":
            "build": {"sah": 12.5}, "build_ms": per_build * 1000, "runtime": rt, "variant": variant,
            "compiler": compiler, "triangles": 100, "platform": "FakeCL", "device": "fake device",
            "device_type": "cpu", "driver": "0", "width": 8, "height": 8, "spp": int(opt("--spp", "1")),
-           "image_hash": "beef" if fault["other_image"] else "feed", "deterministic": True, "tree_order_hash": order}
+           "image_hash": "beef" if fault["other_image"] else "feed", "deterministic": True, "tree_order_hash": order,
+           "tree_hash": "abcd", "rep_usage": [usage(x, False) for x in k]}
     if "--convergence" in args:
         rep["convergence"] = [{"spp": s, "kernel_ms_median": s * 1.0, "rmse": 0.5 / s ** 0.5, "max_error": 1.0}
                               for s in (1, 2, 4, 8)]
@@ -142,7 +150,7 @@ class FakeEnv:
 
     def __enter__(self):
         planted = ["FAKE_SLOW_VARIANT", "FAKE_OTHER_TREE", "FAKE_SCRAMBLED_ORDER", "FAKE_BAD_VERIFY", "FAKE_OTHER_IMAGE",
-                   "FAKE_CRASH"]
+                   "FAKE_CRASH", "FAKE_JITTER", "FAKE_STEAL_VARIANT"]
         self.saved = {k: os.environ.get(k) for k in list(self.env) + planted}
         os.environ.update(self.env)
         return self
@@ -156,8 +164,8 @@ class FakeEnv:
         shutil.rmtree(self.dir, ignore_errors=True)
 
     def args(self, *extra):
-        return ["--scale", "smoke", "--build", self.build, "--results", self.results, "--machine", "fake-box",
-                "--scenes", *self.scenes, "--no-progress", "--no-probe", *extra]
+        return ["--preset", "smoke", "--build", self.build, "--results", self.results, "--machine", "fake-box",
+                "--scenes", *self.scenes, "--no-progress", *extra]
 
     def calls(self):
         if not os.path.exists(self.log):
@@ -165,9 +173,9 @@ class FakeEnv:
         with open(self.log) as f:
             return [json.loads(line) for line in f if line.strip() and "--version" not in line]
 
-    def cells(self):
+    def cells(self, preset="smoke"):
         out = []
-        for dp, _, fs in os.walk(os.path.join(self.results, "fake-box", "cells")):
+        for dp, _, fs in os.walk(os.path.join(self.results, "fake-box", preset, "cells")):
             out += [os.path.join(dp, f) for f in fs]
         return sorted(out)
 

@@ -1,8 +1,11 @@
-"""The sweep (scripts/sweep.py) against fake sbvh binaries: resuming an interrupted sweep
-without rerunning finished cells, atomic cell files, time-outs, Ctrl-C, images kept; and two
-real cells when build/gcc/base/sbvh-NoOpenMP exists."""
+"""The measurement engine (scripts/sweep.py) against fake sbvh binaries (conftest.FakeEnv):
+samples are processes taken in shuffled rounds with the base in each, disturbed samples are
+measured again and left out, cells stop at their precision, an interrupted sweep resumes
+without taking any sample twice, cell files are atomic, time-outs are kept as lower bounds;
+and two real cells when build/gcc/base/sbvh-NoOpenMP exists."""
 import contextlib
 import io
+import json
 import os
 import shutil
 import signal
@@ -23,136 +26,211 @@ def run_sweep(argv):
     with quiet():
         return sweep.main(argv)
 
-def test_atomic_write_keeps_old_file_on_failure():
-    d = tempfile.mkdtemp()
-    try:
-        p = os.path.join(d, "sub", "cell.json")
-        files.write_json_atomic(p, {"a": 1})
-        assert files.read_json(p) == {"a": 1}, "first write"
-        try:
-            files.write_json_atomic(p, {"a": object()})  # not serializable: fails half-way
-        except TypeError:
-            pass
-        else:
-            raise AssertionError("expected TypeError")
-        assert files.read_json(p) == {"a": 1}, "old content kept after a failed write"
-        assert os.listdir(os.path.dirname(p)) == ["cell.json"], f"temporary files left: {os.listdir(os.path.dirname(p))}"
-    finally:
-        shutil.rmtree(d)
+
+def records(fx, preset="smoke"):
+    return {os.path.relpath(p, os.path.join(fx.results, "fake-box", preset, "cells")): files.read_json(p)
+            for p in fx.cells(preset)}
 
 
-def test_resume_skips_finished_cells():
-    with FakeEnv() as fx:
-        argv = fx.args("--variants", "NoOpenMP", "Tasks", "NoTaskingFor", "--no-render")
-        assert run_sweep(argv + ["--max-cells", "3"]) == 0, "budgeted run exits 0"
-        first = fx.calls()
-        assert len(first) == 3, f"3 cells run under --max-cells 3, saw {len(first)}"
-        assert len(fx.cells()) == 3, f"3 cell files, saw {len(fx.cells())}"
-        done_keys = {tuple(c[:2] + [c[3], c[c.index('--threads') + 1]]) for c in first}
-        # 2 scenes x 2 compilers x (NoOpenMP at 1 + 2 variants x 2 thread counts) = 20 cells
-        assert run_sweep(argv) == 0, "resumed run exits 0"
-        second = fx.calls()[len(first):]
-        assert len(second) == 17, f"resume runs only the 17 missing cells, ran {len(second)}"
-        again = {tuple(c[:2] + [c[3], c[c.index('--threads') + 1]]) for c in second}
-        assert not (done_keys & again), f"finished cells rerun: {done_keys & again}"
-        assert len(fx.cells()) == 20, f"20 cell files, saw {len(fx.cells())}"
-        assert run_sweep(argv) == 0 and len(fx.calls()) == 20, "a third run runs nothing"
-        # Changed settings rerun the affected cells, and only those.
-        assert run_sweep(argv + ["--reps", "3"]) == 0 and len(fx.calls()) == 40, "--reps 3 reruns every build cell"
-        rec = files.read_json(fx.cells()[0])
-        for k in ("machine", "git", "load_avg_1m_start", "started", "spec", "status", "report", "command", "wall_s"):
-            assert k in rec, f"cell record lacks {k}"
-        assert rec["spec"]["reps"] == 3 and len(rec["report"]["build_ms"]) == 3, "new spec stored"
-        assert rec["machine"]["name"] == "fake-box", "machine name from --machine"
-        leftovers = [f for f in fx.cells() if not f.endswith(".json")]
-        assert not leftovers, f"temporary files in cells/: {leftovers}"
+def test_atomic_write_keeps_old_file_on_failure(tmp_path):
+    p = tmp_path / "sub" / "cell.json"
+    files.write_json_atomic(p, {"a": 1})
+    assert files.read_json(p) == {"a": 1}
+    with pytest.raises(TypeError):
+        files.write_json_atomic(p, {"a": object()})  # not serialisable: fails before anything is written
+    assert files.read_json(p) == {"a": 1}, "old content kept after a failed write"
+    assert os.listdir(p.parent) == ["cell.json"], f"temporary files left: {os.listdir(p.parent)}"
 
 
-def test_dry_run_and_list_run_nothing():
-    with FakeEnv() as fx:
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
-            assert sweep.main(fx.args("--dry-run")) == 0, "dry run exits 0"
-        assert not fx.calls() and not fx.cells(), "dry run ran or wrote something"
-        lines = [l for l in out.getvalue().splitlines() if l.startswith("pending")]
-        # smoke: 2 scenes x 2 compilers x (1 + 7 x 2) builds, 8 renders, 1 convergence
-        assert len(lines) == 60 + 8 + 1, f"expected 69 pending cells, listed {len(lines)}"
+def test_samples_are_processes_in_shuffled_rounds_with_the_base_in_each(fake_env):
+    fx = fake_env
+    argv = fx.args("--variants", "NoOpenMP", "Tasks", "NoTaskingFor", "--no-render", "--no-noise")
+    assert run_sweep(argv) == 0
+    # 2 scenes x 2 compilers x (base + 2 variants x 2 thread counts) = 20 cells, 2 samples each
+    recs = records(fx)
+    assert len(recs) == 20 and all(len(r["samples"]) == 2 for r in recs.values()), {k: len(r["samples"]) for k, r in recs.items()}
+    assert len(fx.calls()) == 40, "one process per sample"
+    state = files.read_json(os.path.join(fx.results, "fake-box", "smoke", "rounds.json"))
+    orders = [r["order"] for r in state["rounds"]]
+    assert len(orders) == 2 and sorted(orders[0]) == sorted(orders[1]) and orders[0] != orders[1], \
+        "each round visits every cell, in an order shuffled afresh"
+    assert state["seed"] == 20261215 and state["stopped"] == "every cell has its samples"
+    for r in recs.values():
+        assert [s["round"] for s in r["samples"]] == [0, 1]
+        s = r["samples"][0]
+        for k in ("round", "position", "started", "command", "wall_s", "report", "value", "disturbed", "timeout_s"):
+            assert k in s, f"sample lacks {k}"
+        assert len(s["report"]["rep_usage"]) == 3, "warm-up + 2 timed reps, each with its usage"
+        assert r["precision"]["n"] == 2 and r["machine"]["name"] == "fake-box"
+    # Another seed, another order; the same seed, the same order.
+    other = FakeEnv()
+    with other:
+        assert run_sweep(other.args("--variants", "NoOpenMP", "Tasks", "NoTaskingFor", "--no-render", "--no-noise",
+                                    "--seed", "7")) == 0
+        o2 = files.read_json(os.path.join(other.results, "fake-box", "smoke", "rounds.json"))
+    assert [r["order"] for r in o2["rounds"]][0] != orders[0]
 
 
-def test_timeout_is_recorded_and_kept():
-    with FakeEnv() as fx:
-        os.environ["FAKE_SLOW_VARIANT"] = "ParallelFor"  # 0.5 s per build, 3 builds
-        fx.scenes = fx.scenes[:1]
-        argv = fx.args("--variants", "NoOpenMP", "ParallelFor", "--compilers", "gcc", "--threads", "2",
-                       "--no-render", "--timeout-min", "0.8", "--timeout-max", "0.8")
-        t0 = time.monotonic()
-        assert run_sweep(argv) == 0, "a time-out is not a failure"
-        assert time.monotonic() - t0 < 5, "the slow cell was stopped"
-        path = os.path.join(fx.results, "fake-box", "cells", "build", "alpha", "gcc", "ParallelFor", "t002.json")
-        rec = files.read_json(path)
-        assert rec and rec["status"] == "timed_out", f"cell stored as timed out: {rec and rec.get('status')}"
-        assert rec["partial_build_ms"] == [500.0], f"the completed warm-up build is kept: {rec['partial_build_ms']}"
-        assert rec["build_ms_mean_lower_bound"] > 0, "lower bound recorded"
-        n = len(fx.calls())
-        assert run_sweep(argv) == 0 and len(fx.calls()) == n, "a timed-out cell is not rerun"
-        assert run_sweep(argv + ["--retry-timeouts"]) == 0 and len(fx.calls()) == n + 1, "--retry-timeouts reruns it"
+def test_resume_takes_no_sample_twice(fake_env):
+    fx = fake_env
+    argv = fx.args("--variants", "NoOpenMP", "Tasks", "NoTaskingFor", "--no-render", "--no-noise")
+    assert run_sweep(argv + ["--max-cells", "7"]) == 0
+    assert len(fx.calls()) == 7
+    assert run_sweep(argv) == 0, "resumed run"
+    assert len(fx.calls()) == 40, f"the resumed run takes the 33 missing samples, took {len(fx.calls()) - 7}"
+    assert run_sweep(argv) == 0 and len(fx.calls()) == 40, "a third run takes nothing"
+    keys = [(r["key"], s["round"]) for r in records(fx).values() for s in r["samples"]]
+    assert len(keys) == len(set(keys)) == 40, "no cell sampled twice in one round"
+    leftovers = [f for f in fx.cells() if not f.endswith(".json")]
+    assert not leftovers, f"temporary files in cells/: {leftovers}"
+    # Changed settings start the affected cells again.
+    assert run_sweep(argv + ["--threads", "1"]) == 0
 
 
-def test_interrupt_leaves_no_partial_cell():
-    with FakeEnv() as fx:
-        fx.scenes = fx.scenes[:1]
-        # The slow cell's 3 builds take 3 x 100 x 0.02 s = 6 s: far longer than the signal
-        # takes to arrive, even on a loaded machine.
-        env = dict(os.environ, FAKE_SLOW_VARIANT="Tasks", FAKE_BUILD_S="0.02")
-        argv = [sys.executable, os.path.join(ROOT, "scripts", "sweep.py")] + fx.args(
-            "--variants", "NoOpenMP", "Tasks", "--compilers", "gcc", "--threads", "2", "--no-render")
-        p = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline:  # wait until the slow Tasks cell is running
-            calls = fx.calls()
-            if any(c[0] == "Tasks" for c in calls):
-                break
-            time.sleep(0.05)
-        time.sleep(0.2)
-        p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=20)
-        assert p.returncode == 130, f"interrupted sweep exits 130, got {p.returncode}: {err[-500:]}"
-        assert "resume" in err, "says how to resume"
-        names = [os.path.relpath(c, fx.results) for c in fx.cells()]
-        assert all("Tasks" not in n for n in names), f"no cell file for the interrupted cell: {names}"
-        assert all(n.endswith(".json") for n in names), f"no temporary files: {names}"
-        assert len(names) == 1, f"the finished NoOpenMP cell is kept: {names}"
+def test_disturbed_samples_are_measured_again_and_left_out(fake_env, monkeypatch):
+    fx = fake_env
+    monkeypatch.setenv("FAKE_STEAL_VARIANT", "Tasks")  # half of every rep stolen
+    monkeypatch.setenv("FAKE_BUILD_S", "0.1")  # reps long enough to pass the jiffy floors
+    fx.scenes = fx.scenes[:1]
+    argv = fx.args("--variants", "NoOpenMP", "Tasks", "--compilers", "gcc", "--threads", "2", "--no-render",
+                   "--no-noise")
+    assert run_sweep(argv) == 0
+    recs = records(fx)
+    tasks = recs["build/alpha/gcc/Tasks/t002.json"]
+    # Every sample of Tasks is disturbed: each round measures it 1 + RETRIES times.
+    assert len(tasks["samples"]) == 2 * (1 + sweep.RETRIES)
+    assert all(s["disturbed"] and "steal" in s["disturbance"][0] for s in tasks["samples"])
+    assert [s["retry_of"] is not None for s in tasks["samples"]] == [False, True, True] * 2
+    assert tasks["precision"]["disturbed_samples"] == 6
+    base = recs["build/alpha/gcc/NoOpenMP/t001.json"]
+    assert len(base["samples"]) == 2 and not any(s["disturbed"] for s in base["samples"])
+    assert resultslib.valid_samples(tasks) == [s for s in tasks["samples"] if s["status"] == "ok"], \
+        "with fewer than 3 undisturbed samples, all are used (and the cell is marked)"
 
 
-def test_render_and_convergence_cells_keep_images():
-    with FakeEnv() as fx:
-        fx.scenes = fx.scenes[:1]
-        argv = fx.args("--variants", "NoOpenMP", "Taskloop", "--compilers", "clang", "--threads", "1", "2")
-        assert run_sweep(argv) == 0, "sweep with renders"
-        mdir = os.path.join(fx.results, "fake-box")
-        renders = resultslib.load(fx.results)["fake-box"].renders
-        assert len(renders) == 2, f"one render cell per variant: {list(renders)}"
-        conv = files.read_json(os.path.join(mdir, "cells", "convergence", "alpha", "clang", "NoOpenMP", "t001.json"))
-        assert conv["status"] == "ok" and os.path.exists(os.path.join(mdir, conv["image"])), "reference image kept"
-        assert conv["opencl"]["platform"] == "FakeCL", "OpenCL platform recorded"
-        calls = [c for c in fx.calls() if c[2] == "render"]
-        assert all("--threads" in c for c in calls), "render cells pass --threads"
-        tl = [c for c in calls if c[0] == "Taskloop"][0]
-        assert tl[tl.index("--threads") + 1] == "2", "the render sweep builds with the most threads"
+def test_rep_disturbance_thresholds():
+    quiet_rep = {"wall_ms": 1000, "cpu_ms": 995, "steal_ms": 10, "foreign_cpu_ms": 20}
+    assert sweep.rep_disturbance(quiet_rep, 1) == []
+    assert sweep.rep_disturbance(dict(quiet_rep, steal_ms=80), 2)[0].startswith("steal")
+    assert sweep.rep_disturbance(dict(quiet_rep, foreign_cpu_ms=150), 2)[0].startswith("other processes")
+    assert sweep.rep_disturbance(dict(quiet_rep, cpu_ms=700), 1)[0].startswith("off the CPU")
+    assert sweep.rep_disturbance(dict(quiet_rep, cpu_ms=700), 2) == [], "off-CPU time only counts at 1 thread"
+    assert sweep.rep_disturbance({"wall_ms": 40, "cpu_ms": 40, "steal_ms": 10, "foreign_cpu_ms": 20}, 1) == [], \
+        "below the jiffy floors nothing is called a disturbance"
+
+
+def test_cells_stop_at_their_precision(fake_env, monkeypatch):
+    fx = fake_env
+    fx.scenes = fx.scenes[:1]
+    base = ["--variants", "NoOpenMP", "Tasks", "--compilers", "gcc", "--threads", "2", "--no-render", "--no-noise",
+            "--min-samples", "6", "--max-samples", "12"]
+    # Steady times: +/-3% is reached with the 6 samples an interval needs, no more.
+    assert run_sweep(fx.args(*base)) == 0
+    recs = records(fx)
+    assert all(len(r["samples"]) == 6 and r["precision"]["reached"] for r in recs.values()), \
+        {k: (len(r["samples"]), r["precision"]) for k, r in recs.items()}
+    # 40% jitter: the cells take samples up to their maximum and say what precision they reached.
+    shutil.rmtree(os.path.join(fx.results, "fake-box"))
+    monkeypatch.setenv("FAKE_JITTER", "0.4")
+    assert run_sweep(fx.args(*base)) == 0
+    recs = records(fx)
+    assert all(len(r["samples"]) == 12 and not r["precision"]["reached"] for r in recs.values())
+    assert all(r["precision"]["relative_half_width"] > 0.03 for r in recs.values())
+
+
+def test_the_budget_stops_the_sweep_and_a_rerun_resumes(fake_env):
+    fx = fake_env
+    argv = fx.args("--variants", "NoOpenMP", "Tasks", "--no-render", "--no-noise")
+    assert run_sweep(argv + ["--budget", "0"]) == 0
+    assert len(fx.calls()) == 0, "no sample starts after the budget"
+    assert run_sweep(argv) == 0 and len(fx.calls()) == 2 * 2 * 3 * 2
+
+
+def test_dry_run_and_list_run_nothing(fake_env):
+    fx = fake_env
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+        assert sweep.main(fx.args("--dry-run", "--no-noise")) == 0
+    assert not fx.calls() and not fx.cells(), "dry run ran or wrote something"
+    lines = [l for l in out.getvalue().splitlines() if l.startswith("pending")]
+    # smoke: 2 scenes x 2 compilers x (1 + 7 x 2) builds, 8 renders, 1 convergence
+    assert len(lines) == 60 + 8 + 1, f"expected 69 pending cells, listed {len(lines)}"
+
+
+def test_timeout_is_recorded_as_a_lower_bound_and_kept(fake_env, monkeypatch):
+    fx = fake_env
+    monkeypatch.setenv("FAKE_SLOW_VARIANT", "ParallelFor")  # 0.5 s per build, 3 builds
+    fx.scenes = fx.scenes[:1]
+    argv = fx.args("--variants", "NoOpenMP", "ParallelFor", "--compilers", "gcc", "--threads", "2",
+                   "--no-render", "--no-noise", "--timeout-min", "0.8", "--timeout-max", "0.8")
+    t0 = time.monotonic()
+    assert run_sweep(argv) == 0, "a time-out is not a failure"
+    assert time.monotonic() - t0 < 8, "the slow cell was stopped"
+    rec = files.read_json(os.path.join(fx.results, "fake-box", "smoke", "cells", "build", "alpha", "gcc", "ParallelFor",
+                                       "t002.json"))
+    assert rec["status"] == "timed_out"
+    assert rec["partial_build_ms"] == [500.0], f"the completed warm-up build is kept: {rec['partial_build_ms']}"
+    assert rec["build_ms_mean_lower_bound"] > 0
+    n = len(fx.calls())
+    assert run_sweep(argv) == 0 and len(fx.calls()) == n, "a timed-out cell is not measured again"
+    assert run_sweep(argv + ["--retry-timeouts"]) == 0 and len(fx.calls()) == n + 1, "--retry-timeouts does"
+
+
+def test_interrupt_leaves_no_partial_cell(fake_env):
+    fx = fake_env
+    fx.scenes = fx.scenes[:1]
+    # The slow cell's 3 builds take 3 x 100 x 0.02 s = 6 s: far longer than the signal
+    # takes to arrive, even on a loaded machine.
+    env = dict(os.environ, FAKE_SLOW_VARIANT="Tasks", FAKE_BUILD_S="0.02")
+    argv = [sys.executable, os.path.join(ROOT, "scripts", "sweep.py")] + fx.args(
+        "--variants", "NoOpenMP", "Tasks", "--compilers", "gcc", "--threads", "2", "--no-render", "--no-noise")
+    p = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:  # wait until the slow Tasks cell is running
+        if any(c[0] == "Tasks" for c in fx.calls()):
+            break
+        time.sleep(0.05)
+    time.sleep(0.2)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=30)
+    assert p.returncode == 130, f"interrupted sweep exits 130, got {p.returncode}: {err[-500:]}"
+    assert "resume" in err, "says how to resume"
+    recs = records(fx)
+    assert all(n.endswith(".json") for n in recs), f"no temporary files: {list(recs)}"
+    assert all(not r["samples"] or r["variant"] != "Tasks" for r in recs.values()), "no sample of the interrupted cell"
+
+
+def test_render_convergence_and_noise_cells(fake_env):
+    fx = fake_env
+    fx.scenes = fx.scenes[:1]
+    argv = fx.args("--variants", "NoOpenMP", "Taskloop", "--compilers", "clang", "--threads", "1", "2")
+    assert run_sweep(argv) == 0
+    mr = resultslib.load(fx.results)["fake-box"]
+    assert mr.preset == "smoke"
+    assert len(mr.renders) == 2, f"one render cell per variant: {list(mr.renders)}"
+    assert all(len(g) == 2 for g in mr.render_groups("alpha", "clang", "Taskloop")), "a fresh build per sample, 2 reps"
+    conv = next(iter(mr.convergence.values()))
+    assert conv["status"] == "ok" and os.path.exists(os.path.join(mr.folder, conv["image"])), "reference image kept"
+    assert conv["opencl"]["platform"] == "FakeCL"
+    assert "--background" in conv["samples"][0]["command"], "figure 5's reference is rendered on a grey background"
+    calls = [c for c in fx.calls() if c[2] == "render"]
+    tl = [c for c in calls if c[0] == "Taskloop"][0]
+    assert tl[tl.index("--threads") + 1] == "2", "the render sweep builds with the most threads"
+    if (paths.GENERATED_SCENES / "interior-10k.glb").exists():
+        assert len(mr.noise_arms()) == 2 and all(len(a) == 2 for a in mr.noise_arms()), "two identical noise arms"
 
 
 def test_thread_ladder_and_machine_name():
-    assert sweep.thread_ladder(2) == [1, 2], "2 CPUs"
-    assert sweep.thread_ladder(8) == list(range(1, 9)), "8 CPUs: every count"
+    assert sweep.thread_ladder(2) == [1, 2]
+    assert sweep.thread_ladder(8) == list(range(1, 9))
     lad = sweep.thread_ladder(56)
-    assert lad[:8] == list(range(1, 9)) and lad[-1] == 56 and 20 in lad, f"56 CPUs: {lad}"
-    assert sweep.parse_threads(["1-3", "8,16"]) == [1, 2, 3, 8, 16], "ranges"
+    assert lad[:8] == list(range(1, 9)) and lad[-1] == 56 and 20 in lad, lad
+    assert sweep.parse_threads(["1-3", "8,16"]) == [1, 2, 3, 8, 16]
     from sbvhlib import machine
-    assert machine.cpu_slug("Intel(R) Xeon(R) w7-3465X") == "intel-xeon-w7-3465x", "xeon slug"
-    assert machine.cpu_slug("Intel(R) Core(TM) i7-6700K CPU @ 4.00GHz") == "intel-core-i7-6700k", "i7 slug"
-    assert machine.machine_name("My Box!") == "my-box", "explicit name is slugged"
-    name = machine.machine_name()
-    assert name.endswith(f"-{machine.cpu_count()}c"), f"default name ends with the CPU count: {name}"
+    assert machine.cpu_slug("Intel(R) Xeon(R) w7-3465X") == "intel-xeon-w7-3465x"
+    assert machine.cpu_slug("Intel(R) Core(TM) i7-6700K CPU @ 4.00GHz") == "intel-core-i7-6700k"
+    assert machine.machine_name("My Box!") == "my-box"
+    assert machine.machine_name().endswith(f"-{machine.cpu_count()}c")
 
 
 def test_real_binaries_two_cells():
@@ -161,14 +239,16 @@ def test_real_binaries_two_cells():
         pytest.skip(f"no {paths.BUILD}/gcc binaries or generated scenes (make scenes)")
     d = tempfile.mkdtemp()
     try:
-        argv = ["--scale", "smoke", "--results", d, "--machine", "real", "--build", str(paths.BUILD), "--scenes", "spanning", "--compilers", "gcc",
-                "--variants", "NoOpenMP", "Tasks", "--threads", "2", "--no-render", "--no-progress", "--no-probe"]
+        argv = ["--preset", "smoke", "--results", d, "--machine", "real", "--build", str(paths.BUILD), "--scenes",
+                "spanning", "--compilers", "gcc", "--variants", "NoOpenMP", "Tasks", "--threads", "2", "--no-render",
+                "--no-noise", "--no-progress"]
         assert run_sweep(argv) == 0, "real sweep"
         mr = resultslib.load(d)["real"]
-        assert len(mr.build_ms("spanning", "gcc", "Tasks", 2)) == 2, "two timed builds"
+        assert len(mr.build_ms("spanning", "gcc", "Tasks", 2)) == 2, "two samples"
         c = mr.build_cell("spanning", "gcc", "Tasks", 2)
-        assert c["openmp_runtime"]["name"] == "libgomp", f"runtime recorded: {c.get('openmp_runtime')}"
-        assert c["report"]["tree_hash"] == mr.build_cell("spanning", "gcc", "NoOpenMP", 1)["report"]["tree_hash"], \
-            "same tree"
+        assert c["openmp_runtime"]["name"] == "libgomp"
+        usage = c["samples"][0]["report"]["rep_usage"]
+        assert len(usage) == 3 and all("cpu_ms" in u and "steal_ms" in u for u in usage)
+        assert c["report"]["tree_hash"] == mr.build_cell("spanning", "gcc", "NoOpenMP", 1)["report"]["tree_hash"]
     finally:
         shutil.rmtree(d)

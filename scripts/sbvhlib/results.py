@@ -1,27 +1,57 @@
-"""Reading what sweep.py stored: RESULTS/<machine>/machine.json and cells/**/*.json."""
+"""Reading what sweep.py stored: RESULTS/<machine>/<preset>/{machine.json, rounds.json, cells/}.
+
+A cell record holds its samples (one process each); what statistics use are the values of
+its undisturbed samples (the median of each process's timed reps), or all of them when
+fewer than three are undisturbed. Result sets of the first design (cells/ directly under the
+machine folder, 5 reps of one process treated as 5 samples) are not read."""
+from __future__ import annotations
+
 import os
+from dataclasses import dataclass
 
 from .files import read_json
 from .variants import names as variant_names
 
+# Which preset a report or a figure reads when a machine has several: the study first.
+PRESET_ORDER = ["paper", "default", "bench-variants", "bench", "smoke", "noise"]
+STUDY_PRESETS = ["paper", "default", "smoke"]
+
+
+def valid_samples(record: dict) -> list[dict]:
+    ok = [s for s in record.get("samples", []) if s.get("status") == "ok" and s.get("value") is not None]
+    clean = [s for s in ok if not s.get("disturbed")]
+    return clean if len(clean) >= 3 or len(clean) == len(ok) else ok
+
+
+@dataclass
+class Skipped:
+    machine: str
+    why: str
+
 
 class MachineResults:
-    def __init__(self, name, folder, meta, cells):
+    def __init__(self, name, folder, preset, meta, cells, rounds=None):
         self.name = name
         self.folder = folder
+        self.preset = preset
         self.meta = meta or {}
         self.cells = cells
-        self.builds = {}    # (scene, compiler, variant, threads) -> cell
-        self.renders = {}   # (scene, compiler, variant, threads) -> [cells]
-        self.convergence = {}  # (scene, compiler, variant, threads) -> cell
+        self.rounds = rounds or {}
+        self.builds = {}       # (scene, compiler, variant, threads) -> record
+        self.renders = {}      # (scene, compiler, variant, threads) -> record
+        self.convergence = {}  # (scene, compiler, variant, threads) -> record
+        self.noise = []        # the noise floor's arms, by arm
         for c in cells:
             k = (c["scene"], c["compiler"], c["variant"], c["threads"])
             if c["kind"] == "build":
                 self.builds[k] = c
             elif c["kind"] == "render":
-                self.renders.setdefault(k, []).append(c)
+                self.renders[k] = c
             elif c["kind"] == "convergence":
                 self.convergence[k] = c
+            elif c["kind"] == "noise":
+                self.noise.append(c)
+        self.noise.sort(key=lambda c: c.get("arm") or 0)
 
     # what the machine is
     @property
@@ -38,7 +68,7 @@ class MachineResults:
 
     @property
     def max_threads(self):
-        ts = [k[3] for k, c in self.builds.items() if c.get("status") == "ok"]
+        ts = [k[3] for k, c in self.builds.items() if valid_samples(c)]
         return max(ts) if ts else 0
 
     # what was measured
@@ -63,13 +93,9 @@ class MachineResults:
                        and (compiler is None or k[1] == compiler)})
 
     def triangles(self, scene):
-        for table in (self.builds, self.convergence):
+        for table in (self.builds, self.renders, self.convergence):
             for k, c in table.items():
-                if k[0] == scene and c.get("status") == "ok":
-                    return c["report"].get("triangles")
-        for k, cs in self.renders.items():
-            for c in cs:
-                if k[0] == scene and c.get("status") == "ok":
+                if k[0] == scene and c.get("report"):
                     return c["report"].get("triangles")
         return None
 
@@ -79,61 +105,82 @@ class MachineResults:
         return self.builds.get((scene, compiler, variant, threads))
 
     def build_ms(self, scene, compiler, variant, threads):
-        """Timed builds of a finished cell, else []."""
+        """The cell's samples (ms per build, one per process), else []."""
         c = self.build_cell(scene, compiler, variant, threads)
-        if c is None or c.get("status") != "ok":
-            return []
-        return list(c["report"]["build_ms"])
+        return [s["value"] for s in valid_samples(c)] if c else []
+
+    def build_rounds(self, scene, compiler, variant, threads):
+        """(round, value) of the cell's samples: for splitting a cell by round."""
+        c = self.build_cell(scene, compiler, variant, threads)
+        return [(s.get("round"), s["value"]) for s in valid_samples(c)] if c else []
 
     def timed_out(self, scene, compiler, variant, threads):
         c = self.build_cell(scene, compiler, variant, threads)
         return c if c is not None and c.get("status") == "timed_out" else None
 
-    def render_samples(self, scene, compiler, variant):
-        """All timed kernel ms of all fresh-build runs, and the per-run medians."""
-        runs = []
-        for k, cs in self.renders.items():
+    def precision(self, scene, compiler, variant, threads):
+        c = self.build_cell(scene, compiler, variant, threads)
+        return (c or {}).get("precision") or {}
+
+    def render_groups(self, scene, compiler, variant):
+        """Kernel ms of every timed rep, one list per fresh build (sample)."""
+        for k, c in self.renders.items():
             if k[0] == scene and k[1] == compiler and k[2] == variant:
-                runs += [c for c in cs if c.get("status") == "ok"]
-        runs.sort(key=lambda c: c.get("run") or 0)
-        allk = [x for c in runs for x in c["report"].get("kernel_ms", [])]
-        meds = [c["report"].get("kernel_ms_median") for c in runs]
-        return allk, meds, runs
+                return [list(s["report"].get("kernel_ms", [])) for s in valid_samples(c)]
+        return []
+
+    def render_cell(self, scene, compiler, variant):
+        for k, c in self.renders.items():
+            if k[0] == scene and k[1] == compiler and k[2] == variant:
+                return c
+        return None
 
     def render_compilers(self, scene):
         return sorted({k[1] for k in self.renders if k[0] == scene}, key=lambda c: (c != "clang", c))
 
+    def noise_arms(self):
+        """The noise floor's arms: lists of sample values."""
+        return [[s["value"] for s in valid_samples(c)] for c in self.noise]
 
-SCALES = ["smoke", "default", "paper"]
+    def samples(self):
+        """Every stored sample, with its cell."""
+        for c in self.cells:
+            for s in c.get("samples", []):
+                yield c, s
 
 
-def load(root, scale="auto"):
-    """{machine name: MachineResults} for every folder of `root` holding cells/.
-    scale 'auto': a machine's smoke cells are left out when it also has cells of a larger
-    scale (a smoke run is a test of the tools, not a measurement); 'all' keeps every cell;
-    a scale name keeps only that scale's cells."""
+def load(root, preset="auto", skipped=None):
+    """{machine name: MachineResults} for every machine folder of `root` with a preset folder
+    holding cells/. preset 'auto': the first of PRESET_ORDER that the machine has (the study
+    before benchmarks); a preset name: only that one. Folders of the first design are listed
+    in `skipped` (a list) when one is given."""
     out = {}
     if not os.path.isdir(root):
         return out
     for name in sorted(os.listdir(root)):
         folder = os.path.join(root, name)
-        cells_dir = os.path.join(folder, "cells")
-        if not os.path.isdir(cells_dir):
+        if not os.path.isdir(folder):
             continue
+        if os.path.isdir(os.path.join(folder, "cells")) and skipped is not None:
+            skipped.append(Skipped(name, "measured with the first design (one process per cell, its reps taken as "
+                                         "samples): not used"))
+        available = [p for p in PRESET_ORDER if os.path.isdir(os.path.join(folder, p, "cells"))]
+        if preset == "auto":
+            chosen = available[:1]
+        else:
+            chosen = [preset] if preset in available else []
+        if not chosen:
+            continue
+        pdir = os.path.join(folder, chosen[0])
         cells = []
-        for dirpath, _, files in os.walk(cells_dir):
+        for dirpath, _, files in os.walk(os.path.join(pdir, "cells")):
             for f in sorted(files):
                 if f.endswith(".json") and not f.startswith("."):
                     d = read_json(os.path.join(dirpath, f))
-                    if d and "kind" in d and "scene" in d:
+                    if d and d.get("schema") == 2 and "kind" in d and "scene" in d:
                         cells.append(d)
-        if scale == "auto":
-            if any(c.get("scale") != "smoke" for c in cells):
-                cells = [c for c in cells if c.get("scale") != "smoke"]
-        elif scale != "all":
-            cells = [c for c in cells if c.get("scale") == scale]
-        meta = read_json(os.path.join(folder, "machine.json"))
+        meta = read_json(os.path.join(pdir, "machine.json"))
         if meta is None and cells:
             meta = cells[0].get("machine")
-        out[name] = MachineResults(name, folder, meta, cells)
+        out[name] = MachineResults(name, pdir, chosen[0], meta, cells, read_json(os.path.join(pdir, "rounds.json")))
     return out

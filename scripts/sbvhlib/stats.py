@@ -1,87 +1,182 @@
-"""Small statistics for the figures and the report: medians with percentile-bootstrap
-confidence intervals, ratios of medians, and the Mann-Whitney U rank test (scipy)."""
+"""Statistics for the sweep, the figures and the report.
+
+Every comparison is of samples that are whole processes (one sample = the median of one
+process's timed reps), so samples are independent. Times are compared as ratios: the
+Hodges-Lehmann estimate of the ratio (the median of all pairwise ratios x_i / y_j, i.e. of
+pairwise differences of log times) with the distribution-free interval that inverts the
+Mann-Whitney test; tests of a stated effect shift the logs by it. The median of one cell
+gets the distribution-free order-statistic interval (binomial), which needs at least 6
+samples for 95%. Equivalence is two one-sided tests (TOST) against a margin; several tests
+that decide one claim are Holm-corrected. Render times are resampled hierarchically (fresh
+builds, then reps within a build)."""
+from __future__ import annotations
+
 import math
+from functools import lru_cache
+from typing import Sequence
 
 import numpy as np
 
 B = 4000
 SEED = 20240607  # fixed: the report is the same every time it is made from the same data
+NAN = float("nan")
 
 
-def median(x):
-    return float(np.median(np.asarray(x, dtype=float))) if len(x) else float("nan")
+def median(x: Sequence[float]) -> float:
+    return float(np.median(np.asarray(x, dtype=float))) if len(x) else NAN
 
 
-def _boot_medians(x, rng, b=B):
+# ---------------------------------------------------------------- one sample
+
+def median_ci(x: Sequence[float], level: float = 0.95) -> tuple[float, float]:
+    """Distribution-free interval of the median from order statistics: the widest symmetric
+    pair (x_(k), x_(n+1-k)) whose binomial coverage is at least `level`. (nan, nan) when
+    there are too few samples for the level (fewer than 6 for 95%)."""
+    from scipy.stats import binom
+    xs = np.sort(np.asarray(x, dtype=float))
+    n = len(xs)
+    if n == 0:
+        return (NAN, NAN)
+    best = None
+    for k in range(1, n // 2 + 1):
+        coverage = 1.0 - 2.0 * binom.cdf(k - 1, n, 0.5)
+        if coverage >= level:
+            best = k
+        else:
+            break
+    if best is None:
+        return (NAN, NAN)
+    return (float(xs[best - 1]), float(xs[n - best]))
+
+
+def relative_half_width(x: Sequence[float], level: float = 0.95) -> float:
+    """How precise a cell's median is: the larger distance from the median to an end of its
+    interval, as a fraction of the median (inf when the interval does not exist yet)."""
+    lo, hi = median_ci(x, level)
+    m = median(x)
+    if not (lo == lo and hi == hi) or not m:
+        return math.inf
+    return max(hi - m, m - lo) / abs(m)
+
+
+def cv(x: Sequence[float]) -> float:
+    """Coefficient of variation (sample standard deviation / mean)."""
     x = np.asarray(x, dtype=float)
-    idx = rng.integers(0, len(x), size=(b, len(x)))
-    return np.median(x[idx], axis=1)
+    if len(x) < 2 or x.mean() == 0:
+        return NAN
+    return float(x.std(ddof=1) / x.mean())
 
 
-def median_ci(x, level=0.95, b=B, seed=SEED):
-    """Percentile-bootstrap interval of the median. With n samples the bootstrap median can
-    only take sample values, so with n = 5 the interval is coarse: it is what the data say."""
-    if len(x) == 0:
-        return (float("nan"), float("nan"))
-    if len(x) == 1:
-        return (float(x[0]), float(x[0]))
-    rng = np.random.default_rng(seed)
-    m = _boot_medians(x, rng, b)
-    a = (1 - level) / 2
-    return (float(np.quantile(m, a)), float(np.quantile(m, 1 - a)))
+# ---------------------------------------------------------------- two samples
+
+@lru_cache(maxsize=256)
+def _u_cdf(m: int, n: int) -> np.ndarray:
+    """P(U <= u) for u = 0..m*n under H0, exact (counts of rank sums by recurrence)."""
+    # f[i][j] is the distribution of U for sizes (i, j); built up one observation at a time.
+    f = {(0, j): np.array([1.0]) for j in range(n + 1)}
+    for i in range(1, m + 1):
+        f[(i, 0)] = np.array([1.0])
+        for j in range(1, n + 1):
+            a = np.concatenate([np.zeros(j), f[(i - 1, j)]])  # the new x is above the j y's
+            b = f[(i, j - 1)]
+            size = max(len(a), len(b))
+            f[(i, j)] = np.pad(a, (0, size - len(a))) + np.pad(b, (0, size - len(b)))
+    counts = f[(m, n)]
+    return np.cumsum(counts) / counts.sum()
 
 
-def ratio_ci(x, y, level=0.95, b=B, seed=SEED):
-    """median(x) / median(y) and its bootstrap interval (x and y resampled independently)."""
-    if len(x) == 0 or len(y) == 0:
-        return (float("nan"), (float("nan"), float("nan")))
-    r = median(x) / median(y)
-    if len(x) == 1 and len(y) == 1:
-        return (r, (r, r))
-    rng = np.random.default_rng(seed)
-    mx, my = _boot_medians(x, rng, b), _boot_medians(y, rng, b)
-    rs = mx / my
-    a = (1 - level) / 2
-    return (r, (float(np.quantile(rs, a)), float(np.quantile(rs, 1 - a))))
+def _rank_k(m: int, n: int, alpha_tail: float) -> int:
+    """The number k of the smallest pairwise differences left out on each side of a
+    two-sided (1 - 2 * alpha_tail) interval: the largest k with P(U < k) <= alpha_tail."""
+    if m * n <= 2500:
+        cdf = _u_cdf(m, n)
+        k = 0
+        while k < len(cdf) and cdf[k] <= alpha_tail:
+            k += 1
+        return k
+    from scipy.stats import norm
+    mu, sd = m * n / 2.0, math.sqrt(m * n * (m + n + 1) / 12.0)
+    return max(0, int(math.floor(mu + norm.ppf(alpha_tail) * sd)))
 
 
-def mann_whitney(x, y, alternative="two-sided"):
-    """(U, p) of the Mann-Whitney U test of x against y; alternative 'less' means x tends to
-    be smaller. (nan, nan) when a sample is empty or scipy is missing."""
-    if len(x) == 0 or len(y) == 0:
-        return (float("nan"), float("nan"))
-    try:
-        from scipy.stats import mannwhitneyu
-    except ImportError:
-        return (float("nan"), float("nan"))
-    if len(set(map(float, x)) | set(map(float, y))) == 1:
-        return (len(x) * len(y) / 2.0, 1.0)
-    res = mannwhitneyu(x, y, alternative=alternative)
-    return (float(res.statistic), float(res.pvalue))
+def ratio(x: Sequence[float], y: Sequence[float], level: float = 0.95) -> tuple[float, tuple[float, float]]:
+    """Hodges-Lehmann ratio x / y (positive data) and its distribution-free interval; the
+    interval is (0, inf) when the samples are too few for the level."""
+    lx, ly = np.log(np.asarray(x, dtype=float)), np.log(np.asarray(y, dtype=float))
+    m, n = len(lx), len(ly)
+    if m == 0 or n == 0:
+        return (NAN, (NAN, NAN))
+    d = np.sort((lx[:, None] - ly[None, :]).ravel())
+    est = float(np.exp(np.median(d)))
+    k = _rank_k(m, n, (1.0 - level) / 2.0)
+    if k == 0:
+        return (est, (0.0, math.inf))
+    return (est, (float(np.exp(d[k - 1])), float(np.exp(d[len(d) - k]))))
 
 
-def min_p_two_sided(n1, n2):
-    """The smallest two-sided p an exact Mann-Whitney test can give with these sizes: with
-    fewer samples no difference can be called significant, whatever it is."""
+def shifted_p(x: Sequence[float], y: Sequence[float], factor: float, alternative: str) -> float:
+    """p of the Mann-Whitney test that x / y is `alternative` ('greater' or 'less') than
+    `factor`: the logs of x are shifted by log(factor) before ranking."""
+    from scipy.stats import mannwhitneyu
+    lx = np.log(np.asarray(x, dtype=float)) - math.log(factor)
+    ly = np.log(np.asarray(y, dtype=float))
+    if len(lx) == 0 or len(ly) == 0:
+        return NAN
+    if np.all(lx == lx[0]) and np.all(ly == lx[0]):
+        return 1.0
+    return float(mannwhitneyu(lx, ly, alternative=alternative).pvalue)
+
+
+def tost(x: Sequence[float], y: Sequence[float], margin: float) -> float:
+    """p of the two one-sided tests that x / y lies within [1 - margin, 1 + margin]: small
+    when the data show the two the same within the margin."""
+    return max(shifted_p(x, y, 1.0 - margin, "greater"), shifted_p(x, y, 1.0 + margin, "less"))
+
+
+def holm(pvalues: Sequence[float]) -> list[float]:
+    """Holm's step-down adjustment (family-wise error), in the input's order; nan stays nan."""
+    idx = [i for i, p in enumerate(pvalues) if p == p]
+    order = sorted(idx, key=lambda i: pvalues[i])
+    out = [NAN] * len(pvalues)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(order) - rank) * pvalues[i]))
+        out[i] = running
+    return out
+
+
+def min_p_two_sided(n1: int, n2: int) -> float:
+    """The smallest two-sided p an exact Mann-Whitney test can give with these sizes."""
     if n1 == 0 or n2 == 0:
         return 1.0
     return min(1.0, 2.0 / math.comb(n1 + n2, n1))
 
 
-def cv(x):
-    """Coefficient of variation (sample standard deviation / mean)."""
-    x = np.asarray(x, dtype=float)
-    if len(x) < 2 or x.mean() == 0:
-        return float("nan")
-    return float(x.std(ddof=1) / x.mean())
+# ---------------------------------------------------------------- grouped samples (renders)
 
+def hierarchical_ratio(x_groups: Sequence[Sequence[float]], y_groups: Sequence[Sequence[float]],
+                       level: float = 0.95, b: int = B, seed: int = SEED,
+                       stat: str = "median") -> tuple[float, tuple[float, float]]:
+    """stat(x) / stat(y) for samples in groups (a render cell's fresh builds, each with its
+    reps), with a two-level percentile bootstrap: groups resampled with replacement, then
+    the values within each chosen group. stat: 'median' or 'cv'."""
+    xg = [np.asarray(g, dtype=float) for g in x_groups if len(g)]
+    yg = [np.asarray(g, dtype=float) for g in y_groups if len(g)]
+    if not xg or not yg:
+        return (NAN, (NAN, NAN))
+    f = np.median if stat == "median" else (lambda v: np.std(v, ddof=1) / np.mean(v) if len(v) > 1 else np.nan)
+    point = float(f(np.concatenate(xg)) / f(np.concatenate(yg)))
+    rng = np.random.default_rng(seed)
 
-def iqr(x):
-    x = np.asarray(x, dtype=float)
-    if len(x) == 0:
-        return float("nan")
-    q1, q3 = np.quantile(x, [0.25, 0.75])
-    return float(q3 - q1)
+    def draw(groups):
+        chosen = rng.integers(0, len(groups), size=len(groups))
+        return np.concatenate([groups[i][rng.integers(0, len(groups[i]), size=len(groups[i]))] for i in chosen])
+
+    with np.errstate(divide="ignore", invalid="ignore"):  # a resample of one value has no CV
+        rs = np.array([f(draw(xg)) / f(draw(yg)) for _ in range(b)])
+    rs = rs[np.isfinite(rs)]
+    a = (1 - level) / 2
+    return (point, (float(np.quantile(rs, a)), float(np.quantile(rs, 1 - a))))
 
 
 def log_fit(threads, speedup):
@@ -89,10 +184,10 @@ def log_fit(threads, speedup):
     t = np.log(np.asarray(threads, dtype=float))
     s = np.asarray(speedup, dtype=float)
     if len(t) < 2:
-        return (float("nan"), float("nan"), float("nan"))
+        return (NAN, NAN, NAN)
     A = np.vstack([np.ones_like(t), t]).T
     coef, *_ = np.linalg.lstsq(A, s, rcond=None)
     pred = A @ coef
     ss_res = float(((s - pred) ** 2).sum())
     ss_tot = float(((s - s.mean()) ** 2).sum())
-    return (float(coef[0]), float(coef[1]), 1 - ss_res / ss_tot if ss_tot > 0 else float("nan"))
+    return (float(coef[0]), float(coef[1]), 1 - ss_res / ss_tot if ss_tot > 0 else NAN)

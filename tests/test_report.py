@@ -1,0 +1,72 @@
+"""REPORT.md's verdicts against synthetic result sets whose truth is known (tests/synthetic.py):
+every claim true, every claim false, the true model under 25% noise, a failing null control,
+and a 2-thread machine alone. The report must give each claim the verdict its model implies,
+never the opposite one, and say "cannot be tested" where the threads are missing."""
+import pytest
+
+import report
+import synthetic
+
+THREADS_32 = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]
+ALL = ["1", "2", "3", "4a", "4b", "5a", "5b", "5c", "6a", "6b", "6c", "7a", "7b", "8", "9"]
+NEED_MANY = ["1", "2", "4a", "4b", "6c"]  # need more than 2 threads
+
+
+def verdicts(tmp_path, sets):
+    root = tmp_path / "results"
+    for name, cpus, threads, model in sets:
+        synthetic.write(str(root), name, cpus, threads, model)
+    judged = report.make_report(str(root), str(tmp_path / "REPORT.md"))
+    return {j.key: j.overall()[0] for j in judged}, (tmp_path / "REPORT.md").read_text()
+
+
+def test_every_claim_holds_where_the_model_makes_it_true(tmp_path):
+    v, _ = verdicts(tmp_path, [("synth-32c", 32, THREADS_32, synthetic.Model(holds=True))])
+    assert v == {k: report.HOLDS for k in ALL}, v
+
+
+def test_every_claim_fails_where_the_model_makes_it_false(tmp_path):
+    v, _ = verdicts(tmp_path, [("synth-32c", 32, THREADS_32, synthetic.Model(holds=False))])
+    assert v == {k: report.FAILS for k in ALL}, v
+
+
+def test_two_threads_cannot_test_the_scaling_claims(tmp_path):
+    v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], synthetic.Model(holds=True))])
+    for k in NEED_MANY:
+        assert v[k] == report.UNTESTABLE, (k, v[k])
+    for k in set(ALL) - set(NEED_MANY):
+        assert v[k] == report.HOLDS, (k, v[k])
+    assert "Context" in text  # the 2-thread numbers are shown for what cannot be judged
+
+
+def test_the_machine_with_the_most_threads_decides(tmp_path):
+    v, _ = verdicts(tmp_path, [("synth-2c", 2, [1, 2], synthetic.Model(holds=True)),
+                               ("synth-32c", 32, THREADS_32, synthetic.Model(holds=True, seed=2))])
+    assert v == {k: report.HOLDS for k in ALL}, v
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_25_percent_noise_never_gives_the_opposite_verdict(tmp_path, seed):
+    model = synthetic.Model(holds=True, noise=0.25, samples=6, render_builds=3, seed=seed)
+    v, text = verdicts(tmp_path, [("synth-32c", 32, THREADS_32, model)])
+    assert report.FAILS not in set(v.values()), v
+    # The small effects cannot be seen through 25% noise with 6 samples: inconclusive, not "holds".
+    for k in ("3", "8", "6b"):
+        assert v[k] == report.INCONCLUSIVE, (k, v[k])
+    assert "inconclusive" in text
+
+
+def test_a_failing_null_control_makes_its_verdicts_inconclusive(tmp_path):
+    model = synthetic.Model(holds=True, drift_base=0.30, render_control_off=0.20)
+    v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], model)])
+    assert "FAILED" in text and "null control" in text
+    for k in ("3", "6a", "7a", "8", "5b", "5c"):
+        assert v[k] == report.INCONCLUSIVE, (k, v[k])
+    assert v["9"] == report.HOLDS and v["5a"] == report.HOLDS  # deterministic: no control needed
+
+
+def test_a_timed_out_regression_counts_as_a_lower_bound(tmp_path):
+    model = synthetic.Model(holds=True, timed_out=[("gcc", "ParallelFor", 2)])
+    v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], model)])
+    assert v["7a"] == report.HOLDS, v["7a"]
+    assert "a lower bound" in text
