@@ -536,10 +536,10 @@ def claim7(ctx):
                 to = mr.timed_out(scene, c, "ParallelFor", t)
                 label = f"{scene} {c} ParallelFor, {t} thr."
                 if c == "gcc":
-                    if b:
+                    if b and not to:
                         gcc.append(greater_than(b, base, max(REGRESSION, 1 + ctx.margin(0)), REGRESSION,
                                                 label + " / NoOpenMP", (scene, c), f">= {REGRESSION:g}x slower"))
-                    elif to:
+                    elif to:  # timed out, perhaps after finished samples: the bound decides
                         bound = to.get("build_ms_mean_lower_bound") or 0
                         lo, hi = stats.median_ci(base)
                         top = hi if hi == hi else max(base)

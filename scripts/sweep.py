@@ -15,6 +15,8 @@ Samples are independent and comparable:
     hypervisor stole, or other programs used, more than a set share of it, or, at 1 thread,
     the process was off the CPU for a tenth of it. A disturbed sample is measured again
     (at most RETRIES times in a round) and kept, marked; statistics use the undisturbed ones;
+  - a base build without a sample yet goes first in its round, since its time sets the
+    time-outs of its scene x compiler (a cell that has none would get timeout_max);
   - rounds continue until every cell's 95% interval of the median (order statistics, needs
     6 samples) is within +/- the preset's precision, its max samples are reached, or the
     preset's time budget is spent; each cell stores the precision it reached.
@@ -149,6 +151,10 @@ class Preset:
     timeout_factor: float = 4.0
     timeout_min: float = 60.0
     timeout_max: float = 900.0
+    # Scenes of this many triangles and more run the OpenMP variants at their parallel thread
+    # counts only (the base still at 1): their 1-thread cells would take a quarter of a
+    # 2-core sweep, and the 1-thread cost (claim 8) is measured on the other scenes.
+    parallel_only_from: int | None = None
 
 
 PRESETS = {
@@ -168,7 +174,8 @@ PRESETS = {
         sampling=Sampling(6, 10), budget_s=56 * 60,
         render=RenderPreset(None, ("clang",), "256x256", 16, 5, Sampling(3, 3)),
         convergence=ConvergencePreset(None, (BASE,), ("clang",), "512x512", 512, 2),
-        noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(6, 10)), timeout_min=20.0),
+        noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(6, 10)), timeout_min=20.0,
+        parallel_only_from=500_000),
     "paper": Preset(
         scenes=tuple(PAPER_SCENES), threads=None, warmup=1, reps=1, sampling=Sampling(6, 12), budget_s=12 * 3600,
         render=RenderPreset(None, ("gcc", "clang"), "512x512", 32, 5, Sampling(5, 5)),
@@ -207,6 +214,7 @@ class SweepConfig:
     timeout_max: float
     seed: int
     build_sweep: bool
+    parallel_only_from: int | None
     render: RenderPreset | None
     render_scenes: list[scenelib.Scene]
     convergence: ConvergencePreset | None
@@ -274,9 +282,11 @@ def make_cells(cfg: SweepConfig, scenes: list[scenelib.Scene]) -> list[Cell]:
     cells: list[Cell] = []
     if cfg.build_sweep:
         for sc in scenes:
+            large = cfg.parallel_only_from is not None and (sc.triangles or 0) >= cfg.parallel_only_from
+            threads = [t for t in cfg.threads if t > 1 or not large] or cfg.threads
             for c in cfg.compilers:
                 for v in cfg.variants:
-                    for t in ([1] if v == BASE else cfg.threads):  # the base ignores --threads
+                    for t in ([1] if v == BASE else threads):  # the base ignores --threads
                         cells.append(Cell("build", sc, c, v, t, cfg.sampling))
     rt = max(cfg.threads)
     if cfg.render is not None:
@@ -614,10 +624,13 @@ def round_cells(cells: list[Cell], records: dict) -> list[Cell]:
     return want
 
 
-def shuffled(cells: list[Cell], seed: int, index: int) -> list[Cell]:
+def shuffled(cells: list[Cell], seed: int, index: int, records: dict) -> list[Cell]:
+    """The round's order: shuffled, except that a base build without a sample yet goes first,
+    since its time sets the time-outs of the other cells of its scene x compiler."""
     order = sorted(cells, key=lambda c: c.key)
     random.Random(f"{seed}/{index}").shuffle(order)
-    return order
+    first = [c for c in order if c.kind == "build" and c.variant == BASE and not valid_values(records[c.key])]
+    return first + [c for c in order if c not in first]
 
 
 def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict, args) -> int:
@@ -646,7 +659,7 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                     stopped = "every cell has its samples"
                     break
                 index = len(rounds)
-                order = shuffled(todo, cfg.seed, index)
+                order = shuffled(todo, cfg.seed, index, records)
                 rnd = {"index": index, "order": [c.key for c in order],
                        "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
                 rounds.append(rnd)
@@ -752,6 +765,7 @@ def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, 
         sampling=sampling, budget_s=args.budget if args.budget is not None else preset.budget_s,
         timeout_factor=preset.timeout_factor, timeout_min=args.timeout_min or preset.timeout_min,
         timeout_max=args.timeout_max or preset.timeout_max, seed=args.seed, build_sweep=preset.sampling.max_samples > 0,
+        parallel_only_from=None if args.threads else preset.parallel_only_from,
         render=render, render_scenes=render_scenes, convergence=convergence, convergence_scenes=convergence_scenes,
         noise=noise, noise_scene=noise_scene)
     return cfg, scenes, skipped

@@ -55,6 +55,10 @@ def test_samples_are_processes_in_shuffled_rounds_with_the_base_in_each(fake_env
     assert len(orders) == 2 and sorted(orders[0]) == sorted(orders[1]) and orders[0] != orders[1], \
         "each round visits every cell, in an order shuffled afresh"
     assert state["seed"] == 20261215 and state["stopped"] == "every cell has its samples"
+    bases = [k for k in orders[0] if "/NoOpenMP/" in k]
+    assert orders[0][:len(bases)] == bases and len(bases) == 4, \
+        "in the first round the bases go first: their times set the others' time-outs"
+    assert [k for k in orders[1] if "/NoOpenMP/" in k] != orders[1][:4], "later rounds are shuffled throughout"
     for r in recs.values():
         assert [s["round"] for s in r["samples"]] == [0, 1]
         s = r["samples"][0]
