@@ -61,7 +61,8 @@ struct WatertightRay {
 // Range: everything is single precision, and T below grows like |vertex - origin|^3 /
 // |dir|. With unit directions, scenes whose coordinates exceed about 1e12 (overflow) or
 // stay below about 1e-12 (underflow) are missed entirely; scaling such a scene by a power
-// of two, which is exact, brings it back (sbvh::verify_tree does so).
+// of two, which is exact, brings it back (range_scale_exponent below; the verifier and the
+// renderer's framing do so).
 inline bool intersect_triangle(const WatertightRay& ray, const glm::vec3& a, const glm::vec3& b,
                                const glm::vec3& c, float tmax, float& t_out, float& u_out,
                                float& v_out) {
@@ -119,6 +120,13 @@ inline bool intersect_triangle(const WatertightRay& ray, const glm::vec3& a, con
     u_out = V * rcp_det;
     v_out = W * rcp_det;
     return true;
+}
+
+// The exponent e for which magnitude x 2^e lies in [1, 2) when the magnitude (a scene's
+// largest coordinate or its diagonal) is outside [2^-20, 2^20]; 0 inside, where the tests
+// above work as they are and nothing needs scaling.
+inline int range_scale_exponent(double magnitude) {
+    return magnitude > 0x1p20 || (magnitude > 0.0 && magnitude < 0x1p-20) ? -std::ilogb(magnitude) : 0;
 }
 
 // Conservative slab test of the box [lo, hi] against the ray org + t * dir with

@@ -317,7 +317,7 @@ private:
         for (uint32_t i : ids)
             for (const Vec3& v : tris_[i].v)
                 max_abs = std::max({max_abs, std::fabs(double(v.x)), std::fabs(double(v.y)), std::fabs(double(v.z))});
-        scale_exp_ = max_abs > 0x1p20 || (max_abs > 0.0 && max_abs < 0x1p-20) ? -std::ilogb(max_abs) : 0;
+        scale_exp_ = range_scale_exponent(max_abs);
         auto scaled = [&](const Vec3& v) {
             return Vec3(std::ldexp(v.x, scale_exp_), std::ldexp(v.y, scale_exp_), std::ldexp(v.z, scale_exp_));
         };

@@ -1,7 +1,5 @@
 #include "render/ao_types.h"
 
-#include <glm/geometric.hpp>
-
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -20,17 +18,6 @@ void validate(const AoParams& p) {
     if (!(std::isfinite(p.eps_floor) && p.eps_floor >= 0.0f))
         throw std::runtime_error("render: offset floor must be finite and non-negative");
     if (!std::isfinite(p.background)) throw std::runtime_error("render: background must be finite");
-}
-
-AoParams default_ao_params(const sbvh::Bounds& bounds, int width, int height, int spp) {
-    AoParams p;
-    p.width = width;
-    p.height = height;
-    p.spp = spp;
-    const float diag = bounds.is_empty() ? 0.0f : glm::length(bounds.hi - bounds.lo);
-    p.radius = diag > 0.0f && std::isfinite(diag) ? 0.1f * diag : 1.0f;
-    p.eps_floor = diag > 0.0f && std::isfinite(diag) ? 1e-6f * diag : 0.0f;
-    return p;
 }
 
 }  // namespace rt

@@ -10,6 +10,11 @@
 
 namespace rt {
 
+// The kernel's unit of work (kernels/ao.cl's BLOCK_W, BLOCK_H, PACKET): one work-item renders
+// a 4 x 2 block of pixels, tracing their primary rays as one packet of 8 and then each hit
+// pixel's AO rays in packets of 8.
+constexpr int kBlockWidth = 4, kBlockHeight = 2, kPacketRays = 8;
+
 struct AoParams {
     int width = 64, height = 64;
     int spp = 16;              // AO rays per pixel whose primary ray hits
@@ -23,9 +28,6 @@ struct AoParams {
 // 16384 x 16384, spp outside [1, 1 << 20], radius not finite and positive, eps_floor
 // negative.
 void validate(const AoParams& p);
-
-// AoParams for a scene: radius 0.1 x the bounds' diagonal, offset floor 1e-6 x it.
-AoParams default_ao_params(const sbvh::Bounds& bounds, int width, int height, int spp);
 
 struct AoImage {
     int width = 0, height = 0;

@@ -16,6 +16,9 @@ CameraRays camera_rays(const Camera& cam, int width, int height) {
     if (width <= 0 || height <= 0) throw std::runtime_error("camera: image size must be positive");
     if (!(cam.vfov_deg > 0.0f && cam.vfov_deg < 180.0f))
         throw std::runtime_error("camera: vertical field of view must lie in (0, 180) degrees");
+    for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(cam.eye[k]) || !std::isfinite(cam.target[k]) || !std::isfinite(cam.up[k]))
+            throw std::runtime_error("camera: eye, target and up must be finite");
     const glm::vec3 view = cam.target - cam.eye;
     if (!(glm::length(view) > 0.0f)) throw std::runtime_error("camera: eye and target coincide");
     const glm::vec3 forward = glm::normalize(view);
@@ -34,22 +37,6 @@ CameraRays camera_rays(const Camera& cam, int width, int height) {
     r.dx = right * (2.0f * tan_half * aspect / float(width));
     r.dy = -up * (2.0f * tan_half / float(height));
     return r;
-}
-
-Camera auto_camera(const sbvh::Bounds& bounds, float aspect, float vfov_deg) {
-    Camera cam;
-    cam.vfov_deg = vfov_deg;
-    if (bounds.is_empty()) return cam;  // nothing to look at: the default camera
-    const glm::vec3 center = (bounds.lo + bounds.hi) * 0.5f;
-    float radius = 0.5f * glm::length(bounds.hi - bounds.lo);
-    if (!(radius > 0.0f)) radius = 1.0f;
-    const float half_v = glm::radians(vfov_deg) * 0.5f;
-    const float half_h = std::atan(std::tan(half_v) * aspect);
-    const float half = std::min(half_v, half_h);
-    const float distance = radius / std::sin(half) * 1.05f;  // 5% margin around the sphere
-    cam.target = center;
-    cam.eye = center + glm::normalize(glm::vec3(1.0f, 0.6f, 1.4f)) * distance;
-    return cam;
 }
 
 Camera parse_camera(const std::string& text) {

@@ -3,8 +3,6 @@
 // same float operations in the same order, so both see bitwise the same rays.
 #pragma once
 
-#include "core/bounds.h"
-
 #include <glm/vec3.hpp>
 
 #include <string>
@@ -23,12 +21,9 @@ struct CameraRays {
     glm::vec3 origin, corner, dx, dy;
 };
 
-// Throws std::runtime_error for a degenerate camera (eye == target, fov outside (0, 180)).
+// Throws std::runtime_error for a degenerate camera (eye or target not finite, eye == target,
+// fov outside (0, 180)). The automatic camera is render/framing.h's framed_camera.
 CameraRays camera_rays(const Camera& cam, int width, int height);
-
-// Looks at the centre of `bounds` from direction (1, 0.6, 1.4), far enough that the
-// bounding sphere fits both the vertical and the horizontal field of view.
-Camera auto_camera(const sbvh::Bounds& bounds, float aspect, float vfov_deg = 45.0f);
 
 // "ex,ey,ez,tx,ty,tz,fov" (up is +y). Throws std::runtime_error on anything else.
 Camera parse_camera(const std::string& text);

@@ -326,8 +326,8 @@ AoImage OpenClRenderer::render(const CameraRays& cam, const AoParams& p, ClTimin
     set(sizeof(background), &background);
     set(sizeof(eps_floor), &eps_floor);
 
-    // One work-item per kBlockW x kBlockH pixels (ao.cl's BLOCK_W, BLOCK_H).
-    constexpr size_t kBlockW = 4, kBlockH = 2;
+    // One work-item per block of pixels (ao_types.h).
+    constexpr size_t kBlockW = kBlockWidth, kBlockH = kBlockHeight;
     const size_t blocks[2] = {(size_t(p.width) + kBlockW - 1) / kBlockW, (size_t(p.height) + kBlockH - 1) / kBlockH};
     const size_t local[2] = {size_t(m.local_x), size_t(m.local_y)};
     const size_t global[2] = {(blocks[0] + local[0] - 1) / local[0] * local[0],
