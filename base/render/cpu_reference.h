@@ -5,19 +5,13 @@
 
 #include "render/ao_types.h"
 #include "render/gpu_bvh.h"
+#include "render/traversal.h"
 #include "core/intersect.h"
 
 #include <cstdint>
 #include <vector>
 
 namespace rt {
-
-struct RayHit {
-    bool hit = false;
-    float t = 0.0f;
-    uint32_t triangle = 0;  // input triangle id (GpuTriangle::id)
-    uint32_t slot = 0;      // index into GpuBvh::triangles
-};
 
 // Closest hit in (ray.tmin, ray.tmax), ties to the smallest triangle id.
 RayHit closest_hit(const GpuBvh& bvh, const sbvh::Ray& ray);
