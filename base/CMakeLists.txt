@@ -1,5 +1,5 @@
-# The libraries, bottom up; dependencies point one way: app -> render, scene, builder -> core
-# -> util. Only the builder (sbvh/) is compiled per variant, from the registry's patched copy.
+# The libraries, bottom up; dependencies point one way: app -> locality -> render; app ->
+# scene, builder -> core -> util. Only the builder (sbvh/) is compiled per variant, from the registry's patched copy.
 # Every library's headers are included as "<folder>/<file>.h" from base/.
 set(SBVH_BASE ${CMAKE_CURRENT_SOURCE_DIR})
 
@@ -25,12 +25,18 @@ add_library(sbvh_render STATIC ${RENDER_SOURCES})
 target_link_libraries(sbvh_render PUBLIC sbvh_core OpenCL::OpenCL PRIVATE sbvh_util PkgConfig::OIIO Threads::Threads)
 target_compile_definitions(sbvh_render PRIVATE SBVH_KERNEL_DIR="${SBVH_BASE}/render/kernels")
 
+# locality: memory-locality measures of a tree's layout, the cache-model replay of a render's
+# rays over it, and the depth-first relayout (the causal test of the paper's section 6).
+file(GLOB LOCALITY_SOURCES CONFIGURE_DEPENDS locality/*.cpp)
+add_library(sbvh_locality STATIC ${LOCALITY_SOURCES})
+target_link_libraries(sbvh_locality PUBLIC sbvh_render sbvh_core)
+
 # app: the sbvh command's subcommands, without main() and without the per-variant pieces.
 # It calls sbvh::build (core/build.h), which the variant's builder library defines.
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS app/*.cpp)
 list(FILTER APP_SOURCES EXCLUDE REGEX ".*/(main|runtime_none|variant_name)\\.cpp$")
 add_library(sbvh_app STATIC ${APP_SOURCES})
-target_link_libraries(sbvh_app PUBLIC sbvh_scene sbvh_render sbvh_core nlohmann_json::nlohmann_json CLI11::CLI11
+target_link_libraries(sbvh_app PUBLIC sbvh_scene sbvh_render sbvh_locality sbvh_core nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE sbvh_util)
 
 # main() is the same for every variant: compiled once (CLI11 is a heavy header).

@@ -8,6 +8,7 @@
 #include "render/ao_math.h"
 #include "render/ao_types.h"
 #include "render/camera.h"
+#include "render/framing.h"
 #include "render/cpu_reference.h"
 #include "render/gpu_bvh.h"
 #include "render/image_io.h"
@@ -25,6 +26,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <memory>
 #include <numeric>
@@ -163,11 +165,12 @@ sbvh::Tree renumbered(const sbvh::Tree& t, uint32_t seed) {
 }
 
 rt::CameraRays camera_for(const TriangleSoup& soup, int w, int h) {
-    return rt::camera_rays(rt::auto_camera(rt::scene_bounds(soup), float(w) / float(h)), w, h);
+    const rt::Framing f = rt::frame_scene(rt::scene_bounds(soup));
+    return rt::camera_rays(rt::framed_camera(f, float(w) / float(h), "test scene"), w, h);
 }
 
 rt::AoParams params_for(const TriangleSoup& soup, int w, int h, int spp) {
-    rt::AoParams p = rt::default_ao_params(rt::scene_bounds(soup), w, h, spp);
+    rt::AoParams p = rt::framed_ao_params(rt::frame_scene(rt::scene_bounds(soup)), w, h, spp, 0.0, "test scene");
     p.seed = 7;
     return p;
 }
@@ -261,6 +264,87 @@ TEST(GpuBvh, EmptyAndSingleLeafTreesRender) {
     const rt::RayHit h = rt::closest_hit(lb, sbvh::Ray{vec3(0, 0, 5), vec3(0, 0, -1), 0.0f, 100.0f});
     EXPECT_TRUE(h.hit);
     EXPECT_FLOAT_EQ(h.t, 5.0f);
+}
+
+// ---- framing: scenes of any size -------------------------------------------------------
+
+TriangleSoup scaled_soup(const TriangleSoup& soup, int e) {
+    TriangleSoup out = soup;
+    for (Triangle& t : out)
+        for (vec3& v : t.v) v = vec3(std::ldexp(v.x, e), std::ldexp(v.y, e), std::ldexp(v.z, e));
+    return out;
+}
+
+// The whole automatic path of `sbvh render`: frame, flatten, scale, camera, radius, render.
+rt::AoImage framed_render(const TriangleSoup& soup, int w, int h, int spp) {
+    const rt::Framing f = rt::frame_scene(rt::scene_bounds(soup));
+    rt::GpuBvh bvh = rt::make_gpu_bvh(sbvh::build(soup, sbvh::BuildParams{}), soup);
+    rt::scale_gpu_bvh(bvh, f.scale_exp);
+    rt::AoParams p = rt::framed_ao_params(f, w, h, spp, 0.0, "scene");
+    p.seed = 3;
+    return rt::render_cpu(bvh, rt::camera_rays(rt::framed_camera(f, float(w) / float(h), "scene"), w, h), p, 2);
+}
+
+TEST(Framing, UnitScenesAreNotScaled) {
+    const rt::Framing f = rt::frame_scene(rt::scene_bounds(on_floor(lattice_cube(4, true))));
+    EXPECT_EQ(f.scale_exp, 0);
+    EXPECT_NEAR(f.diagonal, std::sqrt(76.0), 1e-5);
+}
+
+// Scaling by 2^e is exact and every step of the render commutes with it, so a scene scaled
+// up to near FLT_MAX or down to 1e-30 gives the unit scene's image bit for bit.
+TEST(Framing, PowerOfTwoScaledScenesGiveTheSameImage) {
+    const TriangleSoup unit = on_floor(lattice_cube(4, true));
+    const rt::AoImage ref = framed_render(unit, 24, 16, 8);
+    ASSERT_GT(ref.primary_hits, 40u);  // of 384 pixels: the sphere and the floor around it
+    for (int e : {40, 100, 124, -40, -100}) {
+        const rt::AoImage img = framed_render(scaled_soup(unit, e), 24, 16, 8);
+        EXPECT_EQ(img.primary_hits, ref.primary_hits) << "2^" << e;
+        EXPECT_EQ(img.pixels, ref.pixels) << "2^" << e;
+    }
+}
+
+TEST(Framing, ExtremeScenesAreFramed) {
+    // A sphere of radius 1e38 (near FLT_MAX) and one of radius 1e-39 (subnormal coordinates):
+    // not a power-of-two scaling (and subnormals keep only ~20 bits), so the same framing and
+    // about the same silhouette as the unit sphere, not the same pixels.
+    const uint64_t unit = framed_render(lattice_cube(4, true), 16, 16, 4).primary_hits;
+    ASSERT_GT(unit, 32u);
+    for (const float radius : {1e38f, 1e-39f}) {
+        TriangleSoup soup = lattice_cube(4, true);
+        for (Triangle& t : soup)
+            for (vec3& v : t.v) v *= radius;
+        const rt::Framing f = rt::frame_scene(rt::scene_bounds(soup));
+        EXPECT_NE(f.scale_exp, 0) << radius;
+        const rt::AoImage img = framed_render(soup, 16, 16, 4);
+        EXPECT_GE(double(img.primary_hits), 0.9 * double(unit)) << radius;
+        EXPECT_LE(double(img.primary_hits), 1.1 * double(unit)) << radius;
+    }
+}
+
+TEST(Framing, NothingToFrameIsAnErrorNamingTheExtent) {
+    TriangleSoup point;  // every vertex at one point far from the origin
+    for (int i = 0; i < 10; ++i) point.push_back({{vec3(1e7f), vec3(1e7f), vec3(1e7f)}});
+    const rt::Framing f = rt::frame_scene(rt::scene_bounds(point));
+    EXPECT_EQ(f.diagonal, 0.0);
+    for (const auto& call : std::vector<std::function<void()>>{
+             [&] { rt::framed_camera(f, 1.0f, "point.glb"); },
+             [&] { rt::framed_ao_params(f, 8, 8, 1, 0.0, "point.glb"); }}) {
+        try {
+            call();
+            ADD_FAILURE() << "accepted a scene of zero extent";
+        } catch (const std::runtime_error& e) {
+            const std::string m = e.what();
+            EXPECT_NE(m.find("point.glb"), std::string::npos) << m;
+            EXPECT_NE(m.find("one point"), std::string::npos) << m;
+            EXPECT_NE(m.find("1e+07"), std::string::npos) << m;
+        }
+    }
+    EXPECT_EQ(rt::framed_ao_params(f, 8, 8, 1, 2.0, "point.glb").radius, 2.0f);  // a given radius is fine
+    EXPECT_THROW(rt::framed_camera(rt::frame_scene(sbvh::Bounds{}), 1.0f, "empty.glb"), std::runtime_error);
+    rt::Camera nan_eye;
+    nan_eye.eye.x = std::nanf("");
+    EXPECT_THROW(rt::camera_rays(nan_eye, 8, 8), std::runtime_error);
 }
 
 TEST(Render, RejectsBadParameters) {
@@ -678,6 +762,55 @@ TEST_F(RenderCommand, ManifestCamerasHaveOneFormat) {
     EXPECT_NE(e.find("has no \"scenes\" list"), std::string::npos) << e;
     e = error_from("{not json");
     EXPECT_NE(e.find("is not JSON"), std::string::npos) << e;
+}
+
+TEST_F(RenderCommand, WarnsWhenNothingIsHit) {
+    const std::string json = (dir / "away.json").string();
+    std::vector<std::string> args = {"render", scene_path, "--size", "8x8", "--spp", "1", "--reps", "1",
+                                     "--camera", "0,0,10,0,0,20,45", "--json", json, "--quiet", "--cpu"};
+    ASSERT_EQ(run(args), 0) << last_error;
+    const nlohmann::json j = nlohmann::json::parse(std::ifstream(json));
+    EXPECT_EQ(j["primary_hits"], 0);
+    ASSERT_EQ(j["warnings"].size(), 1u);
+    EXPECT_NE(j["warnings"][0].get<std::string>().find("no primary ray"), std::string::npos);
+}
+
+TEST_F(RenderCommand, LocalityAndRelayout) {
+    const std::string json = (dir / "locality.json").string(), own = (dir / "own.png").string(),
+                      dfs = (dir / "dfs.png").string();
+    std::vector<std::string> args = {"render", scene_path, "--size", "16x16", "--spp", "4", "--reps", "1",
+                                     "--cpu", "--quiet", "--locality", "--relayout", "dfs", "--json", json,
+                                     "--out", dfs};
+    ASSERT_EQ(run(args), 0) << last_error;
+    nlohmann::json j = nlohmann::json::parse(std::ifstream(json));
+    ASSERT_TRUE(j.contains("locality"));
+    const nlohmann::json& l = j["locality"];
+    EXPECT_EQ(l["rays"], j["rays"]);
+    EXPECT_GT(l["node_fetches_per_ray"].get<double>(), 1.0);
+    EXPECT_GT(l["misses_per_ray"]["gpu"]["l1"].get<double>(), 0.0);
+    EXPECT_GE(l["misses_per_ray"]["cpu"]["l1"].get<double>(), l["misses_per_ray"]["cpu"]["l2"].get<double>());
+    EXPECT_EQ(l["layout"]["next_is_child_share"].get<double>(), 1.0);
+    EXPECT_EQ(j["relayout"]["kind"], "dfs");
+    EXPECT_EQ(j["relayout"]["tree_hash"], j["tree_hash"]);
+    const std::string dfs_hash = j["image_hash"];
+    // The same render in the builder's own order: the same image, bit for bit.
+    args = {"render", scene_path, "--size", "16x16", "--spp", "4", "--reps", "1", "--cpu", "--quiet",
+            "--json", json, "--out", own};
+    ASSERT_EQ(run(args), 0) << last_error;
+    j = nlohmann::json::parse(std::ifstream(json));
+    EXPECT_EQ(j["image_hash"], dfs_hash);
+    EXPECT_EQ(j["relayout"]["kind"], "none");
+    EXPECT_FALSE(j.contains("locality"));
+    // Cache configurations are checked before any work.
+    for (const std::vector<std::string>& bad :
+         {std::vector<std::string>{"--cache-config", "x:64:32K:8:1M:16"},  // without --locality
+          {"--locality", "--cache-config", "x:60:32K:8:1M:16"},
+          {"--locality", "--cache-config", "x:64:32K:8:1M:16", "--cache-config", "x:128:32K:8:1M:16"},
+          {"--relayout", "bfs"}}) {
+        std::vector<std::string> a = {"render", scene_path, "--size", "8x8", "--cpu", "--quiet"};
+        a.insert(a.end(), bad.begin(), bad.end());
+        EXPECT_NE(run(a), 0) << bad.back();
+    }
 }
 
 TEST_F(RenderCommand, ConvergenceLadderAgainstCachedReference) {

@@ -2,20 +2,25 @@
 // occlusion with OpenCL (or the CPU reference) and report the timings; --convergence
 // measures the error of low sample counts against a cached high-count reference.
 //
-// run_render reads as the job's four steps: validate the arguments (before any work), build
-// the tree, pick the camera (render_camera.h), then time the renders or run the convergence
-// ladder (render_timing.h).
+// run_render reads as the job's steps: validate the arguments (before any work), build the
+// tree (and relay it out when asked), fit the scene into single precision and pick the
+// camera (render/framing.h, render_camera.h), time the renders or run the convergence ladder
+// (render_timing.h), then replay the rays through cache models when asked (locality/).
 #include "app/cmd_render.h"
 
 #include "app/build_options.h"
 #include "app/commands.h"
 #include "app/render_camera.h"
+#include "app/render_locality.h"
 #include "app/render_timing.h"
 #include "app/report.h"
 #include "app/runtime.h"
 #include "core/tree_hash.h"
+#include "locality/relayout.h"
+#include "locality/replay.h"
 #include "render/ao_types.h"
 #include "render/camera.h"
+#include "render/framing.h"
 #include "render/gpu_bvh.h"
 #include "render/image_io.h"
 #include "render/opencl_renderer.h"
@@ -34,19 +39,22 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace app {
 namespace {
 
 struct RenderCommand {
     std::string scene_path, size = "512x512", out_path, json_path, camera, manifest;
-    std::string cache_dir = "build/render-cache", local_size = "8x8";
+    std::string cache_dir = "build/render-cache", local_size = "8x8", relayout = "none";
+    std::vector<std::string> cache_configs;  // empty: locality::default_cache_configs()
     int spp = 16, reps = 5, device = 0, cpu_threads = 0, ref_spp = 1024;
     int ladder_max_spp = 0;  // 0: ref_spp / kReferenceToLadder
     float radius = 0.0f;  // 0: not given, 0.1 x the scene's diagonal
     float background = 1.0f;
     uint32_t seed = 0;
-    bool cpu = false, convergence = false, quiet = false;
+    bool cpu = false, convergence = false, quiet = false, locality = false;
     sbvh::BuildParams params;
 };
 
@@ -55,6 +63,7 @@ struct RenderSettings {
     int width = 0, height = 0, local_x = 0, local_y = 0;
     std::optional<rt::Camera> camera;  // nullopt: framed automatically
     std::string camera_source = "auto";
+    std::vector<locality::CacheConfig> caches;
 };
 
 void check_output_folder(const std::string& path, const char* what) {
@@ -93,6 +102,18 @@ RenderSettings validate(const RenderCommand& c) {
         throw std::runtime_error("render: --ladder-max-spp " + std::to_string(c.ladder_max_spp) + " is above --ref-spp / " +
                                  std::to_string(kReferenceToLadder) + " = " + std::to_string(c.ref_spp / kReferenceToLadder) +
                                  ": the reference's own noise would dominate the errors measured against it");
+    if (!c.locality && !c.cache_configs.empty()) throw std::runtime_error("render: --cache-config needs --locality");
+    for (const std::string& spec : c.cache_configs) {
+        try {
+            s.caches.push_back(locality::parse_cache_config(spec));
+        } catch (const std::invalid_argument& e) {
+            throw std::runtime_error(std::string("render: --cache-config: ") + e.what());
+        }
+        for (size_t i = 0; i + 1 < s.caches.size(); ++i)
+            if (s.caches[i].name == s.caches.back().name)
+                throw std::runtime_error("render: --cache-config: the name '" + s.caches.back().name + "' is used twice");
+    }
+    if (c.locality && s.caches.empty()) s.caches = locality::default_cache_configs();
     rt::AoParams probe;  // size and spp against the renderer's own limits
     probe.width = s.width;
     probe.height = s.height;
@@ -101,7 +122,11 @@ RenderSettings validate(const RenderCommand& c) {
     return s;
 }
 
-nlohmann::json vec_json(const glm::vec3& v) { return {v.x, v.y, v.z}; }
+// A render-unit point in scene units; double, since a framed scene may lie beyond float.
+nlohmann::json scene_point_json(const glm::vec3& v, int scale_exp) {
+    return {std::ldexp(double(v.x), -scale_exp), std::ldexp(double(v.y), -scale_exp),
+            std::ldexp(double(v.z), -scale_exp)};
+}
 
 // The renderer's identity: which device (or the CPU reference) and how it was timed.
 void describe_renderer(const AoRenderer& renderer, const RenderCommand& c, const RenderSettings& s, nlohmann::json& j) {
@@ -143,19 +168,30 @@ void run_render(const RenderCommand& c) {
     configure_runtime(c.params.threads);
     sbvh::BuildStats stats;
     const util::Stopwatch build_clock;
-    const sbvh::Tree tree = sbvh::build(scene.triangles, c.params, &stats);
+    const sbvh::Tree built = sbvh::build(scene.triangles, c.params, &stats);
     const double build_ms = build_clock.ms();
-    const rt::GpuBvh bvh = rt::make_gpu_bvh(tree, scene.triangles);
+    // The renderer sees the builder's own node order unless --relayout asks for another.
+    sbvh::Tree relaid;
+    double relayout_ms = 0.0;
+    if (c.relayout == "dfs") {
+        const util::Stopwatch relayout_clock;
+        relaid = locality::relayout_depth_first(built);
+        relayout_ms = relayout_clock.ms();
+    }
+    const sbvh::Tree& tree = c.relayout == "dfs" ? relaid : built;
+
+    const rt::Framing framing = rt::frame_scene(rt::scene_bounds(scene.triangles));
+    rt::GpuBvh bvh = rt::make_gpu_bvh(tree, scene.triangles);
+    rt::scale_gpu_bvh(bvh, framing.scale_exp);
     renderer.bvh = &bvh;
     if (renderer.cl) renderer.cl->upload(bvh);
 
-    const sbvh::Bounds bounds = rt::scene_bounds(scene.triangles);
-    rt::AoParams p = rt::default_ao_params(bounds, width, height, c.spp);
-    if (c.radius > 0.0f) p.radius = c.radius;
+    rt::AoParams p = rt::framed_ao_params(framing, width, height, c.spp, double(c.radius), c.scene_path);
     p.seed = c.seed;
     p.background = c.background;
     rt::validate(p);
-    const rt::Camera cam = settings.camera ? *settings.camera : rt::auto_camera(bounds, float(width) / float(height));
+    const rt::Camera cam = settings.camera ? rt::scaled_camera(*settings.camera, framing)
+                                           : rt::framed_camera(framing, float(width) / float(height), c.scene_path);
     const rt::CameraRays rays = rt::camera_rays(cam, width, height);
 
     if (!c.quiet) {
@@ -182,23 +218,50 @@ void run_render(const RenderCommand& c) {
     j["build"] = stats_json(stats);
     j["params"] = params_json(c.params);
     j["threads"] = c.params.threads;
-    j["tree_hash"] = util::hex64(sbvh::tree_structure_hash(tree));
-    j["tree_order_hash"] = util::hex64(sbvh::tree_order_hash(tree));
+    j["tree_hash"] = util::hex64(sbvh::tree_structure_hash(built));
+    j["tree_order_hash"] = util::hex64(sbvh::tree_order_hash(built));  // as built, whatever --relayout says
+    j["relayout"] = {{"kind", c.relayout}};
+    if (c.relayout != "none") {
+        j["relayout"]["ms"] = relayout_ms;
+        j["relayout"]["tree_hash"] = util::hex64(sbvh::tree_structure_hash(tree));
+        j["relayout"]["tree_order_hash"] = util::hex64(sbvh::tree_order_hash(tree));
+    }
     j["gpu_tree"] = {{"nodes", bvh.nodes.size()}, {"leaves", bvh.leaves.size()},
                      {"triangles", bvh.triangles.size()}, {"depth", bvh.depth}};
     describe_renderer(renderer, c, settings, j);
     j["width"] = width;
     j["height"] = height;
-    j["radius"] = p.radius;
+    j["radius"] = std::ldexp(double(p.radius), -framing.scale_exp);  // scene units
+    j["render_scale_exp"] = framing.scale_exp;  // the renderer works on the scene x 2^this (render/framing.h)
+    j["scene_diagonal"] = framing.diagonal;
     j["seed"] = p.seed;
     j["background"] = p.background;
-    j["camera"] = {{"eye", vec_json(cam.eye)}, {"target", vec_json(cam.target)}, {"up", vec_json(cam.up)},
-                   {"vfov_deg", cam.vfov_deg}, {"source", settings.camera_source}};
+    j["camera"] = {{"eye", scene_point_json(cam.eye, framing.scale_exp)},
+                   {"target", scene_point_json(cam.target, framing.scale_exp)},
+                   {"up", {cam.up.x, cam.up.y, cam.up.z}},
+                   {"vfov_deg", cam.vfov_deg},
+                   {"source", settings.camera_source}};
 
     const int max_spp = c.ladder_max_spp > 0 ? c.ladder_max_spp : c.ref_spp / kReferenceToLadder;
     const rt::AoImage image = c.convergence ? convergence_ladder(renderer, rays, p, c.ref_spp, max_spp, c.reps,
                                                                  c.cache_dir, scene.name, scene.triangles, c.quiet, j)
                                             : time_renders(renderer, rays, p, c.reps, j);
+
+    j["primary_hits"] = image.primary_hits;
+    j["warnings"] = nlohmann::json::array();
+    if (image.primary_hits == 0) {
+        const std::string w = "no primary ray hit the scene: the image is the background only (camera " +
+                              j["camera"]["eye"].dump() + " -> " + j["camera"]["target"].dump() + ")";
+        std::fprintf(stderr, "sbvh render: warning: %s: %s\n", c.scene_path.c_str(), w.c_str());
+        j["warnings"].push_back(w);
+    }
+    if (c.locality) {
+        const util::Stopwatch locality_clock;
+        const locality::LocalityReport report =
+            locality::replay_locality(bvh, rays, p, settings.local_x, settings.local_y, settings.caches);
+        j["locality"] = locality_json(report);
+        j["locality"]["ms"] = locality_clock.ms();
+    }
 
     if (!c.out_path.empty()) {
         rt::write_image(c.out_path, width, height, image.pixels);
@@ -266,6 +329,14 @@ void add_render_command(CLI::App& app) {
         ->check(CLI::Range(1, 1 << 20));
     cmd->add_option("--cache-dir", c->cache_dir, "Where convergence references are cached")->capture_default_str();
     cmd->add_option("--local-size", c->local_size, "OpenCL work-group size WxH")->capture_default_str();
+    cmd->add_option("--relayout", c->relayout,
+                    "Node order the renderer sees: none (the builder's own) or dfs (depth-first renumbering)")
+        ->check(CLI::IsMember({"none", "dfs"}))->capture_default_str();
+    cmd->add_flag("--locality", c->locality,
+                  "Replay the render's rays through cache models and report node fetches, misses and layout measures");
+    cmd->add_option("--cache-config", c->cache_configs,
+                    "NAME:LINE:L1:L1WAYS:L2:L2WAYS[:UNITS] for --locality, repeatable "
+                    "(default gpu:128:128K:8:3M:16:16 and cpu:64:32K:8:1M:16:1)");
     cmd->add_flag("--quiet", c->quiet, "No summary on stdout");
     add_build_options(cmd, c->params);
     cmd->callback([c] { run_render(*c); });
