@@ -10,6 +10,9 @@ file name and title).
   fig8_scaling_<m>_<scene>    speedup against threads on the machine with the most threads,
                               its largest scene (paper fig. 8: Powerplant on a Xeon w7-3465X)
   fig9_render_time_<m>        render time per variant's tree, box plots (paper fig. 9)
+  fig9b_locality_<m>          beside it, the cause: cache misses per ray of each fresh build's
+                              node order (cache-model replay) and render time relative to the
+                              base's, in the builder's order and after a depth-first relayout
   error_vs_time_<m>           AO RMSE against render time per spp (--convergence)
   time_to_image_<m>           build + render time against AO error, per variant and compiler
   sah_vs_build_<m>            SAH cost against build time, every variant x compiler
@@ -285,6 +288,51 @@ def fig_render_time(mr, out_dir, written):
     save(fig, out_dir, f"fig9_render_time_{mr.name}", written)
 
 
+# ---------------------------------------------------------------- figure 9b: the cause
+
+def fig_locality(mr, out_dir, written, cache="gpu", level="l1"):
+    panels = [(s, c) for s in mr.scenes("render") for c in mr.render_compilers(s)
+              if any(mr.render_locality(s, c, v) for v in mr.variants())]
+    if not panels:
+        return
+    fig, axes = plt.subplots(2, len(panels), figsize=(5.2 * len(panels), 8.2), squeeze=False)
+    for col, (scene, c) in enumerate(panels):
+        top, bottom = axes[0][col], axes[1][col]
+        variants = [v for v in mr.variants() if mr.render_locality(scene, c, v)]
+        base_t = [stats.median(g) for g in mr.render_groups(scene, c, registry.BASE_VARIANT)]
+        base_dfs = [stats.median(g) for g in mr.render_groups(scene, c, registry.BASE_VARIANT, relayout=True)]
+        for i, v in enumerate(variants):
+            for relaid, dx, mark in ((False, -0.12, "o"), (True, 0.12, "x")):
+                vals = [((x.get("misses_per_ray") or {}).get(cache) or {}).get(level)
+                        for x in mr.render_locality(scene, c, v, relayout=relaid)]
+                vals = [x for x in vals if x is not None]
+                if vals:
+                    top.scatter(np.full(len(vals), i + dx) + np.linspace(-0.05, 0.05, len(vals)), vals, s=18,
+                                marker=mark, color=color(v), zorder=3)
+                ref = base_dfs if relaid else base_t
+                groups = mr.render_groups(scene, c, v, relayout=relaid)
+                if groups and ref:
+                    r = [stats.median(g) / stats.median(ref) for g in groups]
+                    bottom.scatter(np.full(len(r), i + dx) + np.linspace(-0.05, 0.05, len(r)), r, s=18, marker=mark,
+                                   color=color(v), zorder=3)
+        for ax in (top, bottom):
+            ax.set_xticks(range(len(variants)))
+            ax.set_xticklabels(variants, rotation=35, fontsize=8)
+            ax.grid(True, axis="y", alpha=0.3)
+        bottom.axhline(1.0, color="grey", lw=0.8)
+        top.set_ylabel(f"{cache} {level} misses per ray (cache model)")
+        bottom.set_ylabel(f"render time / {registry.BASE_VARIANT}'s (median per fresh build)")
+        top.set_title(f"{scene_title(mr, scene)}, trees by {c}", fontsize=9)
+    axes[0][0].scatter([], [], marker="o", color="grey", label="builder's node order")
+    axes[0][0].scatter([], [], marker="x", color="grey", label="relaid out depth-first")
+    axes[0][0].legend(fontsize=8, loc="best")
+    fig.suptitle(f"Node order as the cause of render time (beside paper fig. 9): one mark per fresh build\n"
+                 f"machine {mr.label()}; misses are exact counts of a cache model, times are measurements",
+                 fontsize=10)
+    fig.tight_layout()
+    save(fig, out_dir, f"fig9b_locality_{mr.name}", written)
+
+
 # ---------------------------------------------------------------- error against time
 
 def fig_error_vs_time(mr, out_dir, written):
@@ -523,6 +571,7 @@ def main(argv=None):
         for comp, number in (("gcc", 6), ("clang", 7)):
             fig_build_time(mr, comp, number, out_dir, written)
         fig_render_time(mr, out_dir, written)
+        fig_locality(mr, out_dir, written)
         fig_error_vs_time(mr, out_dir, written)
         fig_time_to_image(mr, out_dir, written)
         fig_sah_vs_build(mr, out_dir, written)

@@ -45,6 +45,9 @@ IN_LINE = 0.25            # claim 7: clang's ParallelFor "in line with" Tasks: w
 REGRESSION = 2.0          # claim 7: gcc's "dramatic regressions by several times": at least 2x
 SPEEDUP_8 = 3.0           # claim 1: at least 3x at 8 threads
 SAH_MARGIN = 0.001        # claim 9: SAH within 0.1%
+LOCALITY_MARGIN = 0.01    # claim 5d: a node order "costs misses" when they rise by more than 1%
+LOCALITY_CACHE = "gpu"    # claim 5d judges the GPU-like cache model (the paper rendered on a GPU) ...
+LOCALITY_LEVEL = "l1"     # ... at its first level; every level and model is in the table
 SUPERLINEAR = 1.10        # plausibility: a speedup above 1.1 x threads
 FIT_PRECISION = 0.10      # claim 4 fits medians known to +/-10% or better
 
@@ -470,7 +473,114 @@ def claim5(ctx):
     v, why = verdict_of(var_cases, "more variable")
     parts.append(Part(v, why, ["Coefficient of variation of the render time, ratio:", ""] +
                       table(["comparison", "claim", "CV ratio [interval]", "result"], case_rows(var_cases))))
+    parts.append(locality_part(mr))
+    parts.append(relayout_part(ctx, m, level))
     return parts
+
+
+def misses_per_ray(loc, cache=LOCALITY_CACHE, level=LOCALITY_LEVEL):
+    return ((loc.get("misses_per_ray") or {}).get(cache) or {}).get(level)
+
+
+def locality_part(mr):
+    """Claim 5d, deterministic: the cache-model replay of every fresh build's rays (sbvh
+    render --locality). Each build's count is exact for its node order, so the fresh builds'
+    range is the whole uncertainty; no test is needed or done."""
+    cases, rows = [], []
+    for scene in mr.scenes("render"):
+        for c in mr.render_compilers(scene):
+            base = [misses_per_ray(x) for x in mr.render_locality(scene, c, BASE)]
+            base = [x for x in base if x is not None]
+            if not base:
+                continue
+            b = stats.median(base)
+            for v in [BASE] + [x for x in ("TaskingOnly", "Tasks", "Taskloop") if x in mr.variants()]:
+                locs = mr.render_locality(scene, c, v)
+                if not locs:
+                    continue
+                per = [misses_per_ray(x) for x in locs]
+                lay = [x.get("layout", {}) for x in locs]
+                caches = {}
+                for x in locs:
+                    for name, lv in (x.get("misses_per_ray") or {}).items():
+                        for lvl, val in lv.items():
+                            caches.setdefault(f"{name} {lvl}", []).append(val)
+                rows.append([f"{scene}, {c}", v, len(locs), f"{stats.median([x['node_fetches_per_ray'] for x in locs]):.2f}",
+                             f"{stats.median([y.get('mean_child_distance', float('nan')) for y in lay]):.1f}",
+                             f"{stats.median([y.get('next_is_child_share', float('nan')) for y in lay]):.3f}"] +
+                            [f"{min(caches.get(k, [float('nan')])):.3f}-{max(caches.get(k, [float('nan')])):.3f}"
+                             for k in ("gpu l1", "gpu l2", "cpu l1", "cpu l2")])
+                if v not in ("Tasks", "Taskloop") or not b:
+                    continue
+                ratios = sorted(x / b for x in per if x is not None)
+                if not ratios:
+                    continue
+                case = Case(f"{scene}, trees by {c}: {v} / {BASE}", (scene, c), stats.median(ratios),
+                            (ratios[0], ratios[-1]), threshold=f"{LOCALITY_CACHE} {LOCALITY_LEVEL} misses ratio > "
+                                                               f"{1 + LOCALITY_MARGIN:.2f}")
+                case.fixed = (SUPPORT if ratios[0] > 1 + LOCALITY_MARGIN else
+                              CONTRA if ratios[-1] <= 1 + LOCALITY_MARGIN else UNDECIDED)
+                if case.fixed == UNDECIDED:
+                    case.note = "some fresh builds above the margin, some not"
+                cases.append(case)
+    lines = ["Cache-model replay of each fresh build's rays (`sbvh render --locality`, locality/replay.h): misses "
+             "per ray, min-max over the fresh builds (exact counts, so the range is all the uncertainty there is); "
+             "node fetches per ray and two layout measures (mean |child - parent| in nodes; share of inner nodes whose "
+             "next node is a child, 1 for depth-first) as medians:", "",
+             *table(["scene, compiler", "variant", "fresh builds", "node fetches / ray", "child distance",
+                     "next is child", "gpu L1 misses / ray", "gpu L2", "cpu L1", "cpu L2"], rows), "",
+             f"Judged: {LOCALITY_CACHE} {LOCALITY_LEVEL} misses per ray of Tasks and Taskloop against {BASE}'s; "
+             f"the interval column is the fresh builds' range:", "",
+             *table(["comparison", "claim", "ratio [min, max]", "result"], case_rows(cases))]
+    if not cases:
+        return Part(INCONCLUSIVE, "no locality data: the render cells were measured without --locality (rerun the "
+                                  "render sweep)" if mr.renders else "no render results", lines if rows else [])
+    decide(cases, set())  # deterministic: no test, no null control
+    v, why = verdict_of(cases, f"more {LOCALITY_CACHE} {LOCALITY_LEVEL} misses per ray in every fresh build")
+    return Part(v, why + " (deterministic: exact counts of a cache model, not a timing)", lines)
+
+
+def relayout_part(ctx, m, level):
+    """Claim 5e, the causal test: the same comparisons as 5b with every tree renumbered
+    depth-first before rendering. If node order is what costs render time, the Tasks/
+    Taskloop difference is there in the builder's order and gone after the relayout."""
+    mr = ctx.mr
+    cases = []
+    for scene in mr.scenes("render"):
+        for c in mr.render_compilers(scene):
+            for v in ("Tasks", "Taskloop"):
+                own, own_b = mr.render_groups(scene, c, v), mr.render_groups(scene, c, BASE)
+                dfs, dfs_b = (mr.render_groups(scene, c, v, relayout=True),
+                              mr.render_groups(scene, c, BASE, relayout=True))
+                if not (own and own_b and dfs and dfs_b):
+                    continue
+                r_own, ci_own = stats.hierarchical_ratio(own, own_b, level)
+                r, ci = stats.hierarchical_ratio(dfs, dfs_b, level)
+                case = Case(f"{scene}, trees by {c}: {v} / {BASE}, relaid out", (scene, c), r, ci,
+                            threshold=f"own order > {1 + m:.3f}, relaid out within +/-{100 * m:.1f}%")
+                slower_own = ci_own[0] > 1 + m
+                case.note = f"own order {fmt_ratio(r_own, ci_own)}"
+                if ci[0] > 1 + m:
+                    case.fixed = CONTRA  # the difference survives the relayout: not the node order
+                elif slower_own and 1 - m <= ci[0] and ci[1] <= 1 + m:
+                    case.fixed = SUPPORT
+                else:
+                    case.fixed = UNDECIDED
+                    if not slower_own:
+                        case.note += "; no own-order slowdown for the relayout to remove"
+                if min(len(own), len(own_b), len(dfs), len(dfs_b)) < 2:
+                    case.fixed, case.note = UNDECIDED, case.note + "; fewer than 2 fresh builds"
+                cases.append(case)
+    if not cases:
+        why = ("no relayout renders (render cells of kind relayout; rerun the render sweep)" if mr.renders
+               else "no render results")
+        return Part(INCONCLUSIVE, why)
+    decide(cases, ctx.failed_render_controls)
+    v, why = verdict_of(cases, "slower in the builder's order and not after a depth-first relayout")
+    return Part(v, why, [f"Render kernel time with every tree renumbered depth-first before rendering (`sbvh render "
+                         f"--relayout dfs`), ratio of medians ({100 * level:.2f}% hierarchical-bootstrap intervals); "
+                         f"the note gives the same comparison in the builder's own order (5b):", ""] +
+                table(["comparison", "claim", "ratio [interval]", "result"], case_rows(cases)))
 
 
 def claim6(ctx):
@@ -623,7 +733,8 @@ CLAIMS = [
      "\"the scaling is logarithmic ... on a heavily multi-threaded machine scaling almost completely stops between 10 "
      "and 20 threads\" (section 6, figure 8)", claim4),
     (5, ["Tasks/Taskloop make the node order nondeterministic", "... and render time slightly worse",
-         "... and render time more variable"],
+         "... and render time more variable", "... because their node order costs cache misses (cache-model replay)",
+         "... and a depth-first relayout removes the render-time difference (causal test)"],
      "\"particularly noticeable for the Tasks and Taskloop variants ... a minor increase in the average and variation "
      "of the rendering time\" (section 6, figure 9)", claim5),
     (6, ["NoTasking* give a moderate gain", "... with a lead for NoTaskingFor", "... and do not scale past 3 threads"],

@@ -4,7 +4,8 @@ variant benchmarks, the noise floor) is a preset of this one runner, with one ce
 
 Samples are independent and comparable:
   - a sample is one process (`sbvh-V build` with warm-up builds, then `reps` timed builds;
-    or `sbvh-V render`: a fresh build, so a fresh node order, then timed renders); every
+    or `sbvh-V render`: a fresh build, so a fresh node order, then timed renders, and the
+    locality replay of the same rays through cache models, locality/replay.h); every
     rep is stored and the process's median is its sample;
   - the sweep runs in rounds; each round visits every cell that still needs samples once, in
     an order shuffled afresh per round (seeded; seed and orders are stored in rounds.json);
@@ -22,7 +23,9 @@ Samples are independent and comparable:
     preset's time budget is spent; each cell stores the precision it reached.
 
 Cell files: RESULTS/<machine>/<preset>/cells/<kind>/<scene>/<compiler>/<variant>/t<NNN>.json
-(kind: build, render, convergence, noise), written atomically after every sample, so an
+(kind: build, render, relayout, convergence, noise; a relayout cell is a render cell whose
+tree is renumbered depth-first before rendering, the causal test of the paper's claim that
+node order costs render time), written atomically after every sample, so an
 interrupted sweep loses nothing and resumes where it stopped (same command). A cell whose
 sample runs longer than its time-out (a multiple of its scene's base build) is stopped,
 stored as timed out with the builds it finished (a lower bound, never a measurement) and
@@ -40,7 +43,7 @@ Presets (--preset, or $SCALE; --scale is the same option):
 Usage: sweep.py [--preset NAME] [--results results] [--machine NAME] [--build build]
                 [--scenes NAME|FILE ...] [--threads 1 2 4-8] [--compilers gcc clang]
                 [--variants ...] [--budget S] [--min-samples N] [--max-samples N]
-                [--seed S] [--no-render] [--list] [--dry-run] [--max-cells N] [--force]
+                [--seed S] [--no-render] [--kinds KIND ...] [--list] [--dry-run] [--max-cells N] [--force]
                 [--retry-timeouts]"""
 from __future__ import annotations
 
@@ -68,6 +71,8 @@ ROOT = str(paths.ROOT)
 COMPILERS = list(paths.COMPILERS)
 BASE = registry.BASE_VARIANT
 SCHEMA = 2
+RENDER_KINDS = ("render", "relayout")  # timed renders of a fresh build; relayout: renumbered depth-first
+KINDS = ("build",) + RENDER_KINDS + ("convergence", "noise")
 PAPER_SCENES = ["crytek-sponza", "san-miguel", "bistro", "nvidia-hairball", "happy-buddha", "powerplant"]
 PROGRESS_RE = re.compile(r"(warm-up|rep) (\d+)/(\d+): ([0-9.]+) ms")
 
@@ -99,16 +104,25 @@ class Sampling:
     precision: float = 0.03
 
 
+# The variants whose recursion is parallel, so whose node order changes from build to build,
+# and the base they are compared with: the ones rendered again with a depth-first relayout.
+ORDER_VARIANTS = (BASE,) + tuple(registry.group("tasking"))
+
+
 @dataclass(frozen=True)
 class RenderPreset:
-    """Render cells: each sample a fresh build (so a fresh node order) and `reps` timed renders
-    (figure 9). scenes None: every scene of the build sweep."""
+    """Render cells: each sample a fresh build (so a fresh node order), `reps` timed renders
+    (figure 9) and, with `locality`, the replay of its rays through the cache models. The
+    `relayout` variants also get relayout cells: the same, with the tree renumbered
+    depth-first first. scenes None: every scene of the build sweep."""
     scenes: tuple[str, ...] | None
     compilers: tuple[str, ...]
     size: str
     spp: int
     reps: int
     sampling: Sampling
+    locality: bool = True
+    relayout: tuple[str, ...] = ORDER_VARIANTS
 
 
 @dataclass(frozen=True)
@@ -294,6 +308,9 @@ def make_cells(cfg: SweepConfig, scenes: list[scenelib.Scene]) -> list[Cell]:
             for c in cfg.render.compilers:
                 for v in cfg.variants:
                     cells.append(Cell("render", sc, c, v, 1 if v == BASE else rt, cfg.render.sampling))
+                for v in cfg.render.relayout:
+                    if v in cfg.variants:
+                        cells.append(Cell("relayout", sc, c, v, 1 if v == BASE else rt, cfg.render.sampling))
     if cfg.convergence is not None:
         for sc in cfg.convergence_scenes:
             for c in cfg.convergence.compilers:
@@ -315,9 +332,10 @@ def cell_spec(cfg: SweepConfig, cell: Cell) -> dict:
             "scene": cell.scene.name, "schema": SCHEMA}
     if cell.kind in ("build", "noise"):
         spec.update(reps=cfg.reps, warmup=cfg.warmup)
-    elif cell.kind == "render":
+    elif cell.kind in RENDER_KINDS:
         r = cfg.render
-        spec.update(spp=r.spp, size=r.size, reps=r.reps)
+        spec.update(spp=r.spp, size=r.size, reps=r.reps, locality=r.locality,
+                    relayout="dfs" if cell.kind == "relayout" else "none")
     else:
         cv = cfg.convergence
         spec.update(size=cv.size, ref_spp=cv.ref_spp, reps=cv.reps, background=cv.background)
@@ -365,7 +383,7 @@ def sample_value(kind: str, report: dict) -> float | None:
     convergence ladder the kernel ms of its 1-spp step)."""
     if kind in ("build", "noise"):
         return report.get("build_ms_median")
-    if kind == "render":
+    if kind in RENDER_KINDS:
         return report.get("kernel_ms_median")
     ladder = report.get("convergence") or [{}]
     return ladder[0].get("kernel_ms_median")
@@ -415,6 +433,12 @@ def base_ms(records: dict, group) -> float | None:
     return median(vals) if vals else None
 
 
+def locality_s(r: RenderPreset) -> float:
+    """A generous bound on the locality replay's seconds: one thread, every ray through two
+    cache models, about 5 us a ray."""
+    return pixels(r.size) * (r.spp + 1) * 5e-6 if r.locality else 0.0
+
+
 def sample_timeout(cfg: SweepConfig, cell: Cell, base: float | None) -> float:
     """Seconds before a sample is stopped: timeout_factor x what this sample would take at
     the base's speed, within [timeout_min, timeout_max]. The base itself and cells without a
@@ -425,7 +449,7 @@ def sample_timeout(cfg: SweepConfig, cell: Cell, base: float | None) -> float:
         need = base / 1000.0 * (cfg.reps + cfg.warmup)
     else:
         r = cfg.render
-        need = base / 1000.0 + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / 1e6 + 2
+        need = base / 1000.0 + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / 1e6 + 2 + locality_s(r)
     return max(cfg.timeout_min, min(cfg.timeout_max, cfg.timeout_factor * need))
 
 
@@ -448,9 +472,13 @@ def sample_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
     cmd += camera_args(cell.scene, cfg.manifest)
     if cfg.device is not None:
         cmd += ["--device", str(cfg.device)]
-    if cell.kind == "render":
+    if cell.kind in RENDER_KINDS:
         r = cfg.render
         cmd += ["--spp", str(r.spp), "--size", r.size, "--reps", str(r.reps)]
+        if r.locality:
+            cmd += ["--locality"]
+        if cell.kind == "relayout":
+            cmd += ["--relayout", "dfs"]
     else:
         cv = cfg.convergence
         cmd += ["--convergence", "--ref-spp", str(cv.ref_spp), "--size", cv.size, "--reps", str(cv.reps),
@@ -537,7 +565,7 @@ def finish_record(record: dict, cell: Cell, sample: dict, machine_meta: dict) ->
         rt = sample["report"].get("openmp_runtime") or sample["report"].get("runtime")
         if rt is not None:
             record["openmp_runtime"] = rt
-        if cell.kind in ("render", "convergence"):
+        if cell.kind in RENDER_KINDS + ("convergence",):
             rep = sample["report"]
             record["opencl"] = {k: rep.get(k) for k in ("renderer", "platform", "platform_version", "device",
                                                         "device_type", "device_version", "driver", "compute_units")}
@@ -558,9 +586,9 @@ def est_sample_s(cfg: SweepConfig, cell: Cell, records: dict) -> float:
     build = 9e-6 * tri * (1.0 if cell.threads == 1 else 0.7)
     if cell.kind in ("build", "noise"):
         return 0.1 + 4e-7 * tri + build * (cfg.warmup + cfg.reps)
-    if cell.kind == "render":
+    if cell.kind in RENDER_KINDS:
         r = cfg.render
-        return 1.0 + build + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / 4e6
+        return 1.0 + build + pixels(r.size) * (r.spp + 1) * (r.reps + 1) / 4e6 + locality_s(r)
     cv = cfg.convergence
     return 2.0 + build + pixels(cv.size) * cv.ref_spp * 1.2 / 4e6
 
@@ -790,6 +818,9 @@ def parse_args(argv=None):
     ap.add_argument("--seed", type=int, default=20261215, help="seed of the rounds' orders")
     ap.add_argument("--no-render", action="store_true", help="no render or convergence cells")
     ap.add_argument("--no-noise", action="store_true", help="no noise-floor arms")
+    ap.add_argument("--kinds", nargs="+", choices=KINDS, metavar="KIND",
+                    help=f"only cells of these kinds ({', '.join(KINDS)}); e.g. render relayout to add the "
+                         f"render sweep to a result set without measuring its builds again")
     ap.add_argument("--device", type=int, help="OpenCL device index passed to sbvh render")
     ap.add_argument("--timeout-min", type=float, help="seconds, lower bound of a sample's time-out")
     ap.add_argument("--timeout-max", type=float, help="seconds, upper bound (and the time-out without a base)")
@@ -813,7 +844,7 @@ def main(argv=None):
         return 2
     meta = machinelib.collect(cfg.build, cfg.compilers, args.machine)
     pdir = os.path.join(os.path.abspath(args.results), meta["name"], cfg.preset)
-    cells = make_cells(cfg, scenes)
+    cells = [c for c in make_cells(cfg, scenes) if not args.kinds or c.kind in args.kinds]
     if args.retry_timeouts:
         for c in cells:
             rec = read_json(cell_path(pdir, c))

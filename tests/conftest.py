@@ -103,6 +103,12 @@ if cmd == "render":
            "device_type": "cpu", "driver": "0", "width": 8, "height": 8, "spp": int(opt("--spp", "1")),
            "image_hash": "beef" if fault["other_image"] else "feed", "deterministic": True, "tree_order_hash": order,
            "tree_hash": "abcd", "rep_usage": [usage(x, False) for x in k]}
+    if "--locality" in args:  # the scattered (non-zero) orders miss more, as in the paper's explanation
+        misses = 2.0 if order == "0" * 16 or "--relayout" in args else 2.2
+        rep["locality"] = {"rays": 1000, "node_fetches_per_ray": 20.0,
+                           "misses_per_ray": {"gpu": {"l1": misses, "l2": misses / 4}, "cpu": {"l1": 3.0, "l2": 1.0}},
+                           "layout": {"mean_child_distance": 3.0, "next_is_child_share": 1.0}}
+    rep["relayout"] = {"kind": opt("--relayout", "none")}
     if "--convergence" in args:
         rep["convergence"] = [{"spp": s, "kernel_ms_median": s * 1.0, "rmse": 0.5 / s ** 0.5, "max_error": 1.0}
                               for s in (1, 2, 4, 8)]

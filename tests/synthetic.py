@@ -111,23 +111,49 @@ def write(root: str, name: str, cpus: int, threads: list[int], m: Model, with_re
     if not with_renders:
         return pdir
     scene, tris, _ = m.scenes[0]
+
+    def locality(misses, scattered):
+        """A cache-model report (sbvh render --locality) with `misses` gpu L1 misses per ray."""
+        return {"node_fetches_per_ray": 30.0, "rays": 70000,
+                "layout": {"mean_child_distance": 900.0 if scattered else 40.0,
+                           "next_is_child_share": 0.4 if scattered else 1.0},
+                "misses_per_ray": {"gpu": {"l1": misses, "l2": misses / 4}, "cpu": {"l1": 2 * misses, "l2": misses}}}
+
+    # The relayout cells and the locality counts draw from their own stream, so that the
+    # render cells' times stay what they were before those existed.
+    rng_locality = np.random.default_rng(m.seed + 1000)
+
+    def render_samples(v, factor, spread, relaid):
+        slow = v in ("Tasks", "Taskloop")
+        g = rng_locality if relaid else rng
+        out = []
+        for r in range(m.render_builds):
+            level = 10.0 * factor * math.exp(spread * g.standard_normal())
+            k = list(level * np.exp(spread * g.standard_normal(5)))
+            order = "0" * 16 if not slow else f"{g.integers(1 << 60):016x}"
+            # claim 5d: the scattered order costs 5-12% more misses (true) or none (false).
+            misses = 3.0 * (1 + rng_locality.uniform(0.05, 0.12)) if slow and m.holds and not relaid else 3.0
+            out.append({"round": r, "status": "ok", "value": float(np.median(k)), "disturbed": False,
+                        "report": {"kernel_ms": k, "kernel_ms_median": float(np.median(k)), "triangles": tris,
+                                   "width": 64, "height": 64, "spp": 16, "device": "SynthGPU", "platform": "SynthCL",
+                                   "tree_order_hash": order, "tree_hash": "cafe", "build": {"sah": 20.25},
+                                   "locality": locality(misses, slow and not relaid)}})
+        return out
+
     for v in registry.names():
         slow = v in ("Tasks", "Taskloop")
         factor = (1.10 if m.holds else 0.97) if slow else 1.0
         if v in registry.group("axis-only"):
             factor *= 1 + m.render_control_off
         spread = (0.03 if m.holds else 0.002) if slow else 0.008
-        samples = []
-        for r in range(m.render_builds):
-            level = 10.0 * factor * math.exp(spread * rng.standard_normal())
-            k = list(level * np.exp(spread * rng.standard_normal(5)))
-            order = "0" * 16 if not slow else f"{rng.integers(1 << 60):016x}"
-            samples.append({"round": r, "status": "ok", "value": float(np.median(k)), "disturbed": False,
-                            "report": {"kernel_ms": k, "kernel_ms_median": float(np.median(k)), "triangles": tris,
-                                       "width": 64, "height": 64, "spp": 16, "device": "SynthGPU", "platform": "SynthCL",
-                                       "tree_order_hash": order, "tree_hash": "cafe", "build": {"sah": 20.25}}})
-        record("render", scene, "clang", v, 1 if v == BASE else max(threads), samples,
+        record("render", scene, "clang", v, 1 if v == BASE else max(threads), render_samples(v, factor, spread, False),
                opencl={"device": "SynthGPU", "device_type": "gpu", "platform": "SynthCL"})
+        if v == BASE or v in registry.group("tasking"):
+            # claim 5e: after a depth-first relayout the difference is gone (true) or persists (false).
+            relaid = 1.10 if slow and not m.holds else 1.0
+            record("relayout", scene, "clang", v, 1 if v == BASE else max(threads),
+                   render_samples(v, relaid, 0.008, True),
+                   opencl={"device": "SynthGPU", "device_type": "gpu", "platform": "SynthCL"})
     png = os.path.join(pdir, "renders", scene, "clang-NoOpenMP-t001-reference.png")
     os.makedirs(os.path.dirname(png), exist_ok=True)
     import matplotlib

@@ -24,7 +24,7 @@ def test_figures_from_synthetic_results(tmp_path):
     fig = os.path.join(d, "figures")
     for stem in ("fig5_renders_synth-32c", "fig6_build_time_gcc_synth-32c", "fig7_build_time_clang_synth-32c",
                  "fig6_build_time_gcc_synth-2c", "fig8_scaling_synth-32c_big", "fig9_render_time_synth-32c",
-                 "error_vs_time_synth-32c", "time_to_image_synth-32c", "sah_vs_build_synth-32c"):
+                 "fig9b_locality_synth-32c", "error_vs_time_synth-32c", "time_to_image_synth-32c", "sah_vs_build_synth-32c"):
         for ext in ("png", "svg"):
             p = os.path.join(fig, f"{stem}.{ext}")
             assert os.path.exists(p) and os.path.getsize(p) > 1000, f"missing or empty {stem}.{ext}"

@@ -8,7 +8,7 @@ import report
 import synthetic
 
 THREADS_32 = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]
-ALL = ["1", "2", "3", "4a", "4b", "5a", "5b", "5c", "6a", "6b", "6c", "7a", "7b", "8", "9"]
+ALL = ["1", "2", "3", "4a", "4b", "5a", "5b", "5c", "5d", "5e", "6a", "6b", "6c", "7a", "7b", "8", "9"]
 NEED_MANY = ["1", "2", "4a", "4b", "6c"]  # need more than 2 threads
 
 
@@ -60,9 +60,21 @@ def test_a_failing_null_control_makes_its_verdicts_inconclusive(tmp_path):
     model = synthetic.Model(holds=True, drift_base=0.30, render_control_off=0.20)
     v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], model)])
     assert "FAILED" in text and "null control" in text
-    for k in ("3", "6a", "7a", "8", "5b", "5c"):
+    for k in ("3", "6a", "7a", "8", "5b", "5c", "5e"):
         assert v[k] == report.INCONCLUSIVE, (k, v[k])
-    assert v["9"] == report.HOLDS and v["5a"] == report.HOLDS  # deterministic: no control needed
+    for k in ("9", "5a", "5d"):  # deterministic: no control needed
+        assert v[k] == report.HOLDS, (k, v[k])
+
+
+def test_locality_without_relayout_data_is_inconclusive(tmp_path):
+    root = tmp_path / "results"
+    pdir = synthetic.write(str(root), "synth-2c", 2, [1, 2], synthetic.Model(holds=True))
+    import shutil
+    shutil.rmtree(f"{pdir}/cells/relayout")
+    judged = report.make_report(str(root), str(tmp_path / "REPORT.md"))
+    v = {j.key: j.overall()[0] for j in judged}
+    assert v["5e"] == report.INCONCLUSIVE and v["5d"] == report.HOLDS, v
+    assert "no relayout renders" in (tmp_path / "REPORT.md").read_text()
 
 
 def test_a_timed_out_regression_counts_as_a_lower_bound(tmp_path):

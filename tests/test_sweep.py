@@ -157,8 +157,18 @@ def test_dry_run_and_list_run_nothing(fake_env):
         assert sweep.main(fx.args("--dry-run", "--no-noise")) == 0
     assert not fx.calls() and not fx.cells(), "dry run ran or wrote something"
     lines = [l for l in out.getvalue().splitlines() if l.startswith("pending")]
-    # smoke: 2 scenes x 2 compilers x (1 + 7 x 2) builds, 8 renders, 1 convergence
-    assert len(lines) == 60 + 8 + 1, f"expected 69 pending cells, listed {len(lines)}"
+    # smoke: 2 scenes x 2 compilers x (1 + 7 x 2) builds, 8 renders, 5 relayout renders (the
+    # base and the 4 variants whose recursion is parallel), 1 convergence
+    assert len(lines) == 60 + 8 + 5 + 1, f"expected 74 pending cells, listed {len(lines)}"
+
+
+def test_kinds_select_cells(fake_env):
+    fx = fake_env
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+        assert sweep.main(fx.args("--dry-run", "--kinds", "render", "relayout")) == 0
+    lines = [l for l in out.getvalue().splitlines() if l.startswith("pending")]
+    assert len(lines) == 8 + 5 and all(" render/" in l or " relayout/" in l for l in lines), lines
 
 
 def test_timeout_is_recorded_as_a_lower_bound_and_kept(fake_env, monkeypatch):
@@ -213,6 +223,11 @@ def test_render_convergence_and_noise_cells(fake_env):
     assert mr.preset == "smoke"
     assert len(mr.renders) == 2, f"one render cell per variant: {list(mr.renders)}"
     assert all(len(g) == 2 for g in mr.render_groups("alpha", "clang", "Taskloop")), "a fresh build per sample, 2 reps"
+    assert len(mr.relayouts) == 2, f"both variants are rendered relaid out too: {list(mr.relayouts)}"
+    assert mr.render_locality("alpha", "clang", "Taskloop"), "render samples carry the locality replay"
+    relaid = [c for c in fx.calls() if "--relayout" in c]
+    assert relaid and all(c[c.index("--relayout") + 1] == "dfs" and "--locality" in c for c in relaid)
+    assert all("--relayout" not in c for c in fx.calls() if c[2] == "render" and c not in relaid)
     conv = next(iter(mr.convergence.values()))
     assert conv["status"] == "ok" and os.path.exists(os.path.join(mr.folder, conv["image"])), "reference image kept"
     assert conv["opencl"]["platform"] == "FakeCL"

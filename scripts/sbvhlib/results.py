@@ -39,6 +39,7 @@ class MachineResults:
         self.rounds = rounds or {}
         self.builds = {}       # (scene, compiler, variant, threads) -> record
         self.renders = {}      # (scene, compiler, variant, threads) -> record
+        self.relayouts = {}    # the same for renders of the tree renumbered depth-first
         self.convergence = {}  # (scene, compiler, variant, threads) -> record
         self.noise = []        # the noise floor's arms, by arm
         for c in cells:
@@ -47,6 +48,8 @@ class MachineResults:
                 self.builds[k] = c
             elif c["kind"] == "render":
                 self.renders[k] = c
+            elif c["kind"] == "relayout":
+                self.relayouts[k] = c
             elif c["kind"] == "convergence":
                 self.convergence[k] = c
             elif c["kind"] == "noise":
@@ -122,18 +125,25 @@ class MachineResults:
         c = self.build_cell(scene, compiler, variant, threads)
         return (c or {}).get("precision") or {}
 
-    def render_groups(self, scene, compiler, variant):
-        """Kernel ms of every timed rep, one list per fresh build (sample)."""
-        for k, c in self.renders.items():
-            if k[0] == scene and k[1] == compiler and k[2] == variant:
-                return [list(s["report"].get("kernel_ms", [])) for s in valid_samples(c)]
-        return []
-
-    def render_cell(self, scene, compiler, variant):
-        for k, c in self.renders.items():
+    def render_cell(self, scene, compiler, variant, relayout=False):
+        """The render cell (relayout: the one whose tree was renumbered depth-first)."""
+        for k, c in (self.relayouts if relayout else self.renders).items():
             if k[0] == scene and k[1] == compiler and k[2] == variant:
                 return c
         return None
+
+    def render_groups(self, scene, compiler, variant, relayout=False):
+        """Kernel ms of every timed rep, one list per fresh build (sample)."""
+        c = self.render_cell(scene, compiler, variant, relayout)
+        return [list(s["report"].get("kernel_ms", [])) for s in valid_samples(c)] if c else []
+
+    def render_locality(self, scene, compiler, variant, relayout=False):
+        """The `locality` report of every fresh build (sample) that has one (sbvh render
+        --locality): deterministic for its tree, so it varies only with the node order, and
+        a disturbed sample's counts are as good as any."""
+        c = self.render_cell(scene, compiler, variant, relayout)
+        return [s["report"]["locality"] for s in (c or {}).get("samples", [])
+                if s.get("status") == "ok" and (s.get("report") or {}).get("locality")]
 
     def render_compilers(self, scene):
         return sorted({k[1] for k in self.renders if k[0] == scene}, key=lambda c: (c != "clang", c))
