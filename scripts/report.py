@@ -523,6 +523,7 @@ def locality_part(mr):
                 if case.fixed == UNDECIDED:
                     case.note = "some fresh builds above the margin, some not"
                 cases.append(case)
+    decide(cases, set())  # deterministic: no test, no null control
     lines = ["Cache-model replay of each fresh build's rays (`sbvh render --locality`, locality/replay.h): misses "
              "per ray, min-max over the fresh builds (exact counts, so the range is all the uncertainty there is); "
              "node fetches per ray and two layout measures (mean |child - parent| in nodes; share of inner nodes whose "
@@ -535,7 +536,6 @@ def locality_part(mr):
     if not cases:
         return Part(INCONCLUSIVE, "no locality data: the render cells were measured without --locality (rerun the "
                                   "render sweep)" if mr.renders else "no render results", lines if rows else [])
-    decide(cases, set())  # deterministic: no test, no null control
     v, why = verdict_of(cases, f"more {LOCALITY_CACHE} {LOCALITY_LEVEL} misses per ray in every fresh build")
     return Part(v, why + " (deterministic: exact counts of a cache model, not a timing)", lines)
 
@@ -556,13 +556,17 @@ def relayout_part(ctx, m, level):
                     continue
                 r_own, ci_own = stats.hierarchical_ratio(own, own_b, level)
                 r, ci = stats.hierarchical_ratio(dfs, dfs_b, level)
+                # Two thresholds, as everywhere: calling the own-order slowdown, or one that
+                # survives the relayout, needs it beyond the render noise (m); calling the
+                # relaid-out renders the same needs them within the stated margin.
+                same = RENDER_MARGIN
                 case = Case(f"{scene}, trees by {c}: {v} / {BASE}, relaid out", (scene, c), r, ci,
-                            threshold=f"own order > {1 + m:.3f}, relaid out within +/-{100 * m:.1f}%")
+                            threshold=f"own order > {1 + m:.3f}, relaid out within +/-{100 * same:.0f}%")
                 slower_own = ci_own[0] > 1 + m
                 case.note = f"own order {fmt_ratio(r_own, ci_own)}"
                 if ci[0] > 1 + m:
                     case.fixed = CONTRA  # the difference survives the relayout: not the node order
-                elif slower_own and 1 - m <= ci[0] and ci[1] <= 1 + m:
+                elif slower_own and 1 - same <= ci[0] and ci[1] <= 1 + same:
                     case.fixed = SUPPORT
                 else:
                     case.fixed = UNDECIDED
