@@ -198,7 +198,10 @@ def test_interrupt_leaves_no_partial_cell(fake_env):
     env = dict(os.environ, FAKE_SLOW_VARIANT="Tasks", FAKE_BUILD_S="0.02")
     argv = [sys.executable, os.path.join(ROOT, "scripts", "sweep.py")] + fx.args(
         "--variants", "NoOpenMP", "Tasks", "--compilers", "gcc", "--threads", "2", "--no-render", "--no-noise")
-    p = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    # SIGINT back to its default in the child: a shell's background job (`make test &`) ignores it,
+    # and Python then leaves it ignored instead of raising KeyboardInterrupt.
+    p = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline:  # wait until the slow Tasks cell is running
         if any(c[0] == "Tasks" for c in fx.calls()):
