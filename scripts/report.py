@@ -261,6 +261,8 @@ def null_controls(ctx: Context) -> None:
         lines += [f"Renders of the axis-only variants' trees, which are {BASE}'s bit for bit (hierarchical "
                   f"bootstrap, {100 * (1 - ALPHA)}% family-wise intervals): the ratio must include 1.", ""]
         lines += table(["control", "samples", "time ratio [interval]", "result"], rrows) + [""]
+        lines += [f"Render noise floor: {100 * ctx.render_floor:.1f}% (the widest distance from 1 of these intervals); "
+                  f"no render-time effect smaller than it is called a difference.", ""]
     if not rows and not rrows:
         lines += ["No null control could be computed (too few samples or no renders).", ""]
     ctx.control_lines = lines
