@@ -64,6 +64,7 @@ public:
     void read(uint32_t unit, uint64_t address, uint32_t bytes);
 
     const CacheConfig& config() const { return config_; }
+    uint32_t line_shift() const { return line_shift_; }  // log2 of the line size
     uint64_t l1_accesses() const;
     uint64_t l1_misses() const;
     uint64_t l2_accesses() const { return l2_.accesses(); }

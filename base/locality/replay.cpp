@@ -41,12 +41,6 @@ struct CacheWatch {
     }
 };
 
-uint32_t shift_of(uint32_t line) {
-    uint32_t s = 0;
-    while ((1u << s) < line) ++s;
-    return s;
-}
-
 }  // namespace
 
 LocalityReport replay_locality(const rt::GpuBvh& bvh, const rt::CameraRays& cam, const rt::AoParams& p, int local_x,
@@ -65,7 +59,7 @@ LocalityReport replay_locality(const rt::GpuBvh& bvh, const rt::CameraRays& cam,
     const uint64_t leaves_base = align_up(bvh.nodes.size() * sizeof(rt::GpuNode), kBufferAlignment);
     const uint64_t triangles_base = align_up(leaves_base + bvh.leaves.size() * sizeof(rt::GpuLeaf), kBufferAlignment);
     CacheWatch watch{leaves_base, triangles_base, caches, packet_lines, {}};
-    for (const CacheConfig& c : configs) watch.shifts.push_back(shift_of(c.line_bytes));
+    for (const CacheHierarchy& h : caches) watch.shifts.push_back(h.line_shift());
 
     const auto end_packet = [&] {
         ++report.packets;
