@@ -55,6 +55,16 @@ find_package(Threads REQUIRED)
 add_compile_definitions(CL_TARGET_OPENCL_VERSION=120 GLM_FORCE_XYZW_ONLY)
 
 add_subdirectory(base)
+
+# The task-trace tool (omp/trace/task_trace.cpp), an OMPT library that libomp loads through
+# OMP_TOOL_LIBRARIES: built where the compiler has omp-tools.h (clang; libgomp has no OMPT).
+include(CheckIncludeFileCXX)
+check_include_file_cxx(omp-tools.h SBVH_HAVE_OMP_TOOLS)
+if(SBVH_HAVE_OMP_TOOLS AND NOT SBVH_SANITIZE_THREAD)
+  add_library(sbvh_task_trace SHARED omp/trace/task_trace.cpp)
+  set_target_properties(sbvh_task_trace PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/omp)
+  target_link_libraries(sbvh_task_trace PRIVATE Threads::Threads)
+endif()
 if(SBVH_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -1,0 +1,67 @@
+"""The task-trace OMPT tool (omp/trace/task_trace.cpp) on the real clang binaries (skipped where
+the tool or the binaries are not built): it must record exactly the tasks the variant creates,
+each run to completion, leave the tree unchanged, and stay out of a run that does not ask for it."""
+import csv
+import json
+import os
+import subprocess
+
+import pytest
+
+from conftest import real_binary
+from sbvhlib import paths
+
+SCENE = paths.GENERATED_SCENES / "interior-10k.glb"
+TOOL = paths.BUILD / "clang" / "omp" / "libsbvh_task_trace.so"
+
+
+def traced_build(variant, tmp_path, trace=True):
+    exe = real_binary("clang", variant)
+    if exe is None or not TOOL.exists() or not SCENE.exists():
+        pytest.skip("needs the clang build with the task-trace tool and the generated scenes (make; make scenes)")
+    out, report = tmp_path / f"{variant}.csv", tmp_path / f"{variant}.json"
+    env = dict(os.environ, OMP_TOOL_LIBRARIES=str(TOOL))
+    if trace:
+        env["SBVH_TASK_TRACE"] = str(out)
+    done = subprocess.run([str(exe), "build", str(SCENE), "--threads", "2", "--reps", "1", "--json", str(report)],
+                          env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    rows = []
+    if out.exists():
+        with open(out) as f:
+            rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    return json.loads(report.read_text()), rows
+
+
+def test_tasking_only_records_one_task_per_child_call(tmp_path):
+    rep, rows = traced_build("TaskingOnly", tmp_path)
+    created = [r for r in rows if r["event"] == "create" and int(r["c"]) & 0x4]  # ompt_task_explicit
+    # recursive-tasks makes both child calls of every inner node a task: nodes - 1 of them.
+    assert len(created) == rep["nodes"] - 1, (len(created), rep["nodes"])
+    tasks = {r["b"] for r in created}
+    started = {r["c"] for r in rows if r["event"] == "schedule"}
+    completed = {r["a"] for r in rows if r["event"] == "schedule" and r["b"] == "1"}  # ompt_task_complete
+    assert tasks <= started and tasks <= completed, "every task ran and completed"
+    assert {r["a"] for r in created} - tasks - {r["c"] for r in rows if r["event"] == "implicit"} == set(), \
+        "every task's parent is a recorded task"
+    times = [int(r["t_ns"]) for r in rows if r["thread"] == rows[0]["thread"]]
+    assert times == sorted(times), "each thread's events are in time order"
+
+
+def test_the_axis_tasks_add_tasks_and_a_taskwait(tmp_path):
+    only, rows_only = traced_build("TaskingOnly", tmp_path)
+    tasks, rows_tasks = traced_build("Tasks", tmp_path)
+    n_only = sum(r["event"] == "create" for r in rows_only)
+    n_tasks = sum(r["event"] == "create" for r in rows_tasks)
+    assert n_tasks > n_only, "Tasks adds a task per axis search"
+    assert any(r["event"] == "sync" and r["a"] == "5" for r in rows_tasks), "and waits for them (taskwait)"
+    assert not any(r["event"] == "sync" and r["a"] == "5" for r in rows_only), "TaskingOnly has no taskwait"
+    assert only["tree_hash"] == tasks["tree_hash"]
+
+
+def test_without_a_trace_file_the_tool_stays_out(tmp_path):
+    rep, rows = traced_build("TaskingOnly", tmp_path, trace=False)
+    assert rows == [] and not list(tmp_path.glob("*.csv")), "no trace without SBVH_TASK_TRACE"
+    (tmp_path / "traced").mkdir()
+    traced, rows = traced_build("TaskingOnly", tmp_path / "traced")
+    assert rows and traced["tree_hash"] == rep["tree_hash"], "tracing does not change the tree"
