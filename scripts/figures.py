@@ -303,7 +303,7 @@ def fig_locality(mr, out_dir, written, cache="gpu", level="l1"):
         base_dfs = [stats.median(g) for g in mr.render_groups(scene, c, registry.BASE_VARIANT, relayout=True)]
         for i, v in enumerate(variants):
             for relaid, dx, mark in ((False, -0.12, "o"), (True, 0.12, "x")):
-                vals = [((x.get("misses_per_ray") or {}).get(cache) or {}).get(level)
+                vals = [resultslib.misses_per_ray(x, cache, level)
                         for x in mr.render_locality(scene, c, v, relayout=relaid)]
                 vals = [x for x in vals if x is not None]
                 if vals:

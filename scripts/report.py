@@ -480,8 +480,8 @@ def claim5(ctx):
     return parts
 
 
-def misses_per_ray(loc, cache=LOCALITY_CACHE, level=LOCALITY_LEVEL):
-    return ((loc.get("misses_per_ray") or {}).get(cache) or {}).get(level)
+def misses_per_ray(loc):
+    return resultslib.misses_per_ray(loc, LOCALITY_CACHE, LOCALITY_LEVEL)
 
 
 def locality_part(mr):
@@ -496,7 +496,7 @@ def locality_part(mr):
             if not base:
                 continue
             b = stats.median(base)
-            for v in [BASE] + [x for x in ("TaskingOnly", "Tasks", "Taskloop") if x in mr.variants()]:
+            for v in [BASE] + tasking_variants(mr):
                 locs = mr.render_locality(scene, c, v)
                 if not locs:
                     continue

@@ -62,6 +62,7 @@ from dataclasses import dataclass, field
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import machine as machinelib  # noqa: E402
 from sbvhlib import paths, runner  # noqa: E402
+from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
 from sbvhlib.files import copy_file_atomic, read_json, write_json_atomic  # noqa: E402
@@ -390,11 +391,8 @@ def sample_value(kind: str, report: dict) -> float | None:
 
 
 def valid_values(record: dict) -> list[float]:
-    """The samples statistics use: the undisturbed ones, or all of them when fewer than 3
-    samples are undisturbed (the cell is then marked disturbed in the report)."""
-    ok = [s for s in record["samples"] if s.get("status") == "ok" and s.get("value") is not None]
-    clean = [s["value"] for s in ok if not s.get("disturbed")]
-    return clean if len(clean) >= 3 or len(clean) == len(ok) else [s["value"] for s in ok]
+    """The values statistics use, chosen as the report chooses them (results.valid_samples)."""
+    return [s["value"] for s in resultslib.valid_samples(record)]
 
 
 def precision_of(record: dict, target: float) -> dict:

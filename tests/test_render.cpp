@@ -278,8 +278,7 @@ TriangleSoup scaled_soup(const TriangleSoup& soup, int e) {
 // The whole automatic path of `sbvh render`: frame, flatten, scale, camera, radius, render.
 rt::AoImage framed_render(const TriangleSoup& soup, int w, int h, int spp) {
     const rt::Framing f = rt::frame_scene(rt::scene_bounds(soup));
-    rt::GpuBvh bvh = rt::make_gpu_bvh(sbvh::build(soup, sbvh::BuildParams{}), soup);
-    rt::scale_gpu_bvh(bvh, f.scale_exp);
+    const rt::GpuBvh bvh = rt::make_gpu_bvh(sbvh::build(soup, sbvh::BuildParams{}), soup, f.scale_exp);
     rt::AoParams p = rt::framed_ao_params(f, w, h, spp, 0.0, "scene");
     p.seed = 3;
     return rt::render_cpu(bvh, rt::camera_rays(rt::framed_camera(f, float(w) / float(h), "scene"), w, h), p, 2);

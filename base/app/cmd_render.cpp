@@ -171,18 +171,17 @@ void run_render(const RenderCommand& c) {
     const sbvh::Tree built = sbvh::build(scene.triangles, c.params, &stats);
     const double build_ms = build_clock.ms();
     // The renderer sees the builder's own node order unless --relayout asks for another.
-    sbvh::Tree relaid;
+    std::optional<sbvh::Tree> relaid;
     double relayout_ms = 0.0;
     if (c.relayout == "dfs") {
         const util::Stopwatch relayout_clock;
         relaid = locality::relayout_depth_first(built);
         relayout_ms = relayout_clock.ms();
     }
-    const sbvh::Tree& tree = c.relayout == "dfs" ? relaid : built;
+    const sbvh::Tree& tree = relaid ? *relaid : built;
 
     const rt::Framing framing = rt::frame_scene(rt::scene_bounds(scene.triangles));
-    rt::GpuBvh bvh = rt::make_gpu_bvh(tree, scene.triangles);
-    rt::scale_gpu_bvh(bvh, framing.scale_exp);
+    const rt::GpuBvh bvh = rt::make_gpu_bvh(tree, scene.triangles, framing.scale_exp);
     renderer.bvh = &bvh;
     if (renderer.cl) renderer.cl->upload(bvh);
 
@@ -221,7 +220,7 @@ void run_render(const RenderCommand& c) {
     j["tree_hash"] = util::hex64(sbvh::tree_structure_hash(built));
     j["tree_order_hash"] = util::hex64(sbvh::tree_order_hash(built));  // as built, whatever --relayout says
     j["relayout"] = {{"kind", c.relayout}};
-    if (c.relayout != "none") {
+    if (relaid) {
         j["relayout"]["ms"] = relayout_ms;
         j["relayout"]["tree_hash"] = util::hex64(sbvh::tree_structure_hash(tree));
         j["relayout"]["tree_order_hash"] = util::hex64(sbvh::tree_order_hash(tree));

@@ -108,11 +108,13 @@ CacheHierarchy::CacheHierarchy(const CacheConfig& config)
     for (uint32_t u = 0; u < config.l1_units; ++u) l1_.emplace_back(config.l1_bytes, config.l1_ways, config.line_bytes);
 }
 
-void CacheHierarchy::read(uint32_t unit, uint64_t address, uint32_t bytes) {
+void CacheHierarchy::read(uint32_t unit, uint64_t address, uint32_t bytes, std::vector<uint64_t>* lines_read) {
     LruCache& l1 = l1_[unit % l1_.size()];
     const uint64_t first = address >> line_shift_, last = (address + bytes - 1) >> line_shift_;
-    for (uint64_t line = first; line <= last; ++line)
+    for (uint64_t line = first; line <= last; ++line) {
         if (!l1.access(line)) l2_.access(line);
+        if (lines_read) lines_read->push_back(line);
+    }
 }
 
 uint64_t CacheHierarchy::l1_accesses() const {

@@ -60,11 +60,11 @@ class CacheHierarchy {
 public:
     explicit CacheHierarchy(const CacheConfig& config);
 
-    // Reads bytes [address, address + bytes) through L1 unit `unit`: every line they touch.
-    void read(uint32_t unit, uint64_t address, uint32_t bytes);
+    // Reads bytes [address, address + bytes) through L1 unit `unit`: every line they touch,
+    // each appended to `lines_read` when given.
+    void read(uint32_t unit, uint64_t address, uint32_t bytes, std::vector<uint64_t>* lines_read = nullptr);
 
     const CacheConfig& config() const { return config_; }
-    uint32_t line_shift() const { return line_shift_; }  // log2 of the line size
     uint64_t l1_accesses() const;
     uint64_t l1_misses() const;
     uint64_t l2_accesses() const { return l2_.accesses(); }

@@ -10,22 +10,17 @@ namespace {
 
 uint64_t align_up(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
 
-// The traversal's watch: every read goes to each hierarchy through the current unit, and its
-// lines are collected per packet.
+// The traversal's watch: every read goes to each hierarchy through the current unit, and the
+// lines it touches are collected per packet (per hierarchy, since their line sizes differ).
 struct CacheWatch {
     const uint64_t leaves_base, triangles_base;
-    std::vector<CacheHierarchy>& caches;
-    std::vector<std::vector<uint64_t>>& packet_lines;  // per configuration
-    std::vector<uint32_t> shifts;
+    std::vector<CacheHierarchy> caches;
+    std::vector<std::vector<uint64_t>> packet_lines;  // parallel to caches
     uint32_t unit = 0;
     uint64_t nodes = 0, leaves = 0, triangles = 0;
 
     void read(uint64_t address, uint32_t bytes) {
-        for (size_t c = 0; c < caches.size(); ++c) {
-            caches[c].read(unit, address, bytes);
-            for (uint64_t l = address >> shifts[c]; l <= (address + bytes - 1) >> shifts[c]; ++l)
-                packet_lines[c].push_back(l);
-        }
+        for (size_t c = 0; c < caches.size(); ++c) caches[c].read(unit, address, bytes, &packet_lines[c]);
     }
     void node(uint32_t i) {
         ++nodes;
@@ -51,20 +46,17 @@ LocalityReport replay_locality(const rt::GpuBvh& bvh, const rt::CameraRays& cam,
 
     LocalityReport report;
     report.layout = measure_layout(bvh);
-    std::vector<CacheHierarchy> caches;
-    std::vector<std::vector<uint64_t>> packet_lines(configs.size());
     std::vector<double> distinct_lines(configs.size(), 0.0);
-    for (const CacheConfig& c : configs) caches.emplace_back(c);
 
     const uint64_t leaves_base = align_up(bvh.nodes.size() * sizeof(rt::GpuNode), kBufferAlignment);
     const uint64_t triangles_base = align_up(leaves_base + bvh.leaves.size() * sizeof(rt::GpuLeaf), kBufferAlignment);
-    CacheWatch watch{leaves_base, triangles_base, caches, packet_lines, {}};
-    for (const CacheHierarchy& h : caches) watch.shifts.push_back(h.line_shift());
+    CacheWatch watch{leaves_base, triangles_base, {}, std::vector<std::vector<uint64_t>>(configs.size())};
+    for (const CacheConfig& c : configs) watch.caches.emplace_back(c);
 
     const auto end_packet = [&] {
         ++report.packets;
         for (size_t c = 0; c < configs.size(); ++c) {
-            std::vector<uint64_t>& lines = packet_lines[c];
+            std::vector<uint64_t>& lines = watch.packet_lines[c];
             std::sort(lines.begin(), lines.end());
             distinct_lines[c] += double(std::unique(lines.begin(), lines.end()) - lines.begin());
             lines.clear();
@@ -114,12 +106,13 @@ LocalityReport replay_locality(const rt::GpuBvh& bvh, const rt::CameraRays& cam,
     report.leaf_fetches = watch.leaves;
     report.triangle_fetches = watch.triangles;
     for (size_t c = 0; c < configs.size(); ++c) {
+        const CacheHierarchy& h = watch.caches[c];
         CacheResult r;
-        r.config = configs[c];
-        r.l1_accesses = caches[c].l1_accesses();
-        r.l1_misses = caches[c].l1_misses();
-        r.l2_accesses = caches[c].l2_accesses();
-        r.l2_misses = caches[c].l2_misses();
+        r.config = h.config();
+        r.l1_accesses = h.l1_accesses();
+        r.l1_misses = h.l1_misses();
+        r.l2_accesses = h.l2_accesses();
+        r.l2_misses = h.l2_misses();
         r.lines_per_packet = report.packets ? distinct_lines[c] / double(report.packets) : 0.0;
         report.caches.push_back(r);
     }

@@ -20,8 +20,10 @@ std::string extent_text(const Framing& f) {
     return buf;
 }
 
-void scale3(float v[3], int e) {
-    for (int k = 0; k < 3; ++k) v[k] = std::ldexp(v[k], e);
+// A scene with triangles but no extent gives the automatic camera and radius nothing to go by.
+std::runtime_error no_extent(const Framing& f, const std::string& scene, const std::string& needs) {
+    return std::runtime_error("render: every finite triangle of " + scene + " lies at one point (" + extent_text(f) +
+                              "): " + needs);
 }
 
 }  // namespace
@@ -39,28 +41,11 @@ Framing frame_scene(const sbvh::Bounds& b) {
     return f;
 }
 
-void scale_gpu_bvh(GpuBvh& bvh, int e) {
-    if (e == 0) return;
-    for (GpuNode& n : bvh.nodes) {
-        for (int k = 0; k < 6; ++k) {
-            n.lo[k] = std::ldexp(n.lo[k], e);
-            n.hi[k] = std::ldexp(n.hi[k], e);
-        }
-    }
-    for (GpuTriangle& t : bvh.triangles) {
-        scale3(t.v0, e);
-        scale3(t.v1, e);
-        scale3(t.v2, e);
-    }
-}
-
 Camera framed_camera(const Framing& f, float aspect, const std::string& scene) {
     if (f.bounds.is_empty())
         throw std::runtime_error("render: " + scene +
                                  " has no finite triangle, so there is nothing to frame; give --camera");
-    if (!(f.diagonal > 0.0))
-        throw std::runtime_error("render: every finite triangle of " + scene + " lies at one point (" + extent_text(f) +
-                                 "): the automatic camera needs an extent; give --camera and --radius");
+    if (!(f.diagonal > 0.0)) throw no_extent(f, scene, "the automatic camera needs an extent; give --camera and --radius");
     Camera cam;
     const double s = f.scale();
     double center[3], radius = 0.5 * f.diagonal * s;
@@ -114,9 +99,7 @@ AoParams framed_ao_params(const Framing& f, int width, int height, int spp, doub
     } else if (f.bounds.is_empty()) {
         p.radius = 1.0f;  // nothing to occlude: any radius gives the same image
     } else if (!(f.diagonal > 0.0)) {
-        throw std::runtime_error("render: every finite triangle of " + scene + " lies at one point (" +
-                                 extent_text(f) +
-                                 "): the automatic AO radius (0.1 x the diagonal) needs an extent; give --radius");
+        throw no_extent(f, scene, "the automatic AO radius (0.1 x the diagonal) needs an extent; give --radius");
     } else {
         p.radius = float(0.1 * diagonal);
     }

@@ -9,7 +9,6 @@
 #include "core/bounds.h"
 #include "render/ao_types.h"
 #include "render/camera.h"
-#include "render/gpu_bvh.h"
 
 #include <string>
 
@@ -26,9 +25,6 @@ struct Framing {
 // Scenes whose diagonal lies in [2^-20, 2^20] keep scale 1 (their image is the unscaled
 // one, bit for bit); others get sbvh::range_scale_exponent(diagonal) (core/intersect.h).
 Framing frame_scene(const sbvh::Bounds& scene_bounds);
-
-// Multiplies every box corner and vertex by 2^scale_exp (exact).
-void scale_gpu_bvh(GpuBvh& bvh, int scale_exp);
 
 // The automatic camera of a framed scene, in render units. Throws std::runtime_error naming
 // the scene and its extent when there is nothing to frame: no finite triangle, or all of

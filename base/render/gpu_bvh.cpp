@@ -3,6 +3,7 @@
 #include "core/tree_walk.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -10,18 +11,16 @@
 namespace rt {
 namespace {
 
-// Child `side` (0 or 1) of a node gets box b.
-void set_box(GpuNode& n, int side, const sbvh::Bounds& b) {
+// Child `side` (0 or 1) of a node gets box b x 2^e.
+void set_box(GpuNode& n, int side, const sbvh::Bounds& b, int e) {
     for (int k = 0; k < 3; ++k) {
-        n.lo[3 * side + k] = b.lo[k];
-        n.hi[3 * side + k] = b.hi[k];
+        n.lo[3 * side + k] = std::ldexp(b.lo[k], e);
+        n.hi[3 * side + k] = std::ldexp(b.hi[k], e);
     }
 }
 
-void copy_vertex(float dst[3], const sbvh::Vec3& v) {
-    dst[0] = v.x;
-    dst[1] = v.y;
-    dst[2] = v.z;
+void copy_vertex(float dst[3], const sbvh::Vec3& v, int e) {
+    for (int k = 0; k < 3; ++k) dst[k] = std::ldexp(v[k], e);
 }
 
 }  // namespace
@@ -33,7 +32,7 @@ sbvh::Bounds scene_bounds(const sbvh::TriangleSoup& soup) {
     return b;
 }
 
-GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup) {
+GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup, int scale_exp) {
     GpuBvh out;
     const auto fail = [](const std::string& what) {
         throw std::runtime_error("render: invalid tree: " + what);
@@ -48,9 +47,9 @@ GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup) {
             const uint32_t id = tree.references[n.a + i];
             if (id >= soup.size()) fail("leaf " + std::to_string(index) + " names triangle " + std::to_string(id));
             GpuTriangle t{};
-            copy_vertex(t.v0, soup[id].v[0]);
-            copy_vertex(t.v1, soup[id].v[1]);
-            copy_vertex(t.v2, soup[id].v[2]);
+            copy_vertex(t.v0, soup[id].v[0], scale_exp);
+            copy_vertex(t.v1, soup[id].v[1], scale_exp);
+            copy_vertex(t.v2, soup[id].v[2], scale_exp);
             t.id = id;
             out.triangles.push_back(t);
         }
@@ -74,8 +73,8 @@ GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup) {
     if (root.is_leaf()) {
         // The kernel's loop starts at an inner node: give the leaf an empty sibling.
         GpuNode g{};
-        set_box(g, 0, root.box);
-        set_box(g, 1, root.box);
+        set_box(g, 0, root.box, scale_exp);
+        set_box(g, 1, root.box, scale_exp);
         g.child0 = add_leaf(root, 0);
         out.leaves.push_back({0, 0});
         g.child1 = ~int32_t(out.leaves.size() - 1);
@@ -102,8 +101,8 @@ GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup) {
             if (n.is_leaf()) return;
             out.depth = std::max(out.depth, depth);
             GpuNode& g = out.nodes[size_t(code[index])];
-            set_box(g, 0, tree.nodes[n.a].box);
-            set_box(g, 1, tree.nodes[n.b].box);
+            set_box(g, 0, tree.nodes[n.a].box, scale_exp);
+            set_box(g, 1, tree.nodes[n.b].box, scale_exp);
             g.child0 = code[n.a];
             g.child1 = code[n.b];
         });

@@ -53,10 +53,11 @@ struct GpuBvh {
     uint32_t depth = 0;          // inner-node levels; a traversal stack of depth + 1 suffices
 };
 
-// Flattens `tree` built over `soup`. Throws std::runtime_error when the tree is not a
-// valid tree over the soup (index out of range, a node reached twice, empty inner child).
-// An empty tree becomes a root with two empty leaves.
-GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup);
+// Flattens `tree` built over `soup`, every box corner and vertex multiplied by 2^scale_exp
+// (exact; render/framing.h says why and by how much). Throws std::runtime_error when the tree
+// is not a valid tree over the soup (index out of range, a node reached twice, empty inner
+// child). An empty tree becomes a root with two empty leaves.
+GpuBvh make_gpu_bvh(const sbvh::Tree& tree, const sbvh::TriangleSoup& soup, int scale_exp = 0);
 
 // Bounds of the finite triangles (the ones the builder keeps).
 sbvh::Bounds scene_bounds(const sbvh::TriangleSoup& soup);

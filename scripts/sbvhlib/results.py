@@ -17,7 +17,15 @@ PRESET_ORDER = ["paper", "default", "bench-variants", "bench", "smoke", "noise"]
 STUDY_PRESETS = ["paper", "default", "smoke"]
 
 
+def misses_per_ray(locality: dict, cache: str = "gpu", level: str = "l1") -> float | None:
+    """One cache model's misses per ray at one level from a `locality` report (sbvh render
+    --locality), or None when the report has no such model."""
+    return ((locality.get("misses_per_ray") or {}).get(cache) or {}).get(level)
+
+
 def valid_samples(record: dict) -> list[dict]:
+    """The samples statistics use (the sweep's precision and the report alike): the
+    undisturbed ones, or every finished one when fewer than 3 are undisturbed."""
     ok = [s for s in record.get("samples", []) if s.get("status") == "ok" and s.get("value") is not None]
     clean = [s for s in ok if not s.get("disturbed")]
     return clean if len(clean) >= 3 or len(clean) == len(ok) else ok
