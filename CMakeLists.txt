@@ -65,6 +65,14 @@ if(SBVH_HAVE_OMP_TOOLS AND NOT SBVH_SANITIZE_THREAD)
   set_target_properties(sbvh_task_trace PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/omp)
   target_link_libraries(sbvh_task_trace PRIVATE Threads::Threads)
 endif()
+# The scaling model (model/): task graphs from 1-thread traces, work/span and the scheduling
+# simulator, as a library (for the tests) and the sbvh-model command. No OpenMP in it.
+add_library(sbvh_model STATIC model/task_graph.cpp model/span.cpp model/simulate.cpp)
+target_include_directories(sbvh_model PUBLIC ${CMAKE_SOURCE_DIR})
+add_executable(sbvh-model model/main.cpp)
+set_target_properties(sbvh-model PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/model)
+target_link_libraries(sbvh-model PRIVATE sbvh_model sbvh_util CLI11::CLI11 nlohmann_json::nlohmann_json)
+
 if(SBVH_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -65,3 +65,48 @@ def test_without_a_trace_file_the_tool_stays_out(tmp_path):
     (tmp_path / "traced").mkdir()
     traced, rows = traced_build("TaskingOnly", tmp_path / "traced")
     assert rows and traced["tree_hash"] == rep["tree_hash"], "tracing does not change the tree"
+
+
+PROBE = paths.BUILD / "clang" / "tests" / "trace_probe"
+MODEL = paths.BUILD / "clang" / "model" / "sbvh-model"
+
+
+def traced_probe(tmp_path, threads):
+    if not (PROBE.exists() and TOOL.exists() and MODEL.exists()):
+        pytest.skip("needs the clang build's trace probe, trace tool and sbvh-model (make)")
+    trace = tmp_path / f"probe-{threads}.csv"
+    env = dict(os.environ, OMP_TOOL_LIBRARIES=str(TOOL), SBVH_TASK_TRACE=str(trace))
+    done = subprocess.run([str(PROBE), str(threads)], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    return trace
+
+
+def test_the_model_reads_the_probes_known_task_graph(tmp_path):
+    trace = traced_probe(tmp_path, 1)
+    done = subprocess.run([str(MODEL), str(trace), "--threads", "1,2,1000"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    m = json.loads(done.stdout)
+    # tests/trace_probe.cpp: 2 middle tasks, 4 leaves, 4 taskloop tasks; one nested parallel for.
+    assert m["tasks"] == 10 and m["forks"] == 1 and m["team_region"]
+    sites = m["task_sites"]
+    assert sum(s["tasks"] for s in sites if s["recursion"]) == 2, "only the middle tasks create tasks"
+    assert sorted(s["tasks"] for s in sites if not s["recursion"])[-1] == 4, "the taskloop's 4 tasks share a site"
+    # Spins last at least their time (longer only if preempted): work 24 ms, span 8.5 ms.
+    assert 24.0 <= m["work_ms"] < 36.0, m["work_ms"]
+    assert 8.5 <= m["span_ms"] < 13.0, m["span_ms"]
+    assert sum(m["span_by_depth_ms"]) == pytest.approx(m["span_ms"], rel=1e-9)
+    r = m["region_ms"]
+    assert r["1"] == pytest.approx(m["work_ms"], rel=1e-9), "one worker does all the work"
+    assert r["1000"] == pytest.approx(m["span_ms"], rel=1e-9), "unboundedly many take the span"
+    # 2 workers: 2 + (1 + 6 + 0.5) + 2 + 2 = 13.5 ms of spins, the model's schedule of this graph.
+    assert 13.5 <= r["2"] < 13.5 * 1.5 and r["2"] >= max(m["work_ms"] / 2, m["span_ms"])
+
+
+def test_the_model_refuses_a_trace_of_several_threads(tmp_path):
+    trace = traced_probe(tmp_path, 2)
+    done = subprocess.run([str(MODEL), str(trace)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1 and str(trace) in done.stderr and "1-thread run" in done.stderr, done.stderr
+    bad = tmp_path / "bad.csv"
+    bad.write_text("thread,t_ns,event\n0,1,create\n")
+    done = subprocess.run([str(MODEL), str(bad)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1 and f"{bad}:1" in done.stderr and "v2" in done.stderr, done.stderr

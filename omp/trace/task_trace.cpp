@@ -8,8 +8,10 @@
 // OMPT, so this traces the clang builds only. Events are kept in per-thread buffers (no lock on
 // the hot path) and written once, at the runtime's finalisation, as
 //   # header lines
-//   thread,t_ns,event,a,b,c,d
-// with ids assigned here (1, 2, ...; 0 = none). Events and their fields:
+//   thread,t_ns,event,a,b,c,d,site
+// with ids assigned here (1, 2, ...; 0 = none) and `site` the construct's return address in the
+// program (hex; 0 where OMPT gives none), which tells apart e.g. the recursion's tasks from the
+// axis tasks of the same run. Events and their fields:
 //   create     parent task, new task, OMPT task flags, has dependences
 //   schedule   prior task, prior status (ompt_task_status_t), next task, 0
 //   implicit   endpoint (1 begin, 2 end), parallel region, task, team size
@@ -39,6 +41,7 @@ const char* const kEventNames[] = {"create", "schedule", "implicit", "parallel_b
 struct Record {
     int64_t t_ns;
     uint64_t a, b, c, d;
+    const void* site;
     Event event;
 };
 
@@ -71,10 +74,10 @@ Buffer& buffer() {
     return *b;
 }
 
-void record(Event e, uint64_t a, uint64_t b, uint64_t c, uint64_t d) {
+void record(Event e, uint64_t a, uint64_t b, uint64_t c, uint64_t d, const void* site = nullptr) {
     const int64_t t = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - g.epoch)
                           .count();
-    buffer().records.push_back({t, a, b, c, d, e});
+    buffer().records.push_back({t, a, b, c, d, site, e});
 }
 
 // An id for an OMPT data slot, assigned the first time it is seen.
@@ -85,9 +88,9 @@ uint64_t id_of(ompt_data_t* data) {
 }
 
 void on_task_create(ompt_data_t* parent, const ompt_frame_t*, ompt_data_t* task, int flags, int has_dependences,
-                    const void*) {
+                    const void* site) {
     const uint64_t p = id_of(parent);
-    record(kCreate, p, id_of(task), uint64_t(flags), uint64_t(has_dependences));
+    record(kCreate, p, id_of(task), uint64_t(flags), uint64_t(has_dependences), site);
 }
 
 void on_task_schedule(ompt_data_t* prior, ompt_task_status_t status, ompt_data_t* next) {
@@ -100,9 +103,9 @@ void on_implicit_task(ompt_scope_endpoint_t endpoint, ompt_data_t* parallel, omp
 }
 
 void on_parallel_begin(ompt_data_t* task, const ompt_frame_t*, ompt_data_t* parallel, unsigned int requested,
-                       int flags, const void*) {
+                       int flags, const void* site) {
     const uint64_t t = id_of(task);
-    record(kParallelBegin, t, id_of(parallel), requested, uint64_t(flags));
+    record(kParallelBegin, t, id_of(parallel), requested, uint64_t(flags), site);
 }
 
 void on_parallel_end(ompt_data_t* parallel, ompt_data_t* task, int flags, const void*) {
@@ -110,8 +113,8 @@ void on_parallel_end(ompt_data_t* parallel, ompt_data_t* task, int flags, const 
 }
 
 void on_sync_region(ompt_sync_region_t kind, ompt_scope_endpoint_t endpoint, ompt_data_t* parallel,
-                    ompt_data_t* task, const void*) {
-    record(kSync, uint64_t(kind), uint64_t(endpoint), id_of(parallel), id_of(task));
+                    ompt_data_t* task, const void* site) {
+    record(kSync, uint64_t(kind), uint64_t(endpoint), id_of(parallel), id_of(task), site);
 }
 
 void on_sync_region_wait(ompt_sync_region_t kind, ompt_scope_endpoint_t endpoint, ompt_data_t* parallel,
@@ -120,8 +123,8 @@ void on_sync_region_wait(ompt_sync_region_t kind, ompt_scope_endpoint_t endpoint
 }
 
 void on_work(ompt_work_t kind, ompt_scope_endpoint_t endpoint, ompt_data_t*, ompt_data_t* task, uint64_t count,
-             const void*) {
-    record(kWork, uint64_t(kind), uint64_t(endpoint), id_of(task), count);
+             const void* site) {
+    record(kWork, uint64_t(kind), uint64_t(endpoint), id_of(task), count, site);
 }
 
 int initialize(ompt_function_lookup_t lookup, int, ompt_data_t*) {
@@ -148,15 +151,16 @@ void finalize(ompt_data_t*) {
         std::fprintf(stderr, "sbvh task trace: cannot write %s\n", tmp.c_str());
         return;
     }
-    std::fprintf(f, "# sbvh task trace v1\n# runtime %s\n# callbacks", g.runtime.c_str());
+    std::fprintf(f, "# sbvh task trace v2\n# runtime %s\n# callbacks", g.runtime.c_str());
     for (const auto& [name, result] : g.callbacks) std::fprintf(f, " %s=%d", name.c_str(), result);
-    std::fprintf(f, "\nthread,t_ns,event,a,b,c,d\n");
+    std::fprintf(f, "\nthread,t_ns,event,a,b,c,d,site\n");
     std::lock_guard<std::mutex> lock(g.buffers_mutex);
     for (const Buffer* b : g.buffers)
         for (const Record& r : b->records)
-            std::fprintf(f, "%u,%lld,%s,%llu,%llu,%llu,%llu\n", b->thread, (long long)r.t_ns, kEventNames[r.event],
-                         (unsigned long long)r.a, (unsigned long long)r.b, (unsigned long long)r.c,
-                         (unsigned long long)r.d);
+            std::fprintf(f, "%u,%lld,%s,%llu,%llu,%llu,%llu,%llx\n", b->thread, (long long)r.t_ns,
+                         kEventNames[r.event], (unsigned long long)r.a, (unsigned long long)r.b,
+                         (unsigned long long)r.c, (unsigned long long)r.d,
+                         (unsigned long long)reinterpret_cast<uintptr_t>(r.site));
     const bool ok = std::fflush(f) == 0 && std::ferror(f) == 0;
     if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), g.path.c_str()) != 0) {
         std::fprintf(stderr, "sbvh task trace: writing %s failed\n", g.path.c_str());
