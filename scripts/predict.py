@@ -1,0 +1,393 @@
+#!/usr/bin/env python3
+"""The scaling model (issue 10): each OpenMP variant's task graph is traced from its real clang
+binary at one thread (omp/trace/task_trace.cpp), and model/ (sbvh-model) gives its work, span
+and span by depth and replays it on 1..128 simulated workers. Its costs are calibrated on one
+scene and the predictions judged on the others.
+
+  predict.py --calibrate [--scene FILE] [--samples K] [--json OUT]
+      On the calibration scene (interior-100k), K interleaved rounds of: a traced and an untraced
+      1-thread build of every OpenMP variant (clang: the trace tool's cost per event, from the
+      difference), untraced builds at 1 and 2 threads with clang and gcc. Fits, at 2 threads, the
+      costs of a deferred task, a steal and a fork per extra thread (clang; gcc with its measured
+      work ratio per variant). Writes results/<machine>/model/calibration.json.
+  predict.py --scene FILE --variants V... --threads LIST --json OUT
+      Traces every variant once on FILE and writes, per variant, work_ms, span_ms, parallelism,
+      burdened span, span by depth, predicted_ms (threads -> ms) and measured_ms (threads -> the
+      median of the sweep's samples on this machine, where it has them), for clang and gcc.
+  predict.py --all        (make predict) the calibration, then every default scene present.
+
+Predictions are labelled as such everywhere they appear; the report and the figures keep them
+apart from measurements. The gcc builds cannot be traced (libgomp has no OMPT): their graph is
+the clang graph with every duration multiplied by gcc's measured 1-thread time ratio for the
+variant, and gcc's own fitted costs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import random
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbvhlib import machine as machinelib  # noqa: E402
+from sbvhlib import paths, runner  # noqa: E402
+from sbvhlib import results as resultslib  # noqa: E402
+from sbvhlib import scenes as scenelib  # noqa: E402
+from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
+from sbvhlib.stats import median, median_ci  # noqa: E402
+
+BASE = registry.BASE_VARIANT
+CALIBRATION_SCENE = "interior-100k"
+DEFAULT_SCENES = ("dragon", "hairball-200k", "interior-100k")
+THREADS = (1, 2, 3, 4, 6, 8, 12, 16, 20, 24, 32, 48, 64, 96, 128)
+SCHEMA = 1
+# The calibration's grids (ns). Spawn and steal matter for the tasking variants, fork for the
+# work-sharing regions of NoTaskingFor, nested fork for ParallelFor's regions inside tasks.
+GRID_SPAWN = (0, 250, 500, 1000, 1500, 2000, 3000, 4000, 6000, 8000, 12000, 16000)
+GRID_STEAL = (0, 2000, 10000, 50000)
+GRID_FORK = (0, 1e3, 2e3, 5e3, 1e4, 2e4, 5e4, 1e5, 2e5, 5e5, 1e6, 2e6, 5e6, 1e7)
+TIMEOUT_S = 300.0
+GCC_PARALLEL_FOR_TIMEOUT_S = 60.0   # its nested teams take 10 s and more per build here
+
+
+def openmp_variants() -> list[str]:
+    return [v for v in registry.names() if v != BASE]
+
+
+def model_exe(build: Path) -> Path:
+    for c in ("clang", "gcc"):
+        p = Path(build) / c / "model" / "sbvh-model"
+        if p.exists():
+            return p
+    raise SystemExit(f"predict.py: no sbvh-model under {build}/<compiler>/model (run `make`)")
+
+
+def trace_tool(build: Path) -> Path:
+    p = Path(build) / "clang" / "omp" / "libsbvh_task_trace.so"
+    if not p.exists():
+        raise SystemExit(f"predict.py: no task-trace tool at {p} (it is built with clang where omp-tools.h exists)")
+    return p
+
+
+def model_dir(machine: str) -> Path:
+    return paths.RESULTS / machine / "model"
+
+
+def build_once(build: Path, compiler: str, variant: str, scene: Path, threads: int, trace: Path | None = None,
+               timeout: float = TIMEOUT_S) -> dict | None:
+    """One sample: a process with a warm-up build and one timed build. None when it timed out."""
+    exe = paths.sbvh_binary(build, compiler, variant)
+    env = dict(os.environ)
+    if trace is not None:
+        env.update(OMP_TOOL_LIBRARIES=str(trace_tool(build)), SBVH_TASK_TRACE=str(trace))
+    rep = runner.run_sbvh(exe, ["build", str(scene), "--threads", str(threads), "--warmup", "1", "--reps", "1"],
+                          timeout=timeout, env=env)
+    if rep.finished.timed_out:
+        return None
+    if not rep.ok:
+        raise SystemExit(f"predict.py: {exe.name} build {scene} --threads {threads}: {rep.error()}")
+    usage = (rep.report.get("rep_usage") or [{}])[-1]
+    return {"ms": rep.report["build_ms_median"], "steal_ms": usage.get("steal_ms"),
+            "foreign_cpu_ms": usage.get("foreign_cpu_ms"), "tree_hash": rep.report.get("tree_hash")}
+
+
+# How a team's fork/join cost grows with its threads: libomp's tree barrier (log2 P), libgomp's
+# central barrier with its threads started one by one (P - 1). Equal at 2 threads, where the
+# cost is calibrated; beyond, an assumption (model/simulate.h).
+FORK_LAW = {"clang": "log2", "gcc": "linear"}
+
+
+def run_model(build: Path, trace: Path, delta: float, threads, costs: dict | None = None, grid: dict | None = None,
+              work_scale: float = 1.0, compiler: str = "clang") -> dict:
+    costs = costs or {}
+    cmd = [model_exe(build), trace, "--builds", "2", "--event-overhead", f"{delta:.3f}",
+           "--threads", ",".join(str(t) for t in threads), "--work-scale", f"{work_scale:.6f}",
+           "--fork-law", FORK_LAW[compiler]]
+    for key, opt in (("spawn_ns", "--spawn"), ("steal_ns", "--steal"), ("fork_ns", "--fork"),
+                     ("nested_fork_ns", "--nested-fork")):
+        values = (grid or {}).get(key) or [costs.get(key, 0.0)]
+        cmd += [opt, ",".join(f"{v:.1f}" for v in values)]
+    with tempfile.TemporaryDirectory(prefix="sbvh-model-") as tmp:
+        out = Path(tmp) / "model.json"
+        f = runner.run([*cmd, "--json", out], timeout=1800)
+        if f.returncode != 0:
+            raise SystemExit(f"predict.py: sbvh-model {trace}: {f.output.strip()[-2000:]}")
+        return json.loads(out.read_text())
+
+
+def predicted_ms(m: dict, setup_ms: float) -> dict[str, float]:
+    """The build's time at each thread count: its serial set-up outside the parallel regions
+    (not traced, so as measured) plus the simulated regions."""
+    return {p: setup_ms + ms for p, ms in m["region_ms"].items()}
+
+
+def log_error(pred: float, meas: float) -> float:
+    return math.log(pred / meas) ** 2
+
+
+# ---------------------------------------------------------------- calibration
+
+def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[str], progress=print) -> dict:
+    jobs = [("traced", "clang", v, 1) for v in variants]
+    jobs += [("plain", c, v, t) for c in ("clang", "gcc") for v in variants for t in (1, 2)]
+    jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]
+    if samples < 1:
+        raise SystemExit("predict.py: --samples must be at least 1")
+    rng = random.Random(seed)
+    data: dict[tuple, list] = {j: [] for j in jobs}
+    timed_out: set[tuple] = set()
+    tmp = Path(tempfile.mkdtemp(prefix="sbvh-calibration-", dir=paths.BUILD if paths.BUILD.exists() else None))
+    n = 0
+    try:
+        for r in range(samples):
+            order = [j for j in jobs if j not in timed_out]
+            rng.shuffle(order)
+            for j in order:
+                kind, c, v, t = j
+                n += 1
+                progress(f"  calibration round {r + 1}/{samples}: {kind} {c} {v} {t} thr. ({n})")
+                trace = tmp / f"{v}-{r}.csv" if kind == "traced" else None
+                limit = GCC_PARALLEL_FOR_TIMEOUT_S if (c, v, t) == ("gcc", "ParallelFor", 2) else TIMEOUT_S
+                s = build_once(build, c, v, scene, t, trace, timeout=limit)
+                if s is None:
+                    timed_out.add(j)
+                    continue
+                if trace is not None:
+                    m = run_model(build, trace, 0.0, [1])
+                    s.update(trace=str(trace), events=m["events"], window_ms=m["window_ms"])
+                data[j].append(s)
+        med = {j: median([s["ms"] for s in v]) if v else None for j, v in data.items()}
+
+        # The tool's cost per event: traced minus untraced, against events, through the origin.
+        per_variant, num, den = {}, 0.0, 0.0
+        for v in variants:
+            tr, pl = data[("traced", "clang", v, 1)], med[("plain", "clang", v, 1)]
+            events = median([s["events"] for s in tr])
+            d_ns = (median([s["ms"] for s in tr]) - pl) * 1e6
+            per_variant[v] = {"traced_ms": median([s["ms"] for s in tr]), "untraced_ms": pl, "events": events,
+                              "ns_per_event": d_ns / events if events else None}
+            num += d_ns * events
+            den += events * events
+        delta = max(0.0, num / den) if den else 0.0
+
+        # Each variant's graph from its median traced sample.
+        graphs = {}
+        for v in variants:
+            tr = sorted(data[("traced", "clang", v, 1)], key=lambda s: s["ms"])
+            pick = tr[len(tr) // 2]
+            graphs[v] = {"trace": Path(pick["trace"]), "setup_ms": pick["ms"] - pick["window_ms"]}
+
+        fitted = {}
+        for c in ("clang", "gcc"):
+            scale = {v: (med[("plain", c, v, 1)] / med[("plain", "clang", v, 1)]) if med[("plain", c, v, 1)] else 1.0
+                     for v in variants}
+            fitted[c] = fit_costs(build, graphs, delta, scale, {v: med[("plain", c, v, 2)] for v in variants},
+                                  progress, c)
+            fitted[c]["work_scale"] = scale
+        return {
+            "schema": SCHEMA, "scene": scene.stem, "samples": samples, "seed": seed,
+            "event_overhead_ns": delta, "trace_overhead": per_variant,
+            "costs": {c: {k: fitted[c][k] for k in ("spawn_ns", "steal_ns", "fork_ns", "nested_fork_ns")}
+                      for c in fitted},
+            "fork_law": FORK_LAW,
+            "work_scale": {c: fitted[c]["work_scale"] for c in fitted},
+            "fit": {c: fitted[c]["fit"] for c in fitted},
+            "measured_ms": {f"{c} {v} {t}": {"median": med[(kind, c, v, t)], "samples": [s["ms"] for s in data[(kind, c, v, t)]]}
+                            for (kind, c, v, t) in jobs if kind == "plain"},
+            "timed_out": sorted(f"{c} {v} {t} thr." for (_, c, v, t) in timed_out),
+        }
+    finally:
+        for f in tmp.glob("*"):
+            f.unlink()
+        tmp.rmdir()
+
+
+def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dict:
+    """The grid point with the least squared log error at 2 threads: spawn and steal over the
+    variants with tasks and no fork, then fork over NoTaskingFor, then the nested fork over
+    ParallelFor, each with the earlier ones fixed."""
+    per_key: dict[tuple, dict] = {}
+
+    def grid_errors(variants, grid, fixed):
+        total: dict[tuple, float] = {}
+        for v in variants:
+            if v not in graphs or not measured2.get(v):
+                continue
+            progress(f"  fitting {compiler} costs on {v}")
+            m = run_model(build, graphs[v]["trace"], delta, [2], costs=fixed, grid=grid, work_scale=scale[v],
+                          compiler=compiler)
+            setup = graphs[v]["setup_ms"] * scale[v]
+            for row in m.get("grid") or [dict(m["costs"], region_ms=m["region_ms"])]:
+                key = tuple(row[k] for k in ("spawn_ns", "steal_ns", "fork_ns", "nested_fork_ns"))
+                total[key] = total.get(key, 0.0) + log_error(setup + row["region_ms"]["2"], measured2[v])
+                per_key.setdefault(key, {})[v] = {"predicted_ms": setup + row["region_ms"]["2"],
+                                                  "measured_ms": measured2[v]}
+        return total
+
+    costs = {"spawn_ns": 0.0, "steal_ns": 0.0, "fork_ns": 0.0, "nested_fork_ns": 0.0}
+    fit = {}
+    steps = [(["TaskingOnly", "Tasks", "Taskloop", "NoTaskingTasks", "NoTaskingTaskloop"],
+              {"spawn_ns": GRID_SPAWN, "steal_ns": GRID_STEAL}),
+             (["NoTaskingFor"], {"fork_ns": GRID_FORK}),
+             (["ParallelFor"], {"nested_fork_ns": GRID_FORK})]
+    for variants, grid in steps:
+        errors = grid_errors(variants, grid, costs)
+        if not errors:
+            fit[",".join(grid)] = {"variants": variants, "note": "no measurement to fit on"}
+            continue
+        best = min(errors, key=errors.get)
+        costs.update(zip(("spawn_ns", "steal_ns", "fork_ns", "nested_fork_ns"), best))
+        fit[",".join(grid)] = {"variants": [v for v in variants if measured2.get(v)], "at_2_threads": per_key[best],
+                               "rms_log_error": math.sqrt(errors[best] / max(1, len(variants))),
+                               "at_edge": any(costs[k] in (min(g), max(g)) and costs[k] != 0 for k, g in grid.items())}
+    return dict(costs, fit=fit)
+
+
+# ---------------------------------------------------------------- prediction
+
+def measured(mr, scene: str, compiler: str, variant: str) -> dict:
+    """Thread count -> median ms (and its 95% interval) of the sweep's samples."""
+    out = {}
+    if mr is None:
+        return out
+    for t in mr.threads(scene, compiler):
+        x = mr.build_ms(scene, compiler, variant, t)
+        if x and (variant != BASE or t == 1):
+            lo, hi = median_ci(x)
+            out[str(t)] = {"median": median(x), "ci": [lo, hi], "samples": len(x)}
+    return out
+
+
+def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[int], cal: dict, mr,
+                  progress=print) -> dict:
+    delta = cal["event_overhead_ns"]
+    out = {"schema": SCHEMA, "scene": scene.stem, "scene_file": paths.relative_to_root(scene),
+           "calibration_scene": cal["scene"], "is_calibration_scene": scene.stem == cal["scene"],
+           "event_overhead_ns": delta, "costs": cal["costs"], "threads": threads, "variants": {},
+           "base_measured_ms": {c: measured(mr, scene.stem, c, BASE).get("1") for c in ("clang", "gcc")}}
+    with tempfile.TemporaryDirectory(prefix="sbvh-predict-", dir=paths.BUILD if paths.BUILD.exists() else None) as tmp:
+        for v in variants:
+            progress(f"  tracing {v} on {scene.stem} (clang, 1 thread)")
+            trace = Path(tmp) / f"{v}.csv"
+            s = build_once(build, "clang", v, scene, 1, trace)
+            if s is None:
+                raise SystemExit(f"predict.py: the traced {v} build of {scene} timed out")
+            entry = {"traced_ms": s["ms"], "tree_hash": s["tree_hash"], "by_compiler": {}}
+            for c in ("clang", "gcc"):
+                scale = cal["work_scale"][c].get(v, 1.0)
+                m = run_model(build, trace, delta, threads, costs=cal["costs"][c], work_scale=scale, compiler=c)
+                setup = (s["ms"] - m["window_ms"]) * scale if c != "clang" else s["ms"] - m["window_ms"]
+                pred = predicted_ms(m, setup)
+                entry["by_compiler"][c] = {
+                    "work_scale": scale, "setup_ms": setup,
+                    "work_ms": m["work_ms"] + setup, "span_ms": m["span_ms"] + setup,
+                    "parallelism": (m["work_ms"] + setup) / (m["span_ms"] + setup),
+                    "burdened_span_ms": m["burdened_span_ms"] + setup,
+                    "burdened_parallelism": (m["work_ms"] + setup) / (m["burdened_span_ms"] + setup),
+                    "span_by_depth_ms": m["span_by_depth_ms"], "predicted_ms": pred,
+                    "measured_ms": {t: x["median"] for t, x in measured(mr, scene.stem, c, v).items()},
+                    "measured": measured(mr, scene.stem, c, v)}
+                if c == "clang":
+                    entry.update({k: m[k] for k in ("tasks", "forks", "events", "window_ms", "task_sites",
+                                                    "critical_tasks")})
+            entry.update({k: entry["by_compiler"]["clang"][k] for k in
+                          ("work_ms", "span_ms", "parallelism", "burdened_span_ms", "burdened_parallelism",
+                           "span_by_depth_ms", "setup_ms", "predicted_ms", "measured_ms")})
+            out["variants"][v] = entry
+            trace.unlink()
+    return out
+
+
+def scene_path(name_or_file: str) -> Path:
+    p = Path(name_or_file)
+    if p.suffix == ".glb":
+        if not p.exists():
+            raise SystemExit(f"predict.py: no scene file {p}")
+        return p.resolve()
+    found, skipped = scenelib.resolve([name_or_file])
+    if not found:
+        raise SystemExit(f"predict.py: scene {name_or_file}: {skipped[0][1] if skipped else 'unknown'}")
+    return Path(found[0].path)
+
+
+def parse_threads(text: str) -> list[int]:
+    try:
+        t = sorted({int(x) for x in text.split(",") if x.strip()})
+    except ValueError:
+        raise SystemExit(f"predict.py: --threads {text}: a comma-separated list of positive integers")
+    if not t or t[0] < 1:
+        raise SystemExit(f"predict.py: --threads {text}: a comma-separated list of positive integers")
+    return t
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--calibrate", action="store_true", help="calibrate the costs (on --scene, default interior-100k)")
+    ap.add_argument("--all", action="store_true", help="calibrate, then predict every default scene present")
+    ap.add_argument("--scene", help="a scene name of the manifest or a .glb file")
+    ap.add_argument("--variants", nargs="+", help="default: every OpenMP variant")
+    ap.add_argument("--threads", default=",".join(str(t) for t in THREADS))
+    ap.add_argument("--json", help="output file (default: results/<machine>/model/<scene>.json or calibration.json)")
+    ap.add_argument("--calibration", help="calibration file (default: results/<machine>/model/calibration.json)")
+    ap.add_argument("--samples", type=int, default=3, help="calibration rounds")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--build", default=str(paths.BUILD))
+    ap.add_argument("--results", default=str(paths.RESULTS), help="where the sweep's measurements are")
+    ap.add_argument("--machine", help="machine name (default: from the CPU)")
+    args = ap.parse_args(argv)
+    build = Path(args.build).resolve()
+    meta = machinelib.collect(str(build), ("clang", "gcc"), args.machine)
+    machine = meta["name"]
+    mdir = model_dir(machine)
+    known = set(openmp_variants())
+    variants = args.variants or openmp_variants()
+    for v in variants:
+        if v not in known:
+            raise SystemExit(f"predict.py: --variants {v}: not an OpenMP variant of the registry ({', '.join(sorted(known))})")
+    threads = parse_threads(args.threads)
+    mr = resultslib.load(os.path.abspath(args.results)).get(machine)
+    info = {"machine": machine, "git": meta["git"], "cpu_model": meta["cpu_model"], "collected": meta["collected"]}
+    progress = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
+
+    if args.calibrate or args.all:
+        scene = scene_path(args.scene or CALIBRATION_SCENE) if args.calibrate else scene_path(CALIBRATION_SCENE)
+        progress(f"predict.py: calibrating on {scene.name} ({args.samples} rounds)")
+        cal = calibrate(build, scene, args.samples, args.seed, variants, progress)
+        cal["machine"] = info
+        out = Path(args.json) if args.json and args.calibrate else mdir / "calibration.json"
+        write_json_atomic(out, cal)
+        progress(f"wrote {out}: {cal['event_overhead_ns']:.0f} ns per traced event; costs {cal['costs']}")
+        if args.calibrate:
+            return 0
+    cal_path = Path(args.calibration) if args.calibration else mdir / "calibration.json"
+    cal = read_json(cal_path)
+    if not cal or cal.get("schema") != SCHEMA:
+        raise SystemExit(f"predict.py: no calibration at {cal_path} (run `predict.py --calibrate` or `make predict`)")
+    if args.all:
+        names = [s.name for s in scenelib.resolve(list(DEFAULT_SCENES))[0]]
+        missing = [s for s in DEFAULT_SCENES if s not in names]
+        for s in missing:
+            progress(f"predict.py: scene {s} is not here (skipped): `make fetch-scenes` or ../shared/scenes")
+        todo = [(scene_path(n), mdir / f"{n}.json") for n in names]
+    else:
+        if not args.scene:
+            raise SystemExit("predict.py: --scene FILE (or --calibrate, --all)")
+        scene = scene_path(args.scene)
+        todo = [(scene, Path(args.json) if args.json else mdir / f"{scene.stem}.json")]
+    for scene, out in todo:
+        progress(f"predict.py: {scene.name}: {len(variants)} variants, threads {threads[0]}..{threads[-1]}")
+        res = predict_scene(build, scene, variants, threads, cal, mr, progress)
+        res["machine"] = info
+        res["calibration_file"] = paths.relative_to_root(cal_path)
+        write_json_atomic(out, res)
+        progress(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""scripts/predict.py end to end on a small scene (skipped without the clang build, its trace
+tool and sbvh-model): calibration, then a prediction, with the interface the figures, the report
+and users rely on (issue 10: work_ms, span_ms, parallelism, predicted_ms, measured_ms)."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from sbvhlib import paths
+
+SCENE = paths.GENERATED_SCENES / "interior-10k.glb"
+NEEDS = [paths.BUILD / "clang" / "omp" / "libsbvh_task_trace.so", paths.BUILD / "clang" / "model" / "sbvh-model",
+         paths.BUILD / "gcc" / "base" / "sbvh-Tasks", SCENE]
+
+
+def predict(*args, timeout=600):
+    return subprocess.run([sys.executable, str(paths.SCRIPTS / "predict.py"), "--build", str(paths.BUILD), *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def calibration(tmp_path_factory):
+    if not all(p.exists() for p in NEEDS):
+        pytest.skip("needs both builds, the trace tool, sbvh-model and the generated scenes (make; make scenes)")
+    out = tmp_path_factory.mktemp("cal") / "calibration.json"
+    done = predict("--calibrate", "--scene", SCENE, "--samples", "1", "--variants", "TaskingOnly", "Tasks",
+                   "NoTaskingFor", "--json", out)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return out
+
+
+def test_calibration_fits_the_costs_it_can(calibration):
+    cal = json.loads(calibration.read_text())
+    assert cal["event_overhead_ns"] > 0, "tracing costs something per event"
+    for c in ("clang", "gcc"):
+        fit = cal["fit"][c]
+        assert set(fit["spawn_ns,steal_ns"]["variants"]) == {"TaskingOnly", "Tasks"}
+        assert fit["fork_ns"]["variants"] == ["NoTaskingFor"]
+        assert "no measurement" in fit["nested_fork_ns"]["note"], "ParallelFor was not measured: nothing to fit"
+        assert all(v >= 0 for v in cal["costs"][c].values())
+        assert cal["work_scale"][c]["TaskingOnly"] > 0
+    assert all(x == 1.0 for x in cal["work_scale"]["clang"].values()), "the clang graph is clang's own"
+
+
+def test_prediction_has_the_interface(calibration, tmp_path):
+    out = tmp_path / "p.json"
+    done = predict("--scene", SCENE, "--variants", "TaskingOnly", "Tasks", "--threads", "1,2,4,64",
+                   "--calibration", calibration, "--results", tmp_path / "no-results", "--json", out)
+    assert done.returncode == 0, done.stderr[-3000:]
+    p = json.loads(out.read_text())
+    assert set(p["variants"]) == {"TaskingOnly", "Tasks"}
+    assert p["is_calibration_scene"] is True, "judged on the scene it was calibrated on: flagged"
+    for v, e in p["variants"].items():
+        for key in ("work_ms", "span_ms", "parallelism", "predicted_ms", "measured_ms"):
+            assert key in e, (v, key)
+        assert set(e["predicted_ms"]) == {"1", "2", "4", "64"}
+        assert e["measured_ms"] == {}, "no results folder: nothing measured"
+        assert 0 < e["span_ms"] <= e["work_ms"] and e["parallelism"] == pytest.approx(e["work_ms"] / e["span_ms"])
+        assert e["burdened_span_ms"] >= e["span_ms"]
+        # One worker does the work; many are bounded below by the span.
+        assert e["predicted_ms"]["1"] == pytest.approx(e["work_ms"], rel=1e-6)
+        assert e["predicted_ms"]["64"] >= e["span_ms"] * (1 - 1e-9)
+        assert set(e["by_compiler"]) == {"clang", "gcc"}
+    # TaskingOnly makes both child calls of every inner node a task: nodes - 1 tasks.
+    tasks_only = p["variants"]["TaskingOnly"]
+    assert tasks_only["tasks"] % 2 == 0 and tasks_only["forks"] == 0
+    assert p["variants"]["Tasks"]["tasks"] > tasks_only["tasks"]
+
+
+def test_bad_arguments_are_clear_errors(calibration, tmp_path):
+    done = predict("--scene", SCENE, "--variants", "NoOpenMP", "--calibration", calibration, "--json", tmp_path / "x.json")
+    assert done.returncode != 0 and "NoOpenMP" in done.stderr and not (tmp_path / "x.json").exists()
+    done = predict("--scene", tmp_path / "missing.glb", "--calibration", calibration)
+    assert done.returncode != 0 and "missing.glb" in done.stderr
+    done = predict("--scene", SCENE, "--calibration", tmp_path / "none.json")
+    assert done.returncode != 0 and "no calibration" in done.stderr
