@@ -15,6 +15,13 @@ add_compile_options(-ffp-contract=off -Wall -Wextra)
 
 option(SBVH_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SBVH_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
+# OFF is the portable flavour (README "Carrying the binaries"): no OpenImageIO, whose 250
+# shared libraries could not be carried to a machine where nothing can be installed; image
+# files are then an error, and renders are timed without writing one.
+option(SBVH_WITH_IMAGES "Read and write image files with OpenImageIO" ON)
+if(NOT SBVH_WITH_IMAGES AND SBVH_BUILD_TESTS)
+  message(FATAL_ERROR "SBVH_WITH_IMAGES=OFF needs -DSBVH_BUILD_TESTS=OFF: the test suites write and read images")
+endif()
 if(SBVH_SANITIZE_THREAD)
   add_compile_options(-fsanitize=thread -g -O1)
   add_link_options(-fsanitize=thread)
@@ -48,8 +55,10 @@ find_package(CLI11 REQUIRED)
 find_package(OpenCL REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(PkgConfig REQUIRED)
-# OpenImageIO's CMake config drags in opencv's include folder; pkg-config does not.
-pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+if(SBVH_WITH_IMAGES)
+  # OpenImageIO's CMake config drags in opencv's include folder; pkg-config does not.
+  pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+endif()
 find_package(Threads REQUIRED)
 
 add_compile_definitions(CL_TARGET_OPENCL_VERSION=120 GLM_FORCE_XYZW_ONLY)

@@ -22,8 +22,12 @@ target_link_libraries(sbvh_scene PUBLIC sbvh_core PRIVATE sbvh_util TinyGLTF::Ti
 # render: the OpenCL ambient-occlusion renderer and its CPU reference.
 file(GLOB RENDER_SOURCES CONFIGURE_DEPENDS render/*.cpp)
 add_library(sbvh_render STATIC ${RENDER_SOURCES})
-target_link_libraries(sbvh_render PUBLIC sbvh_core OpenCL::OpenCL PRIVATE sbvh_util PkgConfig::OIIO Threads::Threads)
-target_compile_definitions(sbvh_render PRIVATE SBVH_KERNEL_DIR="${SBVH_BASE}/render/kernels")
+target_link_libraries(sbvh_render PUBLIC sbvh_core OpenCL::OpenCL PRIVATE sbvh_util Threads::Threads)
+target_compile_definitions(sbvh_render PRIVATE SBVH_KERNEL_DIR="${SBVH_BASE}/render/kernels"
+                           SBVH_WITH_IMAGES=$<BOOL:${SBVH_WITH_IMAGES}>)
+if(SBVH_WITH_IMAGES)
+  target_link_libraries(sbvh_render PRIVATE PkgConfig::OIIO)
+endif()
 
 # locality: memory-locality measures of a tree's layout, the cache-model replay of a render's
 # rays over it, and the depth-first relayout (the causal test of the paper's section 6).

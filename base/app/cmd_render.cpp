@@ -82,6 +82,12 @@ RenderSettings validate(const RenderCommand& c) {
     if (c.radius < 0.0f || !std::isfinite(c.radius)) throw std::runtime_error("render: --radius must be positive");
     if (!c.out_path.empty() && !rt::is_supported_image_path(c.out_path))
         throw std::runtime_error("render: --out " + c.out_path + ": the extension must be .exr or .png");
+    // The portable flavour says so before any work, not after the renders.
+    if (!c.out_path.empty() && !rt::image_files_available())
+        throw std::runtime_error("render: built without OpenImageIO: --out " + c.out_path + " cannot be written");
+    if (c.convergence && !rt::image_files_available())
+        throw std::runtime_error("render: built without OpenImageIO: --convergence keeps its reference as an image "
+                                 "file in --cache-dir");
     check_output_folder(c.out_path, "--out");
     check_output_folder(c.json_path, "--json");
     if (!c.camera.empty()) {

@@ -2,7 +2,9 @@
 
 #include "util/atomic_file.h"
 
+#if SBVH_WITH_IMAGES
 #include <OpenImageIO/imageio.h>
+#endif
 
 #include <algorithm>
 #include <cctype>
@@ -27,6 +29,10 @@ bool is_supported_image_path(const std::string& path) {
     const std::string ext = lower_extension(path);
     return ext == ".exr" || ext == ".png";
 }
+
+#if SBVH_WITH_IMAGES
+
+bool image_files_available() { return true; }
 
 void write_image(const std::string& path, int width, int height, const std::vector<float>& pixels) {
     const std::string ext = lower_extension(path);
@@ -68,5 +74,19 @@ std::vector<float> read_image(const std::string& path, int& width, int& height) 
     for (size_t i = 0; i < first.size(); ++i) first[i] = all[i * size_t(spec.nchannels)];
     return first;
 }
+
+#else  // the portable flavour
+
+bool image_files_available() { return false; }
+
+void write_image(const std::string& path, int, int, const std::vector<float>&) {
+    throw std::runtime_error("image: built without OpenImageIO: " + path + " cannot be written");
+}
+
+std::vector<float> read_image(const std::string& path, int&, int&) {
+    throw std::runtime_error("image: built without OpenImageIO: " + path + " cannot be read");
+}
+
+#endif
 
 }  // namespace rt

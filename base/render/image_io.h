@@ -1,5 +1,6 @@
 // Image files through OpenImageIO: one-channel float EXR (the values as rendered) and
-// 8-bit PNG (clamped to [0, 1], linear, for looking at).
+// 8-bit PNG (clamped to [0, 1], linear, for looking at). The portable flavour
+// (SBVH_WITH_IMAGES=OFF) has no OpenImageIO: there every read and write throws.
 #pragma once
 
 #include <string>
@@ -17,5 +18,8 @@ std::vector<float> read_image(const std::string& path, int& width, int& height);
 
 // True when `path` ends in .exr or .png (any case).
 bool is_supported_image_path(const std::string& path);
+
+// False in the portable flavour, which can neither write nor read image files.
+bool image_files_available();
 
 }  // namespace rt
