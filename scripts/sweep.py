@@ -39,12 +39,13 @@ Presets (--preset, or $SCALE; --scale is the same option):
   bench           the serial builder on bunny and dragon, 1 thread (`make bench`)
   bench-variants  every variant at 1 and 2 threads on dragon and hairball-200k
   noise           the machine's noise floor: one binary as two identical arms (`make noise`)
+  manycore        dragon at 1-16 threads in 9 minutes, for a 16-core machine (`make bundle`'s run.sh)
 
 Usage: sweep.py [--preset NAME] [--results results] [--machine NAME] [--build build]
                 [--scenes NAME|FILE ...] [--threads 1 2 4-8] [--compilers gcc clang]
                 [--variants ...] [--budget S] [--min-samples N] [--max-samples N]
                 [--seed S] [--no-render] [--kinds KIND ...] [--list] [--dry-run] [--max-cells N] [--force]
-                [--retry-timeouts]"""
+                [--retry-timeouts] [--no-images]"""
 from __future__ import annotations
 
 import argparse
@@ -170,6 +171,9 @@ class Preset:
     # counts only (the base still at 1): their 1-thread cells would take a quarter of a
     # 2-core sweep, and the 1-thread cost (claim 8) is measured on the other scenes.
     parallel_only_from: int | None = None
+    # (variant, thread counts) pairs: these variants run at these counts instead of `threads`
+    # (a variant that does not scale costs a serial build per cell; --threads overrides).
+    variant_threads: tuple[tuple[str, tuple[int, ...]], ...] = ()
 
 
 PRESETS = {
@@ -206,6 +210,30 @@ PRESETS = {
     "noise": Preset(
         scenes=("interior-100k",), threads=(1,), warmup=1, reps=1, sampling=Sampling(0, 0), budget_s=15 * 60,
         variants=(BASE,), noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(12, 30, 0.01))),
+    # A 16-core machine in 9 minutes, all included (README "Carrying the binaries"): the claims
+    # that need more than 2 threads (1: 8 threads; 2: Tasks/Taskloop over TaskingOnly at 8; 4:
+    # the scaling of the largest scene; 6: the axis-only variants at 3 threads and past them;
+    # 7: ParallelFor). One serial dragon build takes 4.5 s (gcc) and 4.2 s (clang) on the
+    # 2-core VM, a server core perhaps 1-1.5x less. At 1.25x, with 0.45 s to start and load,
+    # 1.8-5.3x speedups on 2-16 threads for the tasking variants and none for the axis-only
+    # ones, a round of these 50 cells takes about 125 s (150 s at 1x), and gcc's ParallelFor
+    # costs its time-outs once (about 30 s): the budget gives 3.6 rounds (3 at 1x), so 3 or 4
+    # samples a cell. Hence only dragon (hairball-200k would add half as much again), no
+    # warm-up build (halves a sample; on the 2-core VM a process's warm-up build took 1.007x
+    # its timed one at the median of the default preset's 657 samples), no 1-thread cells of
+    # the OpenMP variants (claim 8 is the 2-core VM's), and the axis-only variants (a serial
+    # build each) and ParallelFor at few thread counts. Verdicts need about 5 samples a side
+    # (a one-sided Mann-Whitney of 3 against 3 cannot go below p = 0.05, before Holm's
+    # correction): run the same command again to resume and add rounds.
+    # The worst case stays within 9 minutes: no sample starts after budget_s, and none runs
+    # longer than timeout_max (a time-out of 2.5x the base is also claim 7a's 2x bound).
+    "manycore": Preset(
+        scenes=("dragon",), threads=(1, 2, 4, 8, 12, 16), warmup=0, reps=1, sampling=Sampling(6, 10),
+        budget_s=8 * 60, variants=(BASE, "TaskingOnly", "Tasks", "Taskloop", "NoTaskingTasks", "NoTaskingTaskloop",
+                                   "NoTaskingFor", "ParallelFor"),
+        variant_threads=(("NoTaskingTasks", (3, 16)), ("NoTaskingTaskloop", (3, 16)), ("NoTaskingFor", (3, 16)),
+                         ("ParallelFor", (2, 8, 16))),
+        timeout_factor=2.5, timeout_min=5.0, timeout_max=40.0, parallel_only_from=0),
 }
 
 
@@ -230,6 +258,8 @@ class SweepConfig:
     seed: int
     build_sweep: bool
     parallel_only_from: int | None
+    variant_threads: dict[str, tuple[int, ...]]
+    images: bool  # False: the binaries cannot write images (the portable flavour); keep none
     render: RenderPreset | None
     render_scenes: list[scenelib.Scene]
     convergence: ConvergencePreset | None
@@ -301,7 +331,8 @@ def make_cells(cfg: SweepConfig, scenes: list[scenelib.Scene]) -> list[Cell]:
             threads = [t for t in cfg.threads if t > 1 or not large] or cfg.threads
             for c in cfg.compilers:
                 for v in cfg.variants:
-                    for t in ([1] if v == BASE else threads):  # the base ignores --threads
+                    own = cfg.variant_threads.get(v, threads)
+                    for t in ([1] if v == BASE else own):  # the base ignores --threads
                         cells.append(Cell("build", sc, c, v, t, cfg.sampling))
     rt = max(cfg.threads)
     if cfg.render is not None:
@@ -489,6 +520,8 @@ def sample_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
 def keep_image(cfg: SweepConfig, cell: Cell, record: dict) -> bool:
     """Which samples keep their PNG: the convergence reference (figure 5), and the first
     sample of the first variant's render cells (every variant renders the same image)."""
+    if not cfg.images:
+        return False
     if cell.kind == "convergence":
         return True
     return cell.kind == "render" and not record["samples"] and cell.variant == cfg.variants[0]
@@ -718,6 +751,8 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                         progress.write(f"FAILED {cell.key}: {(sample.get('error') or sample.get('stderr_tail', ''))[-400:]}")
                     if not sample.get("disturbed") or sample["status"] != "ok":
                         break
+                    if time.monotonic() - start > cfg.budget_s:  # a retry is a sample too
+                        break
                     retried += attempt < RETRIES
                     retry_of = len(record["samples"]) - 1
                 progress.step(est_sample_s(cfg, cell, records),
@@ -792,6 +827,7 @@ def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, 
         timeout_factor=preset.timeout_factor, timeout_min=args.timeout_min or preset.timeout_min,
         timeout_max=args.timeout_max or preset.timeout_max, seed=args.seed, build_sweep=preset.sampling.max_samples > 0,
         parallel_only_from=None if args.threads else preset.parallel_only_from,
+        variant_threads={} if args.threads else dict(preset.variant_threads), images=not args.no_images,
         render=render, render_scenes=render_scenes, convergence=convergence, convergence_scenes=convergence_scenes,
         noise=noise, noise_scene=noise_scene)
     return cfg, scenes, skipped
@@ -820,6 +856,8 @@ def parse_args(argv=None):
                     help=f"only cells of these kinds ({', '.join(KINDS)}); e.g. render relayout to add the "
                          f"render sweep to a result set without measuring its builds again")
     ap.add_argument("--device", type=int, help="OpenCL device index passed to sbvh render")
+    ap.add_argument("--no-images", action="store_true",
+                    help="the binaries cannot write images (the portable flavour): renders keep none")
     ap.add_argument("--timeout-min", type=float, help="seconds, lower bound of a sample's time-out")
     ap.add_argument("--timeout-max", type=float, help="seconds, upper bound (and the time-out without a base)")
     ap.add_argument("--max-cells", type=int, help="stop after this many samples (resume later)")

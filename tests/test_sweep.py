@@ -242,6 +242,80 @@ def test_render_convergence_and_noise_cells(fake_env):
         assert len(mr.noise_arms()) == 2 and all(len(a) == 2 for a in mr.noise_arms()), "two identical noise arms"
 
 
+def test_the_budget_stops_the_retries_of_a_disturbed_sample(fake_env, monkeypatch):
+    fx = fake_env
+    monkeypatch.setenv("FAKE_STEAL_VARIANT", "Tasks")  # every sample disturbed: each would be retried
+    monkeypatch.setenv("FAKE_BUILD_S", "0.1")
+    fx.scenes = fx.scenes[:1]
+    argv = fx.args("--variants", "Tasks", "--compilers", "gcc", "--threads", "2", "--no-render", "--no-noise",
+                   "--budget", "0.05")
+    assert run_sweep(argv) == 0
+    rec = records(fx)["build/alpha/gcc/Tasks/t002.json"]
+    assert len(rec["samples"]) == 1 and rec["samples"][0]["disturbed"], "a retry after the budget is a sample too"
+
+
+MANYCORE_TASKING = ("TaskingOnly", "Tasks", "Taskloop")
+MANYCORE_AXIS_ONLY = ("NoTaskingTasks", "NoTaskingTaskloop", "NoTaskingFor")
+
+
+def test_manycore_preset_cells(fake_env):
+    """A 16-core machine: dragon; the base at 1 thread, the tasking variants at 2-16 (claims 1, 2,
+    4), the axis-only ones at 3 and 16 (claim 6 compares those), ParallelFor at 2, 8, 16 (7)."""
+    fx = fake_env
+    p = sweep.PRESETS["manycore"]
+    assert p.scenes == ("dragon",) and p.threads == (1, 2, 4, 8, 12, 16)
+    args = sweep.parse_args(["--preset", "manycore", "--build", fx.build, "--scenes", fx.scenes[0]])
+    cfg, scenes, _ = sweep.configure(args)
+    cells = sweep.make_cells(cfg, scenes)
+    got = sorted((c.kind, c.compiler, c.variant, c.threads) for c in cells)
+    want = sorted([("build", c, "NoOpenMP", 1) for c in ("gcc", "clang")] +
+                  [("build", c, v, t) for c in ("gcc", "clang") for v in MANYCORE_TASKING for t in (2, 4, 8, 12, 16)] +
+                  [("build", c, v, t) for c in ("gcc", "clang") for v in MANYCORE_AXIS_ONLY for t in (3, 16)] +
+                  [("build", c, "ParallelFor", t) for c in ("gcc", "clang") for t in (2, 8, 16)])
+    assert got == want
+    assert cfg.warmup == 0 and cfg.reps == 1 and cfg.render is None and cfg.noise is None
+    # --threads replaces every variant's thread counts, as it does elsewhere.
+    cfg, scenes, _ = sweep.configure(sweep.parse_args(["--preset", "manycore", "--build", fx.build, "--scenes",
+                                                       fx.scenes[0], "--threads", "1", "4"]))
+    assert {c.threads for c in sweep.make_cells(cfg, scenes) if c.variant == "NoTaskingFor"} == {1, 4}
+
+
+def test_manycore_results_are_the_study_of_their_machine(fake_env):
+    fx = fake_env
+    assert run_sweep(fx.args("--preset", "manycore", "--scenes", fx.scenes[0], "--max-cells", "3")) == 0
+    calls = fx.calls()
+    assert len(calls) == 3 and all(c[c.index("--warmup") + 1] == "0" for c in calls)
+    mr = resultslib.load(fx.results)["fake-box"]
+    assert mr.preset == "manycore", "figures and report read a machine that has only manycore results"
+
+
+def test_manycore_preset_ends_within_9_minutes():
+    p = sweep.PRESETS["manycore"]
+    # No sample starts after budget_s and none outlives its time-out (time-outs are clipped to
+    # [timeout_min, timeout_max]); the rest is the sweep's start (machine probe) and its end.
+    assert p.budget_s + max(p.timeout_min, p.timeout_max) + 15 <= 9 * 60
+    # A timed-out gcc ParallelFor sample bounds the build below by timeout_factor x the base
+    # (one timed build, no warm-up): at least claim 7a's 2x with 10% to spare for the base's spread.
+    assert p.warmup + p.reps == 1 and p.timeout_factor >= 2.0 * 1.1
+    cfg = sweep.configure(sweep.parse_args(["--preset", "manycore", "--scenes", __file__]))[0]
+    scene = sweep.scenelib.Scene("dragon", None, "shared", 871414)
+    for base in (None, 10.0, 4500.0, 1e6):
+        for v in ("NoOpenMP", "ParallelFor"):
+            cell = sweep.Cell("build", scene, "gcc", v, 16, p.sampling)
+            assert sweep.sample_timeout(cfg, cell, base) <= p.timeout_max
+
+
+def test_machine_of_a_copy_without_git_or_cmake_cache(fake_env, monkeypatch):
+    """The portable bundle: its run.sh names the commit it was made from, and its binaries'
+    compilers are not this machine's (the fake build has no CMake cache either)."""
+    from sbvhlib import machine
+    monkeypatch.setenv("SBVH_GIT_COMMIT", "0123abc")
+    monkeypatch.setenv("SBVH_GIT_DIRTY", "1")
+    assert machine.git_info() == {"commit": "0123abc", "dirty": True, "branch": None}
+    gcc = machine.compiler_versions(fake_env.build, ["gcc"])["gcc"]
+    assert "cxx_version" not in gcc and gcc["sbvh_version"].startswith("sbvh NoOpenMP gcc"), gcc
+
+
 def test_thread_ladder_and_machine_name():
     assert sweep.thread_ladder(2) == [1, 2]
     assert sweep.thread_ladder(8) == list(range(1, 9))

@@ -12,4 +12,4 @@
   meshconv  OBJ/PLY to GLB (numpy)
 
 paths, files, variants, scenes, runner, tally, machine and results need only the standard
-library, so a sweep runs without numpy."""
+library; the sweep needs numpy and scipy too, through stats (each cell's precision)."""

@@ -112,6 +112,10 @@ def machine_name(explicit=None):
 
 
 def git_info(root=ROOT):
+    # A copy without its repository (the portable bundle's run.sh) names the commit it came from.
+    if os.environ.get("SBVH_GIT_COMMIT"):
+        return {"commit": os.environ["SBVH_GIT_COMMIT"], "dirty": os.environ.get("SBVH_GIT_DIRTY") == "1",
+                "branch": None}
     # --no-optional-locks: reading the state must not even refresh the index.
     git = ["git", "--no-optional-locks"]
     commit = _run(git + ["rev-parse", "HEAD"], cwd=root)
@@ -122,7 +126,9 @@ def git_info(root=ROOT):
 
 def compiler_versions(build_dir, compilers):
     """For each compiler: the sbvh binary's own --version line (variant, compiler, runtime)
-    and the first line of `CXX --version` for the compiler CMake was configured with."""
+    and the first line of `CXX --version` for the compiler CMake was configured with. A build
+    folder without a CMake cache (a portable bundle) was built elsewhere: this machine's
+    compilers say nothing about it, and the --version line names the one that built it."""
     out = {}
     for c in compilers:
         entry = {}
@@ -137,7 +143,8 @@ def compiler_versions(build_dir, compilers):
                     if line.startswith("CMAKE_CXX_COMPILER:"):
                         cxx = line.split("=", 1)[1].strip()
         except OSError:
-            pass
+            out[c] = entry
+            continue
         cxx = cxx or {"gcc": "g++", "clang": "clang++"}.get(c, c)
         entry["cxx"] = cxx
         if shutil.which(cxx):

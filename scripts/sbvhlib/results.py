@@ -13,8 +13,8 @@ from .files import read_json
 from .variants import names as variant_names
 
 # Which preset a report or a figure reads when a machine has several: the study first.
-PRESET_ORDER = ["paper", "default", "bench-variants", "bench", "smoke", "noise"]
-STUDY_PRESETS = ["paper", "default", "smoke"]
+PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise"]
+STUDY_PRESETS = ["paper", "default", "manycore", "smoke"]
 
 
 def misses_per_ray(locality: dict, cache: str = "gpu", level: str = "l1") -> float | None:
