@@ -24,8 +24,9 @@ DEBIAN_PACKAGES := build-essential cmake pkg-config git clang libomp-dev libomp-
 SCALE ?= default
 MACHINE ?=
 SWEEP_ARGS ?=
+BUNDLE ?= $(BUILD)/bundle
 .PHONY: all deps variants configure build scenes test test-python check-variants check-patches race-check \
-	bench bench-variants noise reproduce figures fetch-scenes clean
+	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle
 
 all: build
 
@@ -43,6 +44,32 @@ $(BUILD)/%/CMakeCache.txt:
 	cmake -S . -B $(BUILD)/$* -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CXX_$*) \
 	  -DSBVH_SHARED_SCENES=$(SHARED_SCENES) -DSBVH_VARIANT_ROOT=$(abspath $(BUILD))/variants
 
+# The portable flavour (README "Carrying the binaries"): no OpenImageIO, no tests, and an rpath
+# to the bundle's lib/ as scripts/bundle.py lays it out. DT_RPATH rather than RUNPATH, since
+# only DT_RPATH also serves the libraries' own dependencies (libtinygltf's libstb).
+PORTABLE_CMAKE := -DCMAKE_BUILD_TYPE=Release -DSBVH_WITH_IMAGES=OFF -DSBVH_BUILD_TESTS=OFF \
+	-DCMAKE_BUILD_WITH_INSTALL_RPATH=ON -DCMAKE_INSTALL_RPATH='$$ORIGIN/../../../lib' \
+	-DCMAKE_EXE_LINKER_FLAGS=-Wl,--disable-new-dtags
+$(BUILD)/portable-%/CMakeCache.txt:
+	cmake -S . -B $(BUILD)/portable-$* -DCMAKE_CXX_COMPILER=$(CXX_$*) $(PORTABLE_CMAKE)
+# Two variants of it with gcc, which tests/test_portable.py compares with the normal build.
+$(BUILD)/portable-check/CMakeCache.txt:
+	cmake -S . -B $(BUILD)/portable-check -DCMAKE_CXX_COMPILER=g++ $(PORTABLE_CMAKE) \
+	  -DSBVH_VARIANTS="NoOpenMP;TaskingOnly" > /dev/null
+
+# Only the sbvh binaries: nothing else is carried.
+portable: $(foreach c,$(COMPILERS),$(BUILD)/portable-$(c)/CMakeCache.txt)
+	@for c in $(COMPILERS); do cmake --build $(BUILD)/portable-$$c -j $(JOBS) \
+	  --target $(addprefix sbvh-,$(shell $(VARIANTS_PY) list --names)) || exit 1; done
+
+portable-check: $(BUILD)/portable-check/CMakeCache.txt
+	cmake --build $(BUILD)/portable-check -j $(JOBS) --target sbvh-NoOpenMP sbvh-TaskingOnly
+
+# The portable binaries, their shared libraries, the sweep and its scenes in $(BUNDLE), to carry
+# to a many-core machine where nothing can be installed and run there with $(BUNDLE)/run.sh.
+bundle: portable
+	$(PYTHON) scripts/bundle.py --build $(BUILD) --compilers $(COMPILERS) --out $(BUNDLE)
+
 # The patched copies alone, to read or diff: build/variants/<V>/base/sbvh.
 variants:
 	$(VARIANTS_PY) prepare --out $(BUILD)/variants
@@ -59,7 +86,7 @@ check-patches:
 	$(VARIANTS_PY) check
 
 # Every test and check; README "Tests" says what each finds and how long it takes.
-test: check-patches scenes
+test: check-patches scenes portable-check
 	@for c in $(COMPILERS); do echo "== ctest ($$c)"; \
 	  (cd $(BUILD)/$$c && ctest --output-on-failure -j $(JOBS)) || exit 1; done
 	$(MAKE) test-python
