@@ -26,7 +26,7 @@ MACHINE ?=
 SWEEP_ARGS ?=
 BUNDLE ?= $(BUILD)/bundle
 .PHONY: all deps variants configure build scenes test test-python check-variants check-patches race-check \
-	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle
+	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict
 
 all: build
 
@@ -134,6 +134,13 @@ noise: build scenes
 # Sweeps, figures and results/REPORT.md (README "Reproducing the paper").
 reproduce: build scenes
 	$(SWEEP) --preset $(SCALE) $(SWEEP_ARGS)
+	$(PYTHON) scripts/figures.py
+	$(PYTHON) scripts/report.py
+
+# The scaling model (README "Predicting many cores"): calibrate on interior-100k, then trace and
+# simulate every OpenMP variant on the default scenes; results/<machine>/model/, then figures.
+predict: build scenes
+	$(PYTHON) scripts/predict.py --all --build $(BUILD) $(if $(MACHINE),--machine $(MACHINE)) $(PREDICT_ARGS)
 	$(PYTHON) scripts/figures.py
 	$(PYTHON) scripts/report.py
 

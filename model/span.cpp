@@ -1,6 +1,7 @@
 #include "model/span.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <stdexcept>
 
 namespace model {
@@ -31,19 +32,38 @@ struct Timeline {
 
     // Tasks are visited in creation order: a child is timed when its parent reaches the Spawn.
     void run(uint32_t root) {
+        // The latest end among children not yet waited for, kept as they are spawned, so a
+        // wait costs nothing however many children came before it (the axis-only variants'
+        // root spawns every axis task of the build).
+        struct Latest {
+            double t = -1;
+            int64_t who = -1;
+            void add(double at, int64_t task) {
+                if (at > t) t = at, who = task;
+            }
+        };
         struct Frame {
             uint32_t task;
             size_t pc;
             double t;
-            std::vector<uint32_t> children;    // spawned so far
-            std::vector<size_t> group_marks;   // children.size() at each open GroupBegin
+            Latest since_wait;               // children's ends since the last taskwait
+            std::vector<Latest> groups;      // descendants' ends in each open taskgroup
+            Latest all;                      // descendants' ends (the barrier's)
+            uint32_t last_child = UINT32_MAX;  // spawned, to be accounted when it is done
         };
         std::vector<Frame> stack;
         start[root] = 0;
-        stack.push_back({root, 0, 0, {}, {}});
+        stack.push_back({root, 0, 0, {}, {}, {}, {}});
         while (!stack.empty()) {
             Frame& f = stack.back();
             const Task& task = g.tasks[f.task];
+            if (f.last_child != UINT32_MAX) {  // the child spawned last is timed now
+                const uint32_t c = f.last_child;
+                f.since_wait.add(end[c], c);
+                for (Latest& gr : f.groups) gr.add(subtree_end[c], subtree_last[c]);
+                f.all.add(subtree_end[c], subtree_last[c]);
+                f.last_child = UINT32_MAX;
+            }
             if (f.pc == 0) {
                 op_start[f.task].assign(task.ops.size(), 0);
                 waited_for[f.task].assign(task.ops.size(), -1);
@@ -53,8 +73,7 @@ struct Timeline {
                 end[t] = f.t;
                 subtree_end[t] = f.t;
                 subtree_last[t] = t;
-                for (uint32_t c : f.children)
-                    if (subtree_end[c] > subtree_end[t]) subtree_end[t] = subtree_end[c], subtree_last[t] = subtree_last[c];
+                if (f.all.t > f.t) subtree_end[t] = f.all.t, subtree_last[t] = uint32_t(f.all.who);
                 stack.pop_back();
                 continue;
             }
@@ -72,43 +91,29 @@ struct Timeline {
                 case OpKind::Fork: f.t += op_ns(op); break;
                 case OpKind::Spawn: {
                     const uint32_t c = op.child;
-                    f.children.push_back(c);
+                    f.last_child = c;
                     spawn_op[c] = uint32_t(i);
                     start[c] = f.t + burden.steal_ns;
                     f.t += burden.spawn_ns;
                     const double child_t = start[c];
-                    stack.push_back({c, 0, child_t, {}, {}});  // f is not used after this push
+                    stack.push_back({c, 0, child_t, {}, {}, {}, {}});  // f is not used after this push
                     break;
                 }
-                case OpKind::Wait: {
-                    double until = f.t;
-                    int64_t who = -1;
-                    for (uint32_t c : f.children)
-                        if (end[c] > until) until = end[c], who = c;
-                    wait_until(until, who);
+                case OpKind::Wait:
+                    // Children spawned before an earlier wait ended before it.
+                    wait_until(f.since_wait.t, f.since_wait.who);
+                    f.since_wait = {};
                     break;
-                }
-                case OpKind::GroupBegin: f.group_marks.push_back(f.children.size()); break;
+                case OpKind::GroupBegin: f.groups.emplace_back(); break;
                 case OpKind::GroupEnd: {
-                    if (f.group_marks.empty()) throw std::runtime_error("task graph: taskgroup end without its begin");
-                    double until = f.t;
-                    int64_t who = -1;
-                    for (size_t k = f.group_marks.back(); k < f.children.size(); ++k) {
-                        const uint32_t c = f.children[k];
-                        if (subtree_end[c] > until) until = subtree_end[c], who = subtree_last[c];
-                    }
-                    f.group_marks.pop_back();
-                    wait_until(until, who);
+                    if (f.groups.empty()) throw std::runtime_error("task graph: taskgroup end without its begin");
+                    const Latest gr = f.groups.back();
+                    f.groups.pop_back();
+                    for (Latest& outer : f.groups) outer.add(gr.t, gr.who);
+                    wait_until(gr.t, gr.who);
                     break;
                 }
-                case OpKind::Barrier: {
-                    double until = f.t;
-                    int64_t who = -1;
-                    for (uint32_t c : f.children)
-                        if (subtree_end[c] > until) until = subtree_end[c], who = subtree_last[c];
-                    wait_until(until, who);
-                    break;
-                }
+                case OpKind::Barrier: wait_until(f.all.t, f.all.who); break;
             }
         }
     }

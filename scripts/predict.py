@@ -8,8 +8,8 @@ scene and the predictions judged on the others.
       On the calibration scene (interior-100k), K interleaved rounds of: a traced and an untraced
       1-thread build of every OpenMP variant (clang: the trace tool's cost per event, from the
       difference), untraced builds at 1 and 2 threads with clang and gcc. Fits, at 2 threads, the
-      costs of a deferred task, a steal and a fork per extra thread (clang; gcc with its measured
-      work ratio per variant). Writes results/<machine>/model/calibration.json.
+      costs of a deferred task and of a fork per extra thread (clang; gcc with its measured work
+      ratio per variant). Writes results/<machine>/model/calibration.json.
   predict.py --scene FILE --variants V... --threads LIST --json OUT
       Traces every variant once on FILE and writes, per variant, work_ms, span_ms, parallelism,
       burdened span, span by depth, predicted_ms (threads -> ms) and measured_ms (threads -> the
@@ -46,10 +46,11 @@ CALIBRATION_SCENE = "interior-100k"
 DEFAULT_SCENES = ("dragon", "hairball-200k", "interior-100k")
 THREADS = (1, 2, 3, 4, 6, 8, 12, 16, 20, 24, 32, 48, 64, 96, 128)
 SCHEMA = 1
-# The calibration's grids (ns). Spawn and steal matter for the tasking variants, fork for the
-# work-sharing regions of NoTaskingFor, nested fork for ParallelFor's regions inside tasks.
-GRID_SPAWN = (0, 250, 500, 1000, 1500, 2000, 3000, 4000, 6000, 8000, 12000, 16000)
-GRID_STEAL = (0, 2000, 10000, 50000)
+# The calibration's grids (ns). Spawn matters for the tasking variants, fork for the work-sharing
+# regions of NoTaskingFor, nested fork for ParallelFor's regions inside tasks. A steal's cost
+# cannot be told from 2-thread times (the simulated 2-thread builds steal about a dozen times,
+# against hundreds of thousands of spawns), so it is not fitted: 0 unless --steal-ns gives one.
+GRID_SPAWN = (0, 125, 250, 375, 500, 750, 1000, 1500, 2000, 3000, 4000, 6000, 8000, 12000, 16000)
 GRID_FORK = (0, 1e3, 2e3, 5e3, 1e4, 2e4, 5e4, 1e5, 2e5, 5e5, 1e6, 2e6, 5e6, 1e7)
 TIMEOUT_S = 300.0
 GCC_PARALLEL_FOR_TIMEOUT_S = 60.0   # its nested teams take 10 s and more per build here
@@ -132,7 +133,8 @@ def log_error(pred: float, meas: float) -> float:
 
 # ---------------------------------------------------------------- calibration
 
-def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[str], progress=print) -> dict:
+def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[str], steal_ns: float = 0.0,
+              progress=print) -> dict:
     jobs = [("traced", "clang", v, 1) for v in variants]
     jobs += [("plain", c, v, t) for c in ("clang", "gcc") for v in variants for t in (1, 2)]
     jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]
@@ -145,7 +147,8 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
     n = 0
     try:
         for r in range(samples):
-            order = [j for j in jobs if j not in timed_out]
+            # gcc's ParallelFor at 2 threads takes tens of seconds a build here: measured once.
+            order = [j for j in jobs if j not in timed_out and not (r > 0 and j[1:] == ("gcc", "ParallelFor", 2))]
             rng.shuffle(order)
             for j in order:
                 kind, c, v, t = j
@@ -187,7 +190,7 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
             scale = {v: (med[("plain", c, v, 1)] / med[("plain", "clang", v, 1)]) if med[("plain", c, v, 1)] else 1.0
                      for v in variants}
             fitted[c] = fit_costs(build, graphs, delta, scale, {v: med[("plain", c, v, 2)] for v in variants},
-                                  progress, c)
+                                  progress, c, steal_ns)
             fitted[c]["work_scale"] = scale
         return {
             "schema": SCHEMA, "scene": scene.stem, "samples": samples, "seed": seed,
@@ -207,13 +210,11 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
         tmp.rmdir()
 
 
-def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dict:
-    """The grid point with the least squared log error at 2 threads: spawn and steal over the
-    variants with tasks and no fork, then fork over NoTaskingFor, then the nested fork over
+def fit_costs(build, graphs, delta, scale, measured2, progress, compiler, steal_ns=0.0) -> dict:
+    """The grid point with the least squared log error at 2 threads: spawn over the variants
+    with tasks and no fork, then fork over NoTaskingFor, then the nested fork over
     ParallelFor, each with the earlier ones fixed."""
-    per_key: dict[tuple, dict] = {}
-
-    def grid_errors(variants, grid, fixed):
+    def grid_errors(variants, grid, fixed, per_key):
         total: dict[tuple, float] = {}
         for v in variants:
             if v not in graphs or not measured2.get(v):
@@ -229,14 +230,14 @@ def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dic
                                                   "measured_ms": measured2[v]}
         return total
 
-    costs = {"spawn_ns": 0.0, "steal_ns": 0.0, "fork_ns": 0.0, "nested_fork_ns": 0.0}
+    costs = {"spawn_ns": 0.0, "steal_ns": steal_ns, "fork_ns": 0.0, "nested_fork_ns": 0.0}
     fit = {}
-    steps = [(["TaskingOnly", "Tasks", "Taskloop", "NoTaskingTasks", "NoTaskingTaskloop"],
-              {"spawn_ns": GRID_SPAWN, "steal_ns": GRID_STEAL}),
+    steps = [(["TaskingOnly", "Tasks", "Taskloop", "NoTaskingTasks", "NoTaskingTaskloop"], {"spawn_ns": GRID_SPAWN}),
              (["NoTaskingFor"], {"fork_ns": GRID_FORK}),
              (["ParallelFor"], {"nested_fork_ns": GRID_FORK})]
     for variants, grid in steps:
-        errors = grid_errors(variants, grid, costs)
+        per_key: dict[tuple, dict] = {}
+        errors = grid_errors(variants, grid, costs, per_key)
         if not errors:
             fit[",".join(grid)] = {"variants": variants, "note": "no measurement to fit on"}
             continue
@@ -336,6 +337,7 @@ def main(argv=None) -> int:
     ap.add_argument("--calibration", help="calibration file (default: results/<machine>/model/calibration.json)")
     ap.add_argument("--samples", type=int, default=3, help="calibration rounds")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--steal-ns", type=float, default=0.0, help="the cost of a steal (not fitted: 2 threads steal too rarely)")
     ap.add_argument("--build", default=str(paths.BUILD))
     ap.add_argument("--results", default=str(paths.RESULTS), help="where the sweep's measurements are")
     ap.add_argument("--machine", help="machine name (default: from the CPU)")
@@ -357,7 +359,7 @@ def main(argv=None) -> int:
     if args.calibrate or args.all:
         scene = scene_path(args.scene or CALIBRATION_SCENE) if args.calibrate else scene_path(CALIBRATION_SCENE)
         progress(f"predict.py: calibrating on {scene.name} ({args.samples} rounds)")
-        cal = calibrate(build, scene, args.samples, args.seed, variants, progress)
+        cal = calibrate(build, scene, args.samples, args.seed, variants, args.steal_ns, progress)
         cal["machine"] = info
         out = Path(args.json) if args.json and args.calibrate else mdir / "calibration.json"
         write_json_atomic(out, cal)

@@ -129,6 +129,27 @@ TEST(Model, TaskwaitHeavyGraph) {
     EXPECT_DOUBLE_EQ(s.span_by_depth_ns[1], s.span_ns);
 }
 
+TEST(Model, SerialRootWithManyAxisTaskWaits) {
+    // The axis-only variants: the root itself runs the recursion and spawns 3 axis tasks per
+    // node, joined by a taskwait; tens of thousands of waits on one task.
+    GraphMaker m;
+    const int nodes = 20000;
+    for (int n = 0; n < nodes; ++n) {
+        m.work(0, 10);
+        for (int axis = 0; axis < 3; ++axis) m.work(m.add(0, 2), 100.0 * (axis + 1));
+        m.op(0, OpKind::Wait);
+    }
+    m.op(0, OpKind::Barrier);
+    const model::SpanResult s = model::analyze(m.g, {});
+    EXPECT_DOUBLE_EQ(s.work_ns, nodes * 610.0);
+    EXPECT_DOUBLE_EQ(s.span_ns, nodes * 310.0);
+    EXPECT_DOUBLE_EQ(sim(m.g, 3), nodes * 310.0);
+    // Two workers: the thief takes the oldest (100) then the next (200) while the root runs the
+    // newest (300) in its wait, so each node still takes 10 + 300; one worker takes them all.
+    EXPECT_DOUBLE_EQ(sim(m.g, 2), nodes * 310.0);
+    EXPECT_DOUBLE_EQ(sim(m.g, 1), nodes * 610.0);
+}
+
 TEST(Model, TaskgroupWaitsForDescendants) {
     // A taskloop-like group whose one task spawns a grandchild: the group's end waits for it,
     // a taskwait would not.
