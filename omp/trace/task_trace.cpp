@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -45,9 +46,27 @@ struct Record {
     Event event;
 };
 
+// Records go into fixed blocks, never moved: a growing vector would copy every record so far
+// each time it reallocates, a stall of up to a second inside whichever task is running then,
+// which the task graph would count as that task's work.
 struct Buffer {
+    static constexpr size_t kBlock = size_t(1) << 16;
     uint32_t thread;
-    std::vector<Record> records;
+    std::vector<std::unique_ptr<Record[]>> blocks;
+    size_t used = kBlock;  // records in the last block
+
+    void push(const Record& r) {
+        if (used == kBlock) {
+            blocks.emplace_back(new Record[kBlock]);
+            used = 0;
+        }
+        blocks.back()[used++] = r;
+    }
+    template <class F>
+    void each(F f) const {
+        for (size_t b = 0; b < blocks.size(); ++b)
+            for (size_t i = 0, n = b + 1 == blocks.size() ? used : kBlock; i < n; ++i) f(blocks[b][i]);
+    }
 };
 
 // The tool's state lives on the heap and is never destroyed: the runtime finalises the tool
@@ -67,7 +86,6 @@ Buffer& buffer() {
     thread_local Buffer* b = nullptr;
     if (!b) {
         b = new Buffer{g.next_thread++, {}};
-        b->records.reserve(1 << 16);
         std::lock_guard<std::mutex> lock(g.buffers_mutex);
         g.buffers.push_back(b);
     }
@@ -77,7 +95,7 @@ Buffer& buffer() {
 void record(Event e, uint64_t a, uint64_t b, uint64_t c, uint64_t d, const void* site = nullptr) {
     const int64_t t = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - g.epoch)
                           .count();
-    buffer().records.push_back({t, a, b, c, d, site, e});
+    buffer().push({t, a, b, c, d, site, e});
 }
 
 // An id for an OMPT data slot, assigned the first time it is seen.
@@ -156,11 +174,12 @@ void finalize(ompt_data_t*) {
     std::fprintf(f, "\nthread,t_ns,event,a,b,c,d,site\n");
     std::lock_guard<std::mutex> lock(g.buffers_mutex);
     for (const Buffer* b : g.buffers)
-        for (const Record& r : b->records)
+        b->each([&](const Record& r) {
             std::fprintf(f, "%u,%lld,%s,%llu,%llu,%llu,%llu,%llx\n", b->thread, (long long)r.t_ns,
                          kEventNames[r.event], (unsigned long long)r.a, (unsigned long long)r.b,
                          (unsigned long long)r.c, (unsigned long long)r.d,
                          (unsigned long long)reinterpret_cast<uintptr_t>(r.site));
+        });
     const bool ok = std::fflush(f) == 0 && std::ferror(f) == 0;
     if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), g.path.c_str()) != 0) {
         std::fprintf(stderr, "sbvh task trace: writing %s failed\n", g.path.c_str());
