@@ -8,8 +8,8 @@ scene and the predictions judged on the others.
       On the calibration scene (interior-100k), K interleaved rounds of: a traced and an untraced
       1-thread build of every OpenMP variant (clang: the trace tool's cost per event, from the
       difference), untraced builds at 1 and 2 threads with clang and gcc. Fits, at 2 threads, the
-      costs of a deferred task and of a fork per extra thread (clang; gcc with its measured work
-      ratio per variant). Writes results/<machine>/model/calibration.json.
+      costs of a deferred task, a steal and a fork per extra thread (clang; gcc with its measured
+      work ratio per variant). Writes results/<machine>/model/calibration.json.
   predict.py --scene FILE --variants V... --threads LIST --json OUT
       Traces every variant once on FILE and writes, per variant, work_ms, span_ms, parallelism,
       burdened span, span by depth, predicted_ms (threads -> ms) and measured_ms (threads -> the
@@ -30,6 +30,7 @@ import os
 import random
 import sys
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -40,20 +41,23 @@ from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 from sbvhlib.stats import median, median_ci  # noqa: E402
+from sweep import rep_disturbance  # noqa: E402  (the sweep's rule for a disturbed rep)
 
 BASE = registry.BASE_VARIANT
 CALIBRATION_SCENE = "interior-100k"
 DEFAULT_SCENES = ("dragon", "hairball-200k", "interior-100k")
 THREADS = (1, 2, 3, 4, 6, 8, 12, 16, 20, 24, 32, 48, 64, 96, 128)
 SCHEMA = 1
-# The calibration's grids (ns). Spawn matters for the tasking variants, fork for the work-sharing
-# regions of NoTaskingFor, nested fork for ParallelFor's regions inside tasks. A steal's cost
-# cannot be told from 2-thread times (the simulated 2-thread builds steal about a dozen times,
-# against hundreds of thousands of spawns), so it is not fitted: 0 unless --steal-ns gives one.
-GRID_SPAWN = (0, 125, 250, 375, 500, 750, 1000, 1500, 2000, 3000, 4000, 6000, 8000, 12000, 16000)
-GRID_FORK = (0, 1e3, 2e3, 5e3, 1e4, 2e4, 5e4, 1e5, 2e5, 5e5, 1e6, 2e6, 5e6, 1e7)
+# The calibration's grids (ns). Spawn and steal are fitted together over the variants with tasks:
+# the recursion's variants steal rarely at 2 threads (a dozen times a build: each worker keeps
+# to its own subtree), the axis-only ones once a node (the other thread takes one of the node's
+# three axis tasks), so between them both costs show. Fork is fitted on NoTaskingFor's
+# work-sharing regions, nested fork on ParallelFor's regions inside tasks.
+GRID_SPAWN = (0, 100, 200, 300, 400, 500, 650, 800, 1000, 1250, 1500, 2000, 2500, 3000, 4000, 6000, 8000)
+GRID_STEAL = (0, 1000, 2000, 3000, 5000, 7500, 10000, 15000, 20000, 30000, 50000)
+GRID_FORK = (0,) + tuple(round(1e3 * 1.25 ** k) for k in range(42))  # 1 us .. 10 ms, steps of 25%
 TIMEOUT_S = 300.0
-GCC_PARALLEL_FOR_TIMEOUT_S = 60.0   # its nested teams take 10 s and more per build here
+GCC_PARALLEL_FOR_TIMEOUT_S = 150.0  # its nested teams take about 27 s a build on interior-100k here
 
 
 def openmp_variants() -> list[str]:
@@ -79,9 +83,23 @@ def model_dir(machine: str) -> Path:
     return paths.RESULTS / machine / "model"
 
 
+def build_sample(build: Path, compiler: str, variant: str, scene: Path, threads: int, trace: Path | None = None,
+                 timeout: float = TIMEOUT_S) -> dict | None:
+    """One sample as the sweep takes it, measured once more if the machine disturbed it (steal,
+    other processes' CPU; the sweep's rule): the clean one is kept, or the second. None when it
+    timed out."""
+    s = build_once(build, compiler, variant, scene, threads, trace, timeout)
+    if s is not None and s["disturbed"]:
+        again = build_once(build, compiler, variant, scene, threads, trace, timeout)
+        if again is not None:
+            again["retry_of"] = s["disturbed"]
+            s = again
+    return s
+
+
 def build_once(build: Path, compiler: str, variant: str, scene: Path, threads: int, trace: Path | None = None,
                timeout: float = TIMEOUT_S) -> dict | None:
-    """One sample: a process with a warm-up build and one timed build. None when it timed out."""
+    """A process with a warm-up build and one timed build. None when it timed out."""
     exe = paths.sbvh_binary(build, compiler, variant)
     env = dict(os.environ)
     if trace is not None:
@@ -94,7 +112,9 @@ def build_once(build: Path, compiler: str, variant: str, scene: Path, threads: i
         raise SystemExit(f"predict.py: {exe.name} build {scene} --threads {threads}: {rep.error()}")
     usage = (rep.report.get("rep_usage") or [{}])[-1]
     return {"ms": rep.report["build_ms_median"], "steal_ms": usage.get("steal_ms"),
-            "foreign_cpu_ms": usage.get("foreign_cpu_ms"), "tree_hash": rep.report.get("tree_hash")}
+            "foreign_cpu_ms": usage.get("foreign_cpu_ms"), "tree_hash": rep.report.get("tree_hash"),
+            "triangles": rep.report.get("triangles"),
+            "disturbed": rep_disturbance(usage, threads)}
 
 
 # How a team's fork/join cost grows with its threads: libomp's tree barrier (log2 P), libgomp's
@@ -121,6 +141,13 @@ def run_model(build: Path, trace: Path, delta: float, threads, costs: dict | Non
         return json.loads(out.read_text())
 
 
+def analyses(fn, items):
+    """fn over items on every CPU: the model's runs read finished traces and time nothing, so
+    they run side by side, after the measurements (which run alone)."""
+    with ThreadPoolExecutor(max_workers=max(1, machinelib.cpu_count())) as pool:
+        return list(pool.map(fn, items))
+
+
 def predicted_ms(m: dict, setup_ms: float) -> dict[str, float]:
     """The build's time at each thread count: its serial set-up outside the parallel regions
     (not traced, so as measured) plus the simulated regions."""
@@ -133,8 +160,7 @@ def log_error(pred: float, meas: float) -> float:
 
 # ---------------------------------------------------------------- calibration
 
-def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[str], steal_ns: float = 0.0,
-              progress=print) -> dict:
+def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[str], progress=print) -> dict:
     jobs = [("traced", "clang", v, 1) for v in variants]
     jobs += [("plain", c, v, t) for c in ("clang", "gcc") for v in variants for t in (1, 2)]
     jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]
@@ -156,14 +182,17 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
                 progress(f"  calibration round {r + 1}/{samples}: {kind} {c} {v} {t} thr. ({n})")
                 trace = tmp / f"{v}-{r}.csv" if kind == "traced" else None
                 limit = GCC_PARALLEL_FOR_TIMEOUT_S if (c, v, t) == ("gcc", "ParallelFor", 2) else TIMEOUT_S
-                s = build_once(build, c, v, scene, t, trace, timeout=limit)
+                s = build_sample(build, c, v, scene, t, trace, timeout=limit)
                 if s is None:
                     timed_out.add(j)
                     continue
                 if trace is not None:
-                    m = run_model(build, trace, 0.0, [1])
-                    s.update(trace=str(trace), events=m["events"], window_ms=m["window_ms"])
+                    s["trace"] = str(trace)
                 data[j].append(s)
+        traced = [s for (kind, *_), xs in data.items() if kind == "traced" for s in xs]
+        progress(f"  reading {len(traced)} traces")
+        for s, m in zip(traced, analyses(lambda x: run_model(build, Path(x["trace"]), 0.0, [1]), traced)):
+            s.update(events=m["events"], window_ms=m["window_ms"])
         med = {j: median([s["ms"] for s in v]) if v else None for j, v in data.items()}
 
         # The tool's cost per event: traced minus untraced, against events, through the origin.
@@ -190,7 +219,7 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
             scale = {v: (med[("plain", c, v, 1)] / med[("plain", "clang", v, 1)]) if med[("plain", c, v, 1)] else 1.0
                      for v in variants}
             fitted[c] = fit_costs(build, graphs, delta, scale, {v: med[("plain", c, v, 2)] for v in variants},
-                                  progress, c, steal_ns)
+                                  progress, c)
             fitted[c]["work_scale"] = scale
         return {
             "schema": SCHEMA, "scene": scene.stem, "samples": samples, "seed": seed,
@@ -202,6 +231,9 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
             "fit": {c: fitted[c]["fit"] for c in fitted},
             "measured_ms": {f"{c} {v} {t}": {"median": med[(kind, c, v, t)], "samples": [s["ms"] for s in data[(kind, c, v, t)]]}
                             for (kind, c, v, t) in jobs if kind == "plain"},
+            "samples": {f"{kind} {c} {v} {t}": [{k: x.get(k) for k in ("ms", "steal_ms", "foreign_cpu_ms", "disturbed",
+                                                                        "retry_of")} for x in xs]
+                        for (kind, c, v, t), xs in data.items()},
             "timed_out": sorted(f"{c} {v} {t} thr." for (_, c, v, t) in timed_out),
         }
     finally:
@@ -210,18 +242,17 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
         tmp.rmdir()
 
 
-def fit_costs(build, graphs, delta, scale, measured2, progress, compiler, steal_ns=0.0) -> dict:
-    """The grid point with the least squared log error at 2 threads: spawn over the variants
-    with tasks and no fork, then fork over NoTaskingFor, then the nested fork over
+def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dict:
+    """The grid point with the least squared log error at 2 threads: spawn and steal over the
+    variants with tasks and no fork, then fork over NoTaskingFor, then the nested fork over
     ParallelFor, each with the earlier ones fixed."""
     def grid_errors(variants, grid, fixed, per_key):
         total: dict[tuple, float] = {}
-        for v in variants:
-            if v not in graphs or not measured2.get(v):
-                continue
-            progress(f"  fitting {compiler} costs on {v}")
-            m = run_model(build, graphs[v]["trace"], delta, [2], costs=fixed, grid=grid, work_scale=scale[v],
-                          compiler=compiler)
+        todo = [v for v in variants if v in graphs and measured2.get(v)]
+        progress(f"  fitting {compiler} {', '.join(grid)} on {', '.join(todo) or 'nothing'}")
+        runs = analyses(lambda v: run_model(build, graphs[v]["trace"], delta, [2], costs=fixed, grid=grid,
+                                            work_scale=scale[v], compiler=compiler), todo)
+        for v, m in zip(todo, runs):
             setup = graphs[v]["setup_ms"] * scale[v]
             for row in m.get("grid") or [dict(m["costs"], region_ms=m["region_ms"])]:
                 key = tuple(row[k] for k in ("spawn_ns", "steal_ns", "fork_ns", "nested_fork_ns"))
@@ -230,9 +261,10 @@ def fit_costs(build, graphs, delta, scale, measured2, progress, compiler, steal_
                                                   "measured_ms": measured2[v]}
         return total
 
-    costs = {"spawn_ns": 0.0, "steal_ns": steal_ns, "fork_ns": 0.0, "nested_fork_ns": 0.0}
+    costs = {"spawn_ns": 0.0, "steal_ns": 0.0, "fork_ns": 0.0, "nested_fork_ns": 0.0}
     fit = {}
-    steps = [(["TaskingOnly", "Tasks", "Taskloop", "NoTaskingTasks", "NoTaskingTaskloop"], {"spawn_ns": GRID_SPAWN}),
+    steps = [(["TaskingOnly", "Tasks", "Taskloop", "NoTaskingTasks", "NoTaskingTaskloop"],
+              {"spawn_ns": GRID_SPAWN, "steal_ns": GRID_STEAL}),
              (["NoTaskingFor"], {"fork_ns": GRID_FORK}),
              (["ParallelFor"], {"nested_fork_ns": GRID_FORK})]
     for variants, grid in steps:
@@ -265,23 +297,48 @@ def measured(mr, scene: str, compiler: str, variant: str) -> dict:
 
 
 def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[int], cal: dict, mr,
-                  progress=print) -> dict:
+                  trace_samples: int = 3, seed: int = 1, progress=print) -> dict:
     delta = cal["event_overhead_ns"]
     out = {"schema": SCHEMA, "scene": scene.stem, "scene_file": paths.relative_to_root(scene),
            "calibration_scene": cal["scene"], "is_calibration_scene": scene.stem == cal["scene"],
            "event_overhead_ns": delta, "costs": cal["costs"], "threads": threads, "variants": {},
            "base_measured_ms": {c: measured(mr, scene.stem, c, BASE).get("1") for c in ("clang", "gcc")}}
     with tempfile.TemporaryDirectory(prefix="sbvh-predict-", dir=paths.BUILD if paths.BUILD.exists() else None) as tmp:
+        # Each variant traced `trace_samples` times in shuffled rounds; its graph is the trace of
+        # the median build (a single 1-thread build here varies by 10% and more).
+        rng = random.Random(seed)
+        traced: dict[str, list] = {v: [] for v in variants}
+        for r in range(trace_samples):
+            order = list(variants)
+            rng.shuffle(order)
+            for v in order:
+                progress(f"  tracing {v} on {scene.stem} (clang, 1 thread, {r + 1}/{trace_samples})")
+                s = build_sample(build, "clang", v, scene, 1, Path(tmp) / f"{v}-{r}.csv")
+                if s is None:
+                    raise SystemExit(f"predict.py: the traced {v} build of {scene} timed out")
+                s["trace"] = Path(tmp) / f"{v}-{r}.csv"
+                traced[v].append(s)
+        out["triangles"] = next(iter(traced.values()))[0].get("triangles")
+        sample = {}
+        for v, xs in traced.items():
+            xs.sort(key=lambda x: x["ms"])
+            sample[v] = xs[len(xs) // 2]
+            for x in xs:
+                if x is not sample[v]:
+                    x["trace"].unlink()
+        pairs = [(v, c) for v in variants for c in ("clang", "gcc")]
+        progress(f"  simulating {len(pairs)} variant x compiler graphs at {len(threads)} thread counts")
+        runs = dict(zip(pairs, analyses(
+            lambda vc: run_model(build, sample[vc[0]]["trace"], delta, threads, costs=cal["costs"][vc[1]],
+                                 work_scale=cal["work_scale"][vc[1]].get(vc[0], 1.0), compiler=vc[1]), pairs)))
         for v in variants:
-            progress(f"  tracing {v} on {scene.stem} (clang, 1 thread)")
-            trace = Path(tmp) / f"{v}.csv"
-            s = build_once(build, "clang", v, scene, 1, trace)
-            if s is None:
-                raise SystemExit(f"predict.py: the traced {v} build of {scene} timed out")
-            entry = {"traced_ms": s["ms"], "tree_hash": s["tree_hash"], "by_compiler": {}}
+            s = sample[v]
+            entry = {"traced_ms": s["ms"], "traced_samples_ms": [x["ms"] for x in traced[v]],
+                     "tree_hash": s["tree_hash"], "disturbed": s["disturbed"], "retry_of": s.get("retry_of"),
+                     "by_compiler": {}}
             for c in ("clang", "gcc"):
                 scale = cal["work_scale"][c].get(v, 1.0)
-                m = run_model(build, trace, delta, threads, costs=cal["costs"][c], work_scale=scale, compiler=c)
+                m = runs[(v, c)]
                 setup = (s["ms"] - m["window_ms"]) * scale if c != "clang" else s["ms"] - m["window_ms"]
                 pred = predicted_ms(m, setup)
                 entry["by_compiler"][c] = {
@@ -300,7 +357,6 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                           ("work_ms", "span_ms", "parallelism", "burdened_span_ms", "burdened_parallelism",
                            "span_by_depth_ms", "setup_ms", "predicted_ms", "measured_ms")})
             out["variants"][v] = entry
-            trace.unlink()
     return out
 
 
@@ -335,9 +391,9 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", default=",".join(str(t) for t in THREADS))
     ap.add_argument("--json", help="output file (default: results/<machine>/model/<scene>.json or calibration.json)")
     ap.add_argument("--calibration", help="calibration file (default: results/<machine>/model/calibration.json)")
-    ap.add_argument("--samples", type=int, default=3, help="calibration rounds")
+    ap.add_argument("--samples", type=int, default=5, help="calibration rounds")
+    ap.add_argument("--trace-samples", type=int, default=3, help="traced builds per variant (the median one is used)")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--steal-ns", type=float, default=0.0, help="the cost of a steal (not fitted: 2 threads steal too rarely)")
     ap.add_argument("--build", default=str(paths.BUILD))
     ap.add_argument("--results", default=str(paths.RESULTS), help="where the sweep's measurements are")
     ap.add_argument("--machine", help="machine name (default: from the CPU)")
@@ -352,6 +408,8 @@ def main(argv=None) -> int:
         if v not in known:
             raise SystemExit(f"predict.py: --variants {v}: not an OpenMP variant of the registry ({', '.join(sorted(known))})")
     threads = parse_threads(args.threads)
+    if args.trace_samples < 1 or args.samples < 1:
+        raise SystemExit("predict.py: --samples and --trace-samples must be at least 1")
     mr = resultslib.load(os.path.abspath(args.results)).get(machine)
     info = {"machine": machine, "git": meta["git"], "cpu_model": meta["cpu_model"], "collected": meta["collected"]}
     progress = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
@@ -359,7 +417,7 @@ def main(argv=None) -> int:
     if args.calibrate or args.all:
         scene = scene_path(args.scene or CALIBRATION_SCENE) if args.calibrate else scene_path(CALIBRATION_SCENE)
         progress(f"predict.py: calibrating on {scene.name} ({args.samples} rounds)")
-        cal = calibrate(build, scene, args.samples, args.seed, variants, args.steal_ns, progress)
+        cal = calibrate(build, scene, args.samples, args.seed, variants, progress)
         cal["machine"] = info
         out = Path(args.json) if args.json and args.calibrate else mdir / "calibration.json"
         write_json_atomic(out, cal)
@@ -383,7 +441,7 @@ def main(argv=None) -> int:
         todo = [(scene, Path(args.json) if args.json else mdir / f"{scene.stem}.json")]
     for scene, out in todo:
         progress(f"predict.py: {scene.name}: {len(variants)} variants, threads {threads[0]}..{threads[-1]}")
-        res = predict_scene(build, scene, variants, threads, cal, mr, progress)
+        res = predict_scene(build, scene, variants, threads, cal, mr, args.trace_samples, args.seed, progress)
         res["machine"] = info
         res["calibration_file"] = paths.relative_to_root(cal_path)
         write_json_atomic(out, res)
