@@ -17,6 +17,10 @@ file name and title).
   time_to_image_<m>           build + render time against AO error, per variant and compiler
   sah_vs_build_<m>            SAH cost against build time, every variant x compiler
   speedup.md, speedup.csv     speedup table over NoOpenMP at 1 thread, every machine
+  fig8_model_<m>_<scene>      PREDICTED speedup against threads 1..64 from the scaling model
+                              (scripts/predict.py, lines), the measured medians overlaid (markers)
+  span_by_depth_<m>           where each variant's critical path runs: its time by BVH depth
+                              (from the 1-thread task traces; the model's, not a timing)
 
 A cell's point is the median of its samples (one per process) with the 95% order-statistic
 interval (the samples' range, dashed, where there are fewer than 6); a speedup is the
@@ -33,6 +37,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbvhlib import model as modellib  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import stats  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
@@ -43,6 +48,7 @@ import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.image as mpimg  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -242,6 +248,88 @@ def fig_scaling(mr, out_dir, written):
     fig.tight_layout()
     save(fig, out_dir, f"fig8_scaling_{mr.name}_{scene}", written)
     return scene
+
+
+# ---------------------------------------------------------------- the scaling model (predictions)
+
+def fig_model_scaling(p, out_dir, written, max_threads=64):
+    """Figure 8 from the model: predicted speedup (lines) with the measured medians (markers) on
+    the largest scene predicted, one panel per compiler."""
+    if not p.scenes:
+        return None
+    scene = p.scene_order()[0]
+    d = p.scenes[scene]
+    compilers = [c for c in ("clang", "gcc") if (d.get("base_measured_ms") or {}).get(c)]
+    if not compilers:
+        return None
+    fig, axes = plt.subplots(1, len(compilers), figsize=(6.2 * len(compilers), 4.8), squeeze=False)
+    for ax, c in zip(axes.flat, compilers):
+        base = d["base_measured_ms"][c]["median"]
+        for v, e in d["variants"].items():
+            ce = e["by_compiler"].get(c)
+            if not ce:
+                continue
+            pts = sorted((int(t), base / ms) for t, ms in ce["predicted_ms"].items() if int(t) <= max_threads)
+            ax.plot([t for t, _ in pts], [x for _, x in pts], color=color(v), ls=STYLES.get(v, "-"), lw=1.4,
+                    label=f"{v} (predicted)")
+            meas = sorted((int(t), m) for t, m in (ce.get("measured") or {}).items())
+            if meas:
+                ys = [base / m["median"] for _, m in meas]
+                ok = lambda x: x == x and 0 < x < math.inf  # noqa: E731 (an interval end that bounds a speedup)
+                lo = [y - base / m["ci"][1] if ok(m["ci"][1]) else 0 for y, (_, m) in zip(ys, meas)]
+                hi = [base / m["ci"][0] - y if ok(m["ci"][0]) else 0 for y, (_, m) in zip(ys, meas)]
+                ax.errorbar([t for t, _ in meas], ys, yerr=[lo, hi], color=color(v), ls="none", marker="o", ms=5,
+                            mfc="white", capsize=2)
+        ax.plot([1, max_threads], [1, max_threads], color="#bbbbbb", lw=1, ls="-.", label="linear")
+        ax.axhline(1, color="k", lw=0.8, ls=":")
+        ax.set_xscale("log", base=2)
+        ax.set_xticks([1, 2, 4, 8, 16, 32, 64])
+        ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.set_ylim(bottom=0)
+        ax.set_xlabel("threads")
+        ax.set_ylabel("speedup over measured NoOpenMP, 1 thread (x)")
+        ax.set_title(f"{c}: lines PREDICTED, open markers measured (median, 95%)", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    err = modellib.validated_error(modellib.checks(p))
+    fig.suptitle(f"PREDICTION of the scaling model (scripts/predict.py), {scene}, calibrated on "
+                 f"{d.get('calibration_scene')}; machine {p.machine}\n"
+                 + (f"largest error at the measured thread counts (TaskingOnly/Tasks/Taskloop, clang, other scenes): "
+                    f"{100 * err:.0f}%" if err is not None else "no measurement to validate against")
+                 + "; memory and cache effects are not modelled", fontsize=10)
+    fig.tight_layout()
+    save(fig, out_dir, f"fig8_model_{p.machine}_{scene}", written)
+    return scene
+
+
+def fig_span_by_depth(p, out_dir, written, compiler="clang"):
+    """The critical path's time by BVH depth, per tasking variant and scene (from the traces)."""
+    scenes = [s for s in p.scene_order() if any(len(e.get("span_by_depth_ms") or []) > 1
+                                                 for e in p.scenes[s]["variants"].values())]
+    if not scenes:
+        return None
+    rows, cols = grid(len(scenes))
+    fig, axes = plt.subplots(rows, cols, figsize=(5.6 * cols, 4.2 * rows), squeeze=False)
+    for ax, scene in zip(axes.flat, scenes):
+        d = p.scenes[scene]
+        for v, e in d["variants"].items():
+            depth = e.get("span_by_depth_ms") or []
+            if len(depth) > 1:
+                ax.plot(range(len(depth)), depth, color=color(v), ls=STYLES.get(v, "-"), marker="o", ms=2.5, lw=1.2,
+                        label=f"{v}: span {e['span_ms']:.0f} ms, W/S {e['parallelism']:.1f}")
+        ax.set_yscale("log")
+        ax.set_xlabel("BVH depth of the task")
+        ax.set_ylabel("critical path's time there (ms)")
+        ax.set_title(scene, fontsize=10)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in list(axes.flat)[len(scenes):]:
+        ax.set_visible(False)
+    fig.suptitle(f"Where the critical path runs, by BVH depth ({compiler} task graphs traced at 1 thread; "
+                 f"span excludes the serial set-up); machine {p.machine}", fontsize=10)
+    fig.tight_layout()
+    save(fig, out_dir, f"span_by_depth_{p.machine}", written)
+    return scenes
 
 
 # ---------------------------------------------------------------- figure 9
@@ -578,6 +666,10 @@ def main(argv=None):
     most = max(machines.values(), key=lambda m: (m.max_threads, m.name))
     fig_scaling(most, out_dir, written)
     write_speedup_table(machines, out_dir, written)
+    for name, p in modellib.load(args.results).items():
+        if not args.machines or name in args.machines:
+            fig_model_scaling(p, out_dir, written)
+            fig_span_by_depth(p, out_dir, written)
     for p in written:
         print(os.path.relpath(p, os.getcwd()))
     print(f"figures.py: wrote {len(written)} files for {len(machines)} machine(s) into {out_dir}", file=sys.stderr)

@@ -26,6 +26,7 @@ import sys
 from dataclasses import dataclass, field
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbvhlib import model as modellib  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import stats  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
@@ -886,6 +887,173 @@ def figure_links(results_root, out_path):
     return [f"- [{f}]({rel}/{f})" for f in names] + [""]
 
 
+# ---------------------------------------------------------------- the scaling model (predictions)
+
+def _band(x, e, inverse=False):
+    """The interval a predicted speedup (or time ratio) spans if each predicted time may be off
+    by e (relative): a speedup base / t lies in [x / (1 + e), x / (1 - e)]."""
+    if e is None or e >= 1:
+        return (0.0, math.inf)
+    return (x / (1 + e), x / (1 - e))
+
+
+def _decide_band(cases):
+    """holds: every band on the claimed side; does not hold: one wholly on the other; else inconclusive."""
+    if not cases:
+        return INCONCLUSIVE, "nothing to judge"
+    if any(c == FAILS for c, _ in cases):
+        return FAILS, "; ".join(w for c, w in cases if c == FAILS)
+    if all(c == HOLDS for c, _ in cases):
+        return HOLDS, "; ".join(w for c, w in cases)
+    return INCONCLUSIVE, "; ".join(w for c, w in cases if c != HOLDS)
+
+
+def predicted_verdicts(p):
+    """Claims 1, 2, 4 and 6 judged on the model's predictions for the scenes it was not
+    calibrated on, each predicted time taken as uncertain by the model's largest validated error
+    for that compiler. Rows: (claim, title, verdict, why)."""
+    cs = modellib.checks(p)
+    scenes = [s for s in p.scene_order() if not p.scenes[s].get("is_calibration_scene")]
+    rows = []
+    err = {c: modellib.validated_error(cs, modellib.TARGET_VARIANTS, (c,)) for c in ("clang", "gcc")}
+    err_axis = {c: modellib.validated_error(cs, NOTASKING, (c,)) for c in ("clang", "gcc")}
+
+    def judged_ge(value, e, threshold, label):
+        lo, hi = _band(value, e)
+        txt = f"{label} {value:.2f}x (band {lo:.2f}-{hi:.2f})"
+        return (HOLDS if lo >= threshold else FAILS if hi < threshold else INCONCLUSIVE), txt
+
+    c1, c2, c6a, c6c, c4a, c4b = [], [], [], [], [], []
+    for s in scenes:
+        d = p.scenes[s]
+        for c in ("clang", "gcc"):
+            tasking = [v for v in ("TaskingOnly", "Tasks", "Taskloop") if v in d["variants"]]
+            s8 = [(modellib.speedup(d, v, c, 8), v) for v in tasking]
+            s8 = [x for x in s8 if x[0]]
+            if s8:
+                best, v = max(s8)
+                c1.append(judged_ge(best, err[c], SPEEDUP_8, f"{s} {c} {v} at 8 thr."))
+            for v in ("Tasks", "Taskloop"):
+                a, b = modellib.speedup(d, v, c, 8), modellib.speedup(d, "TaskingOnly", c, 8)
+                if a and b:
+                    e = err[c]
+                    r = a / b
+                    lo, hi = (r * (1 - e) / (1 + e), r * (1 + e) / (1 - e)) if e is not None and e < 1 else (0, math.inf)
+                    c2.append((HOLDS if lo > 1 + GAIN_MARGIN else FAILS if hi <= 1 + GAIN_MARGIN else INCONCLUSIVE,
+                               f"{s} {c} TaskingOnly/{v} at 8 thr. {r:.2f} (band {lo:.2f}-{hi:.2f})"))
+            for v in NOTASKING:
+                x3 = modellib.speedup(d, v, c, 3)
+                if x3:
+                    c6a.append(judged_ge(x3, err_axis[c], 1 + GAIN_MARGIN, f"{s} {c} {v} at 3 thr."))
+                x16 = modellib.speedup(d, v, c, 16)
+                if x3 and x16:  # no faster past 3 threads: speedup at 16 at most (1 + margin) x that at 3
+                    ratio = x16 / x3
+                    c6c.append((HOLDS if ratio <= 1 + TIME_MARGIN else FAILS,
+                                f"{s} {c} {v}: 16 thr. / 3 thr. speedup {ratio:.2f}"))
+            for v in tasking:
+                e = d["variants"][v]["by_compiler"].get(c)
+                if not e or not modellib.speedup(d, v, c, 1):
+                    continue
+                pts = sorted((int(t), modellib.speedup(d, v, c, int(t))) for t in e["predicted_ms"])
+                fit_pts = [(t, x) for t, x in pts if t <= 64]
+                a, b, r2 = stats.log_fit([t for t, _ in fit_pts], [x for _, x in fit_pts])
+                c4a.append((HOLDS if r2 >= 0.9 else FAILS, f"{s} {c} {v}: {a:.2f} + {b:.2f} ln t, R^2 {r2:.3f}"))
+                top = max(x for _, x in pts)
+                t90 = min(t for t, x in pts if x >= 0.9 * top)
+                c4b.append((HOLDS if 8 <= t90 <= 24 else FAILS,
+                            f"{s} {c} {v}: 90% of its top {top:.2f}x at {t90} thr."))
+    note = lambda es: ", ".join(f"{c} {100 * e:.0f}%" for c, e in es.items() if e is not None) or "none"  # noqa: E731
+    for key, title, cases, errs in (
+            ("1", "Tasking speeds the build up 3-5x on 8 threads", c1, err),
+            ("2", "Per-axis tasks add to TaskingOnly (8 threads)", c2, err),
+            ("4a", "Scaling is logarithmic (1-64 threads)", c4a, None),
+            ("4b", "Scaling stops near 10-20 threads", c4b, None),
+            ("6a", "NoTasking* give a moderate gain (3 threads)", c6a, err_axis),
+            ("6c", "... and do not scale past 3 threads (16 vs 3)", c6c, None)):
+        v, why = _decide_band(cases)
+        rows.append([key, title, f"**{v}** (predicted)", why,
+                     note(errs) if errs is not None else "the curve's shape (no band)"])
+    return rows
+
+
+def model_section(predictions):
+    """The model's own sections: predicted verdicts, calibration, work and span, predicted
+    speedups and the validation against every measurement, per machine that has predictions."""
+    lines = []
+    for name, p in predictions.items():
+        cal = p.calibration or {}
+        cs = modellib.checks(p)
+        lines += [f"### {name}", ""]
+        target = [c for c in cs if c.variant in modellib.TARGET_VARIANTS and c.compiler == "clang" and c.threads == 2
+                  and c.scene in modellib.TARGET_SCENES and not c.calibration_scene]
+        if target:
+            worst = max(abs(c.error) for c in target)
+            lines += [f"Target (issue 10): within {100 * modellib.TARGET_ERROR:g}% at 2 threads for TaskingOnly, Tasks "
+                      f"and Taskloop on dragon and hairball-200k with clang: largest error {100 * worst:.1f}% over "
+                      f"{len(target)} comparisons: **{'met' if worst <= modellib.TARGET_ERROR else 'not met'}**.", ""]
+        if cal:
+            lines += [f"Calibration on {cal.get('scene')} ({cal.get('samples')} interleaved rounds, commit "
+                      f"{((cal.get('machine') or {}).get('git') or {}).get('commit', '?')[:12]}): the trace tool costs "
+                      f"{cal.get('event_overhead_ns', 0):.0f} ns per event (traced minus untraced 1-thread builds "
+                      f"against events, through the origin):", ""]
+            lines += table(["variant", "traced ms", "untraced ms", "events", "ns per event", "overhead"],
+                           [[v, f"{x['traced_ms']:.0f}", f"{x['untraced_ms']:.0f}", f"{x['events']:,}",
+                             f"{x['ns_per_event']:.0f}" if x.get("ns_per_event") is not None else "-",
+                             f"{100 * (x['traced_ms'] / x['untraced_ms'] - 1):+.0f}%"]
+                            for v, x in (cal.get("trace_overhead") or {}).items()])
+            lines += [""]
+            rows = []
+            for c, costs in (cal.get("costs") or {}).items():
+                fit = (cal.get("fit") or {}).get(c, {})
+                rms = ", ".join(f"{k}: {100 * f['rms_log_error']:.0f}%" for k, f in fit.items() if "rms_log_error" in f)
+                rows.append([c, f"{costs['spawn_ns']:.0f}", f"{costs['steal_ns']:.0f}", f"{costs['fork_ns']:.0f}",
+                             f"{costs['nested_fork_ns']:.0f}", (cal.get("fork_law") or {}).get(c, "?"), rms or "-"])
+            lines += table(["compiler", "spawn ns", "steal ns", "fork ns per thread", "nested fork ns per thread",
+                            "fork law", "rms log error of the fit at 2 thr."], rows)
+            if cal.get("timed_out"):
+                lines += ["", f"Timed out in the calibration (not fitted): {', '.join(cal['timed_out'])}."]
+            lines += [""]
+        lines += ["Work and span (clang task graphs traced at 1 thread; W and S include the serial set-up outside "
+                  "the parallel regions, which the trace does not see; burdened: every spawn pays the fitted spawn "
+                  "cost and every child a steal):", ""]
+        rows = []
+        for s in p.scene_order():
+            for v, e in p.scenes[s]["variants"].items():
+                depth = e.get("span_by_depth_ms") or []
+                deep = ""
+                if len(depth) > 1:
+                    k = max(range(len(depth)), key=lambda i: depth[i])
+                    deep = f"{k} ({100 * depth[k] / sum(depth):.0f}%), root {100 * depth[0] / sum(depth):.0f}%"
+                rows.append([s, v, f"{e.get('tasks', 0):,}", f"{e['work_ms']:.0f}", f"{e['span_ms']:.0f}",
+                             f"{e['parallelism']:.2f}", f"{e['burdened_span_ms']:.0f}", f"{e['burdened_parallelism']:.2f}",
+                             f"{e['setup_ms']:.0f}", deep or "serial recursion"])
+        lines += table(["scene", "variant", "tasks", "W ms", "S ms", "W/S", "burdened S ms", "burdened W/S",
+                        "serial set-up ms", "depth with most of the path"], rows)
+        lines += ["", "Predicted speedup over the measured NoOpenMP 1-thread median (PREDICTIONS):", ""]
+        rows = []
+        for s in p.scene_order():
+            d = p.scenes[s]
+            for v in d["variants"]:
+                for c in ("clang", "gcc"):
+                    xs = [modellib.speedup(d, v, c, t) for t in (2, 8, 16, 64)]
+                    if any(xs):
+                        rows.append([s, c, v] + [f"{x:.2f}" if x else "-" for x in xs])
+        lines += table(["scene", "compiler", "variant", "2 thr.", "8 thr.", "16 thr.", "64 thr."], rows)
+        lines += ["", "Validation: predicted against every measured median (the sweep's samples on this machine; "
+                  "the calibration scene's rows are marked and left out of the errors used above):", ""]
+        rows = [[c.scene + (" (calibration scene)" if c.calibration_scene else ""), c.compiler, c.variant, c.threads,
+                 f"{c.predicted:.0f}", f"{c.measured:.0f} [{c.ci[0]:.0f}, {c.ci[1]:.0f}]", f"{100 * c.error:+.1f}%",
+                 "yes" if c.inside else "no"] for c in cs]
+        lines += table(["scene", "compiler", "variant", "threads", "predicted ms", "measured ms [95%]", "error",
+                        "inside the interval"], rows)
+        lines += ["", "What the model leaves out: memory bandwidth and caches (threads sharing them run slower than "
+                  "alone), oversubscribed cores (a nested team's threads are taken as free), the differences between a loop's iterations (taken as "
+                  "equal), libgomp's central task queue (gcc is modelled as libomp with gcc's costs); the fork cost's "
+                  "growth past 2 threads (log2 P for libomp, P - 1 for libgomp) is assumed, not fitted. Its error past "
+                  "2 threads is unknown until a many-core result set exists.", ""]
+    return lines
+
+
 def judge(machines) -> list[Judged]:
     contexts = {}
     for name, mr in machines.items():
@@ -930,6 +1098,18 @@ def make_report(results_root, out_path, preset="auto"):
               "at 5%, or an equivalence test for an equality); *does not hold*: a comparison lies on the other side or "
               "inside the equivalence margin; *inconclusive*: neither, at the precision reached; *cannot be tested on "
               "this machine*: it needs more threads (or a device) than the data have.", ""]
+    predictions = modellib.load(results_root)
+    if predictions:
+        lines += ["## Predicted by the scaling model (not measurements)", "",
+                  "`make predict` (scripts/predict.py): each variant's task graph traced from its clang binary at 1 "
+                  "thread, replayed on simulated workers with costs calibrated on another scene. These verdicts are "
+                  "predictions and never enter the measured ones above. Each predicted time is taken as off by up to "
+                  "the model's largest error against measurements on the scenes it was not calibrated on (for its "
+                  "compiler); that error is known only at the thread counts measured, not at 8 or more. The section "
+                  "\"Scaling model\" below has the tables, the validation and what the model leaves out.", ""]
+        for name, p in predictions.items():
+            lines += [f"On {name}:", ""] + table(["#", "claim", "predicted verdict", "why", "validated error used"],
+                                                  predicted_verdicts(p)) + [""]
     lines += ["## Machines, noise and controls", ""]
     for name, mr in machines.items():
         lines += machine_section(mr, contexts[name])
@@ -944,6 +1124,8 @@ def make_report(results_root, out_path, preset="auto"):
                 lines += [f"On {mr.label()}: **{p.verdict}** ({p.why}).", ""]
             if p.lines:
                 lines += p.lines + [""]
+    if predictions:
+        lines += ["## Scaling model", ""] + model_section(predictions)
     lines += ["## Method", "",
               "- A sample is one process: `sbvh-<Variant> build` with a warm-up build and its timed builds (scene loading "
               "excluded; the sample is the median of its timed builds), or `sbvh-<Variant> render` with a fresh build "

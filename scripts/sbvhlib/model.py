@@ -1,0 +1,104 @@
+"""Reading what predict.py stored (RESULTS/<machine>/model/: calibration.json and one
+<scene>.json per scene) and judging it: the model's errors against the sweep's measurements,
+and its predicted speedups. Everything here is a prediction and is labelled as one wherever it
+is shown; the report keeps it apart from the measured verdicts."""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from .files import read_json
+
+# The target of issue 10: within 10% at 2 threads for these, on the scenes not calibrated on.
+TARGET_VARIANTS = ("TaskingOnly", "Tasks", "Taskloop")
+TARGET_SCENES = ("dragon", "hairball-200k")
+TARGET_ERROR = 0.10
+
+
+@dataclass
+class Predictions:
+    machine: str
+    calibration: dict | None
+    scenes: dict            # scene name -> predict.py's output
+
+    def scene_order(self):
+        """Scenes, largest first (triangles, then the clang work), the calibration scene last."""
+        def size(s):
+            d = self.scenes[s]
+            work = max((e.get("work_ms", 0) for e in d["variants"].values()), default=0)
+            return (not d.get("is_calibration_scene"), d.get("triangles") or 0, work)
+        return sorted(self.scenes, key=size, reverse=True)
+
+
+def load(root) -> dict[str, Predictions]:
+    out = {}
+    if not os.path.isdir(root):
+        return out
+    for name in sorted(os.listdir(root)):
+        folder = os.path.join(root, name, "model")
+        if not os.path.isdir(folder):
+            continue
+        scenes = {}
+        for f in sorted(os.listdir(folder)):
+            if f.endswith(".json") and f != "calibration.json" and not f.startswith("."):
+                d = read_json(os.path.join(folder, f))
+                if d and d.get("variants") is not None and d.get("scene"):
+                    scenes[d["scene"]] = d
+        cal = read_json(os.path.join(folder, "calibration.json"))
+        if scenes or cal:
+            out[name] = Predictions(name, cal, scenes)
+    return out
+
+
+@dataclass
+class Check:
+    scene: str
+    compiler: str
+    variant: str
+    threads: int
+    predicted: float
+    measured: float
+    ci: tuple
+    calibration_scene: bool
+
+    @property
+    def error(self) -> float:
+        return self.predicted / self.measured - 1
+
+    @property
+    def inside(self) -> bool:
+        lo, hi = self.ci
+        return lo == lo and hi == hi and lo <= self.predicted <= hi
+
+
+def checks(p: Predictions) -> list[Check]:
+    """Predicted against measured for every variant x scene x compiler x thread count measured."""
+    out = []
+    for s in p.scene_order():
+        d = p.scenes[s]
+        for v, e in d["variants"].items():
+            for c, ce in e.get("by_compiler", {}).items():
+                for t, m in (ce.get("measured") or {}).items():
+                    pred = ce["predicted_ms"].get(t)
+                    if pred is not None and m.get("median"):
+                        ci = tuple(m.get("ci") or (float("nan"), float("nan")))
+                        out.append(Check(s, c, v, int(t), pred, m["median"], ci, bool(d.get("is_calibration_scene"))))
+    return out
+
+
+def validated_error(cs: list[Check], variants=TARGET_VARIANTS, compilers=("clang",), threads=None) -> float | None:
+    """The largest |error| over the scenes not calibrated on, for these variants and compilers."""
+    errs = [abs(c.error) for c in cs if not c.calibration_scene and c.variant in variants and c.compiler in compilers
+            and (threads is None or c.threads in threads)]
+    return max(errs) if errs else None
+
+
+def speedup(d: dict, variant: str, compiler: str, threads: int) -> float | None:
+    """Predicted speedup over the measured NoOpenMP 1-thread median (None without it)."""
+    base = (d.get("base_measured_ms") or {}).get(compiler)
+    e = d["variants"].get(variant, {}).get("by_compiler", {}).get(compiler)
+    if not base or not e:
+        return None
+    t = e["predicted_ms"].get(str(threads))
+    return base["median"] / t if t else None
+

@@ -1,0 +1,105 @@
+"""The scaling model's part of the report and figures (scripts/report.py, figures.py,
+sbvhlib/model.py) on hand-made predictions whose truth is chosen: validation errors, the
+calibration scene kept out of them, and predicted verdicts that hold, fail or stay
+inconclusive with the band the validated error gives."""
+import math
+import os
+
+import pytest
+
+import figures
+import report
+from conftest import quiet
+from sbvhlib import model as modellib
+from sbvhlib.files import write_json_atomic
+
+THREADS = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128]
+BASE_MS = 1000.0
+
+
+def tasking_curve(s8):
+    """Speedups rising as a + b ln t up to 16 threads, then flat; s8 at 8 threads."""
+    b = (s8 - 1) / math.log(8)
+    return {t: 1 + b * math.log(min(t, 16)) for t in THREADS}
+
+
+def variant(speedups, measured_error=0.0, measured_threads=(1, 2), tasks=1000, depth=(5.0, 3.0, 1.0)):
+    pred = {str(t): BASE_MS / x for t, x in speedups.items()}
+    meas = {str(t): {"median": pred[str(t)] / (1 + measured_error), "ci": [0.0, math.inf], "samples": 6}
+            for t in measured_threads}
+    e = {"work_ms": BASE_MS, "span_ms": BASE_MS / 20, "parallelism": 20.0, "burdened_span_ms": BASE_MS / 18,
+         "burdened_parallelism": 18.0, "span_by_depth_ms": list(depth), "setup_ms": 10.0, "predicted_ms": pred,
+         "measured_ms": {t: m["median"] for t, m in meas.items()}, "tasks": tasks}
+    e["by_compiler"] = {c: dict(e, measured=meas) for c in ("clang", "gcc")}
+    return e
+
+
+def scene(name, s8, error, calibration=False):
+    flat = {t: 1.3 for t in THREADS}
+    flat[1] = 0.97
+    return {"schema": 1, "scene": name, "is_calibration_scene": calibration, "calibration_scene": "cal",
+            "triangles": 100_000 if calibration else 871_000,
+            "base_measured_ms": {c: {"median": BASE_MS, "ci": [BASE_MS, BASE_MS], "samples": 6} for c in ("clang", "gcc")},
+            "variants": {"TaskingOnly": variant(tasking_curve(s8 * 0.9), error),
+                         "Tasks": variant(tasking_curve(s8), error, tasks=4000),
+                         "Taskloop": variant(tasking_curve(s8), error, tasks=4000),
+                         "NoTaskingFor": variant(flat, error, depth=(40.0,)),
+                         "NoTaskingTasks": variant(flat, error, depth=(40.0,)),
+                         "NoTaskingTaskloop": variant(flat, error, depth=(40.0,))}}
+
+
+def write(root, s8, error, cal_error=0.9):
+    folder = os.path.join(root, "m-16c", "model")
+    write_json_atomic(os.path.join(folder, "calibration.json"), {
+        "schema": 1, "scene": "cal", "samples": 3, "event_overhead_ns": 150.0,
+        "trace_overhead": {"Tasks": {"traced_ms": 1200.0, "untraced_ms": 1000.0, "events": 1_000_000, "ns_per_event": 200.0}},
+        "costs": {c: {"spawn_ns": 500.0, "steal_ns": 0.0, "fork_ns": 2000.0, "nested_fork_ns": 1e4} for c in ("clang", "gcc")},
+        "fork_law": {"clang": "log2", "gcc": "linear"}, "fit": {}, "machine": {"git": {"commit": "abc"}}})
+    write_json_atomic(os.path.join(folder, "dragon.json"), scene("dragon", s8, error))
+    write_json_atomic(os.path.join(folder, "cal.json"), scene("cal", s8, cal_error, calibration=True))
+    return modellib.load(root)["m-16c"]
+
+
+def verdicts(p):
+    return {row[0]: row[2] for row in report.predicted_verdicts(p)}
+
+
+def test_validation_errors_leave_the_calibration_scene_out(tmp_path):
+    p = write(str(tmp_path), 4.0, 0.05)
+    cs = modellib.checks(p)
+    assert {c.scene for c in cs} == {"dragon", "cal"}
+    assert all(abs(c.error - 0.05) < 1e-9 for c in cs if c.scene == "dragon")
+    assert modellib.validated_error(cs) == pytest.approx(0.05), "the calibration scene's 90% is not counted"
+    assert modellib.speedup(p.scenes["dragon"], "Tasks", "clang", 8) == pytest.approx(4.0)
+
+
+def test_predicted_verdicts_hold_fail_or_stay_open(tmp_path):
+    v = verdicts(write(str(tmp_path / "a"), 4.0, 0.05))
+    assert v["1"].startswith("**holds"), v  # band 4/1.05 .. 4/0.95 is above 3
+    assert v["4a"].startswith("**holds") and v["4b"].startswith("**holds"), v  # log curve, top at 16
+    assert v["6c"].startswith("**holds"), v   # the axis-only variants are flat past 3
+    assert v["6a"].startswith("**holds"), v   # 1.3x at 3 threads, beyond the 5% gain
+    v = verdicts(write(str(tmp_path / "b"), 2.0, 0.05))
+    assert v["1"].startswith("**does not hold"), v
+    v = verdicts(write(str(tmp_path / "c"), 3.2, 0.15))
+    assert v["1"].startswith("**inconclusive"), v  # band 2.78 .. 3.76 straddles 3
+    assert all("(predicted)" in x for x in v.values()), "every predicted verdict says it is one"
+
+
+def test_report_and_figures_keep_predictions_apart(tmp_path):
+    import synthetic
+    d = str(tmp_path)
+    synthetic.write(d, "m-16c", 2, [1, 2], synthetic.Model(), with_renders=False)
+    write(d, 4.0, 0.05)
+    with quiet():
+        assert report.main(["--results", d]) == 0
+        assert figures.main(["--results", d]) == 0
+    text = open(os.path.join(d, "REPORT.md")).read()
+    head, _, rest = text.partition("## Predicted by the scaling model (not measurements)")
+    assert rest, "the predictions have their own section"
+    assert "(predicted)" not in head, "no predicted verdict among the measured ones"
+    assert "## Scaling model" in rest and "Validation" in rest and "What the model leaves out" in rest
+    fig = os.path.join(d, "figures")
+    for stem in ("fig8_model_m-16c_dragon", "span_by_depth_m-16c"):
+        assert os.path.getsize(os.path.join(fig, f"{stem}.png")) > 1000, stem
+    assert "PREDICT" in open(os.path.join(fig, "fig8_model_m-16c_dragon.svg")).read()
