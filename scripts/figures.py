@@ -259,12 +259,12 @@ def fig_model_scaling(p, out_dir, written, max_threads=64):
         return None
     scene = p.scene_order()[0]
     d = p.scenes[scene]
-    compilers = [c for c in ("clang", "gcc") if (d.get("base_measured_ms") or {}).get(c)]
+    compilers = [c for c in ("clang", "gcc") if modellib.base_ms(d, c)]
     if not compilers:
         return None
     fig, axes = plt.subplots(1, len(compilers), figsize=(6.2 * len(compilers), 4.8), squeeze=False)
     for ax, c in zip(axes.flat, compilers):
-        base = d["base_measured_ms"][c]["median"]
+        base = modellib.base_ms(d, c)["median"]
         for v, e in d["variants"].items():
             ce = e["by_compiler"].get(c)
             if not ce:
@@ -272,7 +272,7 @@ def fig_model_scaling(p, out_dir, written, max_threads=64):
             pts = sorted((int(t), base / ms) for t, ms in ce["predicted_ms"].items() if int(t) <= max_threads)
             ax.plot([t for t, _ in pts], [x for _, x in pts], color=color(v), ls=STYLES.get(v, "-"), lw=1.4,
                     label=f"{v} (predicted)")
-            meas = sorted((int(t), m) for t, m in (ce.get("measured") or {}).items())
+            meas = sorted((int(t), m) for t, m in (ce.get("companion") or ce.get("measured") or {}).items())
             if meas:
                 ys = [base / m["median"] for _, m in meas]
                 ok = lambda x: x == x and 0 < x < math.inf  # noqa: E731 (an interval end that bounds a speedup)
@@ -288,7 +288,7 @@ def fig_model_scaling(p, out_dir, written, max_threads=64):
         ax.set_ylim(bottom=0)
         ax.set_xlabel("threads")
         ax.set_ylabel("speedup over measured NoOpenMP, 1 thread (x)")
-        ax.set_title(f"{c}: lines PREDICTED, open markers measured (median, 95%)", fontsize=9)
+        ax.set_title(f"{c}: lines PREDICTED, open markers measured beside the traces (median, 95%)", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
     err = modellib.validated_error(modellib.checks(p))

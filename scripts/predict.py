@@ -57,6 +57,10 @@ GRID_SPAWN = (0, 100, 200, 300, 400, 500, 650, 800, 1000, 1250, 1500, 2000, 2500
 GRID_STEAL = (0, 1000, 2000, 3000, 5000, 7500, 10000, 15000, 20000, 30000, 50000)
 GRID_FORK = (0,) + tuple(round(1e3 * 1.25 ** k) for k in range(42))  # 1 us .. 10 ms, steps of 25%
 TIMEOUT_S = 300.0
+# The untraced builds measured beside the traces of a predicted scene (compiler, threads), and
+# those left out: gcc's nested ParallelFor takes tens of seconds a build here.
+COMPANIONS = (("clang", 1), ("clang", 2), ("gcc", 2))
+SLOW = {("gcc", "ParallelFor", 2)}
 GCC_PARALLEL_FOR_TIMEOUT_S = 150.0  # its nested teams take about 27 s a build on interior-100k here
 
 
@@ -231,7 +235,7 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
             "fit": {c: fitted[c]["fit"] for c in fitted},
             "measured_ms": {f"{c} {v} {t}": {"median": med[(kind, c, v, t)], "samples": [s["ms"] for s in data[(kind, c, v, t)]]}
                             for (kind, c, v, t) in jobs if kind == "plain"},
-            "samples": {f"{kind} {c} {v} {t}": [{k: x.get(k) for k in ("ms", "steal_ms", "foreign_cpu_ms", "disturbed",
+            "sample_log": {f"{kind} {c} {v} {t}": [{k: x.get(k) for k in ("ms", "steal_ms", "foreign_cpu_ms", "disturbed",
                                                                         "retry_of")} for x in xs]
                         for (kind, c, v, t), xs in data.items()},
             "timed_out": sorted(f"{c} {v} {t} thr." for (_, c, v, t) in timed_out),
@@ -304,15 +308,25 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
            "event_overhead_ns": delta, "costs": cal["costs"], "threads": threads, "variants": {},
            "base_measured_ms": {c: measured(mr, scene.stem, c, BASE).get("1") for c in ("clang", "gcc")}}
     with tempfile.TemporaryDirectory(prefix="sbvh-predict-", dir=paths.BUILD if paths.BUILD.exists() else None) as tmp:
-        # Each variant traced `trace_samples` times in shuffled rounds; its graph is the trace of
-        # the median build (a single 1-thread build here varies by 10% and more).
+        # Each variant traced `trace_samples` times, its graph the trace of the median build (a
+        # single 1-thread build here varies by 10% and more); interleaved with them in shuffled
+        # rounds, untraced companion builds at 1 and 2 threads: the same machine at the same
+        # time, so their difference from the prediction is the model's error alone (the sweep's
+        # medians, measured another day, also carry the machine's drift).
         rng = random.Random(seed)
         traced: dict[str, list] = {v: [] for v in variants}
+        companion: dict[tuple, list] = {}
+        jobs = [("traced", "clang", v, 1) for v in variants]
+        jobs += [("plain", c, v, t) for v in variants for c, t in COMPANIONS if (c, v, t) not in SLOW]
+        jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]  # the base of the speedups
         for r in range(trace_samples):
-            order = list(variants)
-            rng.shuffle(order)
-            for v in order:
-                progress(f"  tracing {v} on {scene.stem} (clang, 1 thread, {r + 1}/{trace_samples})")
+            rng.shuffle(jobs)
+            for n, (kind, c, v, t) in enumerate(jobs):
+                progress(f"  {scene.stem} round {r + 1}/{trace_samples}: {kind} {c} {v} {t} thr. ({n + 1}/{len(jobs)})")
+                if kind == "plain":
+                    s = build_sample(build, c, v, scene, t)
+                    companion.setdefault((c, v, t), []).append(s["ms"] if s else None)
+                    continue
                 s = build_sample(build, "clang", v, scene, 1, Path(tmp) / f"{v}-{r}.csv")
                 if s is None:
                     raise SystemExit(f"predict.py: the traced {v} build of {scene} timed out")
@@ -326,6 +340,8 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
             for x in xs:
                 if x is not sample[v]:
                     x["trace"].unlink()
+        out["base_companion_ms"] = {c: {"median": median([x for x in companion[(c, BASE, 1)] if x is not None]),
+                                        "samples": len(companion[(c, BASE, 1)])} for c in ("clang", "gcc")}
         pairs = [(v, c) for v in variants for c in ("clang", "gcc")]
         progress(f"  simulating {len(pairs)} variant x compiler graphs at {len(threads)} thread counts")
         runs = dict(zip(pairs, analyses(
@@ -349,7 +365,12 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                     "burdened_parallelism": (m["work_ms"] + setup) / (m["burdened_span_ms"] + setup),
                     "span_by_depth_ms": m["span_by_depth_ms"], "predicted_ms": pred,
                     "measured_ms": {t: x["median"] for t, x in measured(mr, scene.stem, c, v).items()},
-                    "measured": measured(mr, scene.stem, c, v)}
+                    "measured": measured(mr, scene.stem, c, v),
+                    "companion": {str(t): {"median": median([x for x in xs if x is not None]),
+                                           "ci": list(median_ci([x for x in xs if x is not None])),
+                                           "samples": len([x for x in xs if x is not None])}
+                                  for (cc, vv, t), xs in companion.items()
+                                  if cc == c and vv == v and any(x is not None for x in xs)}}
                 if c == "clang":
                     entry.update({k: m[k] for k in ("tasks", "forks", "events", "window_ms", "task_sites",
                                                     "critical_tasks")})

@@ -984,13 +984,16 @@ def model_section(predictions):
         cal = p.calibration or {}
         cs = modellib.checks(p)
         lines += [f"### {name}", ""]
-        target = [c for c in cs if c.variant in modellib.TARGET_VARIANTS and c.compiler == "clang" and c.threads == 2
-                  and c.scene in modellib.TARGET_SCENES and not c.calibration_scene]
-        if target:
-            worst = max(abs(c.error) for c in target)
-            lines += [f"Target (issue 10): within {100 * modellib.TARGET_ERROR:g}% at 2 threads for TaskingOnly, Tasks "
-                      f"and Taskloop on dragon and hairball-200k with clang: largest error {100 * worst:.1f}% over "
-                      f"{len(target)} comparisons: **{'met' if worst <= modellib.TARGET_ERROR else 'not met'}**.", ""]
+        for source, what in (("companion", "the builds measured beside the traces"), ("sweep", "the sweep's medians")):
+            target = [c for c in modellib.checks(p, source) if c.variant in modellib.TARGET_VARIANTS
+                      and c.compiler == "clang" and c.threads == 2 and c.scene in modellib.TARGET_SCENES
+                      and not c.calibration_scene]
+            if target:
+                worst = max(abs(c.error) for c in target)
+                lines += [f"Target (issue 10): within {100 * modellib.TARGET_ERROR:g}% at 2 threads for TaskingOnly, "
+                          f"Tasks and Taskloop on dragon and hairball-200k with clang, against {what}: largest error "
+                          f"{100 * worst:.1f}% ({', '.join(f'{c.scene} {c.variant} {100 * c.error:+.1f}%' for c in target)}):"
+                          f" **{'met' if worst <= modellib.TARGET_ERROR else 'not met'}**.", ""]
         if cal:
             lines += [f"Calibration on {cal.get('scene')} ({cal.get('samples')} interleaved rounds, commit "
                       f"{((cal.get('machine') or {}).get('git') or {}).get('commit', '?')[:12]}): the trace tool costs "
@@ -1039,13 +1042,27 @@ def model_section(predictions):
                     if any(xs):
                         rows.append([s, c, v] + [f"{x:.2f}" if x else "-" for x in xs])
         lines += table(["scene", "compiler", "variant", "2 thr.", "8 thr.", "16 thr.", "64 thr."], rows)
-        lines += ["", "Validation: predicted against every measured median (the sweep's samples on this machine; "
-                  "the calibration scene's rows are marked and left out of the errors used above):", ""]
-        rows = [[c.scene + (" (calibration scene)" if c.calibration_scene else ""), c.compiler, c.variant, c.threads,
-                 f"{c.predicted:.0f}", f"{c.measured:.0f} [{c.ci[0]:.0f}, {c.ci[1]:.0f}]", f"{100 * c.error:+.1f}%",
-                 "yes" if c.inside else "no"] for c in cs]
-        lines += table(["scene", "compiler", "variant", "threads", "predicted ms", "measured ms [95%]", "error",
-                        "inside the interval"], rows)
+        lines += ["", "Validation: predicted against every measured median. *Beside*: the untraced builds "
+                  "predict.py measured interleaved with the traces, the same machine at the same time, so the "
+                  "difference is the model's own error (these are the errors used above); *sweep*: the sweep's "
+                  "medians on this machine, measured at another time, so they also carry the machine's drift "
+                  "between the two. The calibration scene's rows are marked and left out of the errors used above.", ""]
+        sweep = {(c.scene, c.compiler, c.variant, c.threads): c for c in modellib.checks(p, "sweep")}
+        keys = list(dict.fromkeys([(c.scene, c.compiler, c.variant, c.threads) for c in cs] + list(sweep)))
+        now = {(c.scene, c.compiler, c.variant, c.threads): c for c in cs}
+
+        def cell(c):
+            if c is None:
+                return ["-", "-"]
+            return [f"{c.measured:.0f} [{c.ci[0]:.0f}, {c.ci[1]:.0f}]", f"{100 * c.error:+.1f}%"]
+        rows = []
+        for k in keys:
+            a, b = now.get(k), sweep.get(k)
+            first = a or b
+            rows.append([k[0] + (" (calibration scene)" if first.calibration_scene else ""), k[1], k[2], k[3],
+                         f"{first.predicted:.0f}"] + cell(a) + cell(b))
+        lines += table(["scene", "compiler", "variant", "threads", "predicted ms", "beside: measured ms [95%]",
+                        "error", "sweep: median ms [95%]", "error"], rows)
         lines += ["", "What the model leaves out: memory bandwidth and caches (threads sharing them run slower than "
                   "alone), oversubscribed cores (a nested team's threads are taken as free), the differences between a loop's iterations (taken as "
                   "equal), libgomp's central task queue (gcc is modelled as libomp with gcc's costs); the fork cost's "

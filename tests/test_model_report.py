@@ -30,7 +30,7 @@ def variant(speedups, measured_error=0.0, measured_threads=(1, 2), tasks=1000, d
     e = {"work_ms": BASE_MS, "span_ms": BASE_MS / 20, "parallelism": 20.0, "burdened_span_ms": BASE_MS / 18,
          "burdened_parallelism": 18.0, "span_by_depth_ms": list(depth), "setup_ms": 10.0, "predicted_ms": pred,
          "measured_ms": {t: m["median"] for t, m in meas.items()}, "tasks": tasks}
-    e["by_compiler"] = {c: dict(e, measured=meas) for c in ("clang", "gcc")}
+    e["by_compiler"] = {c: dict(e, measured=meas, companion=meas) for c in ("clang", "gcc")}
     return e
 
 

@@ -62,6 +62,12 @@ def test_prediction_has_the_interface(calibration, tmp_path):
         assert e["predicted_ms"]["1"] == pytest.approx(e["work_ms"], rel=1e-6)
         assert e["predicted_ms"]["64"] >= e["span_ms"] * (1 - 1e-9)
         assert set(e["by_compiler"]) == {"clang", "gcc"}
+    # Untraced builds measured beside the traces: clang at 1 and 2 threads, gcc at 2, the base.
+    for e in p["variants"].values():
+        assert set(e["by_compiler"]["clang"]["companion"]) == {"1", "2"}
+        assert set(e["by_compiler"]["gcc"]["companion"]) == {"2"}
+        assert all(x["samples"] == 3 and x["median"] > 0 for x in e["by_compiler"]["clang"]["companion"].values())
+    assert all(p["base_companion_ms"][c]["median"] > 0 for c in ("clang", "gcc"))
     # TaskingOnly makes both child calls of every inner node a task: nodes - 1 tasks.
     tasks_only = p["variants"]["TaskingOnly"]
     assert tasks_only["tasks"] % 2 == 0 and tasks_only["forks"] == 0

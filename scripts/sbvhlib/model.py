@@ -71,14 +71,18 @@ class Check:
         return lo == lo and hi == hi and lo <= self.predicted <= hi
 
 
-def checks(p: Predictions) -> list[Check]:
-    """Predicted against measured for every variant x scene x compiler x thread count measured."""
+def checks(p: Predictions, source: str = "companion") -> list[Check]:
+    """Predicted against measured for every variant x scene x compiler x thread count measured:
+    source "companion", the untraced builds predict.py measured beside the traces (the model's
+    own error), or "sweep", the sweep's medians of this machine (measured at another time, so
+    with the machine's drift in them too)."""
     out = []
+    key = "companion" if source == "companion" else "measured"
     for s in p.scene_order():
         d = p.scenes[s]
         for v, e in d["variants"].items():
             for c, ce in e.get("by_compiler", {}).items():
-                for t, m in (ce.get("measured") or {}).items():
+                for t, m in (ce.get(key) or {}).items():
                     pred = ce["predicted_ms"].get(t)
                     if pred is not None and m.get("median"):
                         ci = tuple(m.get("ci") or (float("nan"), float("nan")))
@@ -93,9 +97,15 @@ def validated_error(cs: list[Check], variants=TARGET_VARIANTS, compilers=("clang
     return max(errs) if errs else None
 
 
+def base_ms(d: dict, compiler: str) -> dict | None:
+    """The NoOpenMP 1-thread median speedups are taken against: the one measured beside the
+    traces (same time as the prediction), else the sweep's."""
+    return (d.get("base_companion_ms") or {}).get(compiler) or (d.get("base_measured_ms") or {}).get(compiler)
+
+
 def speedup(d: dict, variant: str, compiler: str, threads: int) -> float | None:
     """Predicted speedup over the measured NoOpenMP 1-thread median (None without it)."""
-    base = (d.get("base_measured_ms") or {}).get(compiler)
+    base = base_ms(d, compiler)
     e = d["variants"].get(variant, {}).get("by_compiler", {}).get(compiler)
     if not base or not e:
         return None
