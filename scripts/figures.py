@@ -280,12 +280,13 @@ def fig_model_scaling(p, out_dir, written, max_threads=64):
                 hi = [base / m["ci"][0] - y if ok(m["ci"][0]) else 0 for y, (_, m) in zip(ys, meas)]
                 ax.errorbar([t for t, _ in meas], ys, yerr=[lo, hi], color=color(v), ls="none", marker="o", ms=5,
                             mfc="white", capsize=2)
+        top = max([1.0] + [ln.get_ydata().max() for ln in ax.get_lines() if len(ln.get_ydata())])
         ax.plot([1, max_threads], [1, max_threads], color="#bbbbbb", lw=1, ls="-.", label="linear")
         ax.axhline(1, color="k", lw=0.8, ls=":")
         ax.set_xscale("log", base=2)
         ax.set_xticks([1, 2, 4, 8, 16, 32, 64])
         ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
-        ax.set_ylim(bottom=0)
+        ax.set_ylim(0, 1.25 * top)  # the predicted curves, not the linear line, set the scale
         ax.set_xlabel("threads")
         ax.set_ylabel("speedup over measured NoOpenMP, 1 thread (x)")
         ax.set_title(f"{c}: lines PREDICTED, open markers measured beside the traces (median, 95%)", fontsize=9)
