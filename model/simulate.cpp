@@ -151,19 +151,30 @@ private:
         wake_for(child, t);
     }
 
+    // Worker w starts another task (within its constraint) on top of its stack. True: go on
+    // stepping now; false: it went idle, or waits out a steal's delay (scheduled).
+    bool take_work(int w, double t) {
+        Worker& wk = workers_[size_t(w)];
+        bool stolen = false;
+        const int64_t task = find_work(w, stolen);
+        if (task < 0) {
+            wk.idle = true;
+            return false;
+        }
+        wk.stack.push_back(uint32_t(task));
+        if (stolen && costs_.steal_ns > 0) {
+            schedule(w, t + costs_.steal_ns);
+            return false;
+        }
+        return true;
+    }
+
     void step(int w, double t) {
         Worker& wk = workers_[size_t(w)];
         while (true) {
             if (wk.stack.empty()) {
-                bool stolen = false;
-                const int64_t task = find_work(w, stolen);
-                if (task < 0) {
-                    wk.idle = true;
-                    return;
-                }
-                wk.stack.push_back(uint32_t(task));
-                if (stolen && costs_.steal_ns > 0) return schedule(w, t + costs_.steal_ns);
-                continue;
+                if (take_work(w, t)) continue;
+                return;
             }
             const uint32_t cur = wk.stack.back();
             TaskState& s = state_[cur];
@@ -180,15 +191,8 @@ private:
                     ++s.pc;
                     continue;
                 }
-                bool stolen = false;
-                const int64_t other = find_work(w, stolen);
-                if (other < 0) {
-                    wk.idle = true;
-                    return;
-                }
-                wk.stack.push_back(uint32_t(other));
-                if (stolen && costs_.steal_ns > 0) return schedule(w, t + costs_.steal_ns);
-                continue;
+                if (take_work(w, t)) continue;
+                return;
             }
             const Op& op = task.ops[s.pc];
             switch (op.kind) {

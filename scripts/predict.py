@@ -41,6 +41,7 @@ from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 from sbvhlib.stats import median, median_ci  # noqa: E402
+from sweep import parse_threads as sweep_threads  # noqa: E402
 from sweep import rep_disturbance  # noqa: E402  (the sweep's rule for a disturbed rep)
 
 BASE = registry.BASE_VARIANT
@@ -355,7 +356,8 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
             for c in ("clang", "gcc"):
                 scale = cal["work_scale"][c].get(v, 1.0)
                 m = runs[(v, c)]
-                setup = (s["ms"] - m["window_ms"]) * scale if c != "clang" else s["ms"] - m["window_ms"]
+                sweep_ms = measured(mr, scene.stem, c, v)
+                setup = (s["ms"] - m["window_ms"]) * scale
                 pred = predicted_ms(m, setup)
                 entry["by_compiler"][c] = {
                     "work_scale": scale, "setup_ms": setup,
@@ -364,8 +366,8 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                     "burdened_span_ms": m["burdened_span_ms"] + setup,
                     "burdened_parallelism": (m["work_ms"] + setup) / (m["burdened_span_ms"] + setup),
                     "span_by_depth_ms": m["span_by_depth_ms"], "predicted_ms": pred,
-                    "measured_ms": {t: x["median"] for t, x in measured(mr, scene.stem, c, v).items()},
-                    "measured": measured(mr, scene.stem, c, v),
+                    "measured_ms": {t: x["median"] for t, x in sweep_ms.items()},
+                    "measured": sweep_ms,
                     "companion": {str(t): {"median": median([x for x in xs if x is not None]),
                                            "ci": list(median_ci([x for x in xs if x is not None])),
                                            "samples": len([x for x in xs if x is not None])}
@@ -395,12 +397,9 @@ def scene_path(name_or_file: str) -> Path:
 
 def parse_threads(text: str) -> list[int]:
     try:
-        t = sorted({int(x) for x in text.split(",") if x.strip()})
-    except ValueError:
+        return sweep_threads([text])  # the sweep's reading of thread lists
+    except (ValueError, SystemExit):
         raise SystemExit(f"predict.py: --threads {text}: a comma-separated list of positive integers")
-    if not t or t[0] < 1:
-        raise SystemExit(f"predict.py: --threads {text}: a comma-separated list of positive integers")
-    return t
 
 
 def main(argv=None) -> int:

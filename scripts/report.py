@@ -889,7 +889,7 @@ def figure_links(results_root, out_path):
 
 # ---------------------------------------------------------------- the scaling model (predictions)
 
-def _band(x, e, inverse=False):
+def _band(x, e):
     """The interval a predicted speedup (or time ratio) spans if each predicted time may be off
     by e (relative): a speedup base / t lies in [x / (1 + e), x / (1 - e)]."""
     if e is None or e >= 1:
