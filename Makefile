@@ -25,7 +25,7 @@ SCALE ?= default
 MACHINE ?=
 SWEEP_ARGS ?=
 BUNDLE ?= $(BUILD)/bundle
-.PHONY: all deps variants configure build scenes test test-python check-variants check-patches race-check \
+.PHONY: all deps variants configure build scenes beyond test test-python check-variants check-patches race-check \
 	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict
 
 all: build
@@ -125,6 +125,14 @@ bench: build
 bench-variants: build scenes
 	$(SWEEP) --preset bench-variants $(SWEEP_ARGS)
 	$(PYTHON) scripts/figures.py --preset bench-variants --out results/figures/bench-variants
+
+# The variants beyond the paper (issue 12, README "Beyond the paper"): against the best paper
+# variants at 1 and 2 threads, then the task cut-off swept; figures and report.
+beyond: build scenes
+	$(SWEEP) --preset beyond $(SWEEP_ARGS)
+	$(SWEEP) --preset cutoff $(SWEEP_ARGS)
+	$(PYTHON) scripts/figures.py
+	$(PYTHON) scripts/report.py
 
 # The machine's noise floor: one binary as two identical arms, interleaved.
 noise: build scenes

@@ -437,7 +437,9 @@ def main(argv=None) -> int:
     if args.calibrate or args.all:
         scene = scene_path(args.scene or CALIBRATION_SCENE) if args.calibrate else scene_path(CALIBRATION_SCENE)
         progress(f"predict.py: calibrating on {scene.name} ({args.samples} rounds)")
-        cal = calibrate(build, scene, args.samples, args.seed, variants, progress)
+        # The costs are fitted on the paper's variants; the ones beyond it are only predicted.
+        future = set(registry.group("future"))
+        cal = calibrate(build, scene, args.samples, args.seed, [v for v in variants if v not in future], progress)
         cal["machine"] = info
         out = Path(args.json) if args.json and args.calibrate else mdir / "calibration.json"
         write_json_atomic(out, cal)

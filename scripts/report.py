@@ -26,6 +26,7 @@ import sys
 from dataclasses import dataclass, field
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbvhlib import beyond as beyondlib  # noqa: E402
 from sbvhlib import model as modellib  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import stats  # noqa: E402
@@ -1143,6 +1144,9 @@ def make_report(results_root, out_path, preset="auto"):
                 lines += p.lines + [""]
     if predictions:
         lines += ["## Scaling model", ""] + model_section(predictions)
+    beyond = beyondlib.section(results_root)
+    if beyond:
+        lines += ["## Beyond the paper (not the paper's verdicts)", ""] + beyond
     lines += ["## Method", "",
               "- A sample is one process: `sbvh-<Variant> build` with a warm-up build and its timed builds (scene loading "
               "excluded; the sample is the median of its timed builds), or `sbvh-<Variant> render` with a fresh build "

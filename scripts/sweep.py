@@ -40,6 +40,8 @@ Presets (--preset, or $SCALE; --scale is the same option):
   bench-variants  every variant at 1 and 2 threads on dragon and hairball-200k
   noise           the machine's noise floor: one binary as two identical arms (`make noise`)
   manycore        dragon at 1-16 threads in 9 minutes, for a 16-core machine (`make bundle`'s run.sh)
+  beyond          the variants beyond the paper against the best paper ones, 1 and 2 threads, clang
+  cutoff          FutureTaskCutoff's cut-off swept over 2^8 .. 2^16 references, 2 threads, clang
 
 Usage: sweep.py [--preset NAME] [--results results] [--machine NAME] [--build build]
                 [--scenes NAME|FILE ...] [--threads 1 2 4-8] [--compilers gcc clang]
@@ -160,7 +162,8 @@ class Preset:
     reps: int                           # timed builds per process
     sampling: Sampling                  # of build cells
     budget_s: float                     # the sweep stops starting samples after this
-    variants: tuple[str, ...] | None = None   # None: every variant of the registry
+    variants: tuple[str, ...] | None = None   # None: every variant of the paper (and the base)
+    compilers: tuple[str, ...] | None = None  # None: COMPILERS
     render: RenderPreset | None = None
     convergence: ConvergencePreset | None = None
     noise: NoisePreset | None = None
@@ -234,6 +237,20 @@ PRESETS = {
         variant_threads=(("NoTaskingTasks", (3, 16)), ("NoTaskingTaskloop", (3, 16)), ("NoTaskingFor", (3, 16)),
                          ("ParallelFor", (2, 8, 16))),
         timeout_factor=2.5, timeout_min=5.0, timeout_max=40.0, parallel_only_from=0),
+    # The variants beyond the paper (issue 12) against the best paper variants at 2 threads
+    # (TaskingOnly with clang, Tasks with gcc: bench_variants) and the base, clang only (the
+    # issue's target compiler; gcc's libgomp is the paper's slower runtime here). A round of
+    # these 3 scenes x 9 cells takes about 3 minutes, so 6 rounds fill the budget.
+    "beyond": Preset(
+        scenes=("dragon", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
+        sampling=Sampling(6, 8), budget_s=24 * 60, compilers=("clang",),
+        variants=(BASE, "TaskingOnly", "Tasks") + tuple(registry.group("future"))),
+    # The task cut-off swept over 2^8 .. 2^16 references at 2 threads (the paper's section 7:
+    # "finding an appropriate metric that can be used for tuning the task creation").
+    "cutoff": Preset(
+        scenes=("dragon", "hairball-200k", "interior-100k"), threads=(2,), warmup=1, reps=1,
+        sampling=Sampling(6, 6), budget_s=14 * 60, compilers=("clang",),
+        variants=(BASE,) + tuple(f"FutureTaskCutoff@{2 ** k}" for k in range(8, 17))),
 }
 
 
@@ -549,7 +566,10 @@ def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir, round_index: in
         shown = {json_out: "REPORT.json", image_out: "IMAGE.png"}
         sample["command"] = [shown.get(x) or (os.path.relpath(x, ROOT) if os.path.isabs(x) and x.startswith(ROOT)
                                               else x) for x in cmd]
-        done = runner.run(cmd, timeout=timeout, cwd=ROOT)
+        extra_env = registry.spec_env(cell.variant, registry.by_name())
+        if extra_env:
+            sample["env"] = extra_env
+        done = runner.run(cmd, timeout=timeout, cwd=ROOT, env=dict(os.environ, **extra_env) if extra_env else None)
         sample["wall_s"] = round(done.seconds, 3)
         if done.timed_out:
             progress = [(m.group(1), float(m.group(4))) for m in PROGRESS_RE.finditer(done.output)]
@@ -782,12 +802,16 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
 def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, str]]]:
     name = args.preset
     preset = PRESETS[name]
-    known = registry.names()
-    variants = args.variants or list(preset.variants or known)
-    unknown = [v for v in variants if v not in known]
-    if unknown:
-        raise SystemExit(f"sweep.py: unknown variants {unknown}; known: {known}")
-    compilers = args.compilers or COMPILERS
+    known = registry.by_name()
+    # A preset that names no variants runs the paper's (and the base): the variants beyond
+    # the paper have presets of their own (beyond, cutoff) and --variants.
+    variants = args.variants or list(preset.variants or [n for n, v in known.items() if v.group != "future"])
+    for spec in variants:
+        try:
+            registry.check_spec(spec, known)
+        except registry.RegistryError as e:
+            raise SystemExit(f"sweep.py: {e}") from None
+    compilers = args.compilers or list(preset.compilers or COMPILERS)
     threads = parse_threads(args.threads) if args.threads else list(preset.threads or
                                                                     thread_ladder(machinelib.cpu_count()))
     catalog = scenelib.catalog(args.manifest)

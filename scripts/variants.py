@@ -9,10 +9,12 @@
   variants.py prepare --out DIR [V ...] [NAME=SERIES ...]
                                        DIR/V/base/sbvh = base/sbvh with series.V applied by
                                        quilt (redone only when base/sbvh or the patches changed)
-  variants.py check                    every patch has its DEP-3 header, touches only
-                                       base/sbvh and adds only OpenMP lines; every series has
-                                       its header and applies cleanly with quilt and with
-                                       `git apply --check` on a pristine copy of base/sbvh
+  variants.py check                    every patch has its DEP-3 header and touches only
+                                       base/sbvh; a patch of the paper's series adds only
+                                       OpenMP lines (one used only by series of the group
+                                       "future" may change code); every series has its header
+                                       and applies cleanly with quilt and with `git apply
+                                       --check` on a pristine copy of base/sbvh
   variants.py refresh                  after an edit of base/sbvh: re-anchor every patch on
                                        the edited base (GNU patch, fuzz allowed), rewrite its
                                        diff with fresh context, keep its header, then check
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -51,7 +54,10 @@ def patched_files(body: str) -> list[str]:
     return [line[len("+++ b/"):].split("\t")[0] for line in body.splitlines() if line.startswith("+++ b/")]
 
 
-def check_patch(path: Path) -> list[str]:
+def check_patch(path: Path, pragmas_only: bool = True) -> list[str]:
+    """What is wrong with one patch. pragmas_only: the paper's rule, no line removed and none
+    added but OpenMP directives (the future series may reshape code, and their patches'
+    headers say why)."""
     problems = []
     text = path.read_text(encoding="utf-8")
     header, body = split_patch(text)
@@ -64,6 +70,8 @@ def check_patch(path: Path) -> list[str]:
         if line.startswith(("+++", "---")):
             if not re.match(rf"^(\+\+\+ b|--- a)/{re.escape(BUILDER_PREFIX)}", line):
                 problems.append(f"line {lineno}: touches a file outside {BUILDER_PREFIX}: {line}")
+            continue
+        if not pragmas_only:
             continue
         if line.startswith("-"):
             problems.append(f"line {lineno}: removes a line: {line}")
@@ -105,8 +113,10 @@ def cmd_check(patches_dir: Path) -> int:
         tally.fail("registry", str(e))
         return tally.finish()
     patches = sorted(patches_dir.glob("*.patch"))
+    in_paper = {n for v in variants[1:] if v.group != "future" for n in v.patches}
+    future_only = {n for v in variants[1:] if v.group == "future" for n in v.patches} - in_paper
     for p in patches:
-        tally.record(p.name, check_patch(p))
+        tally.record(p.name, check_patch(p, pragmas_only=p.name not in future_only))
     used = set()
     for v in variants[1:]:
         used.update(v.patches)
@@ -117,23 +127,28 @@ def cmd_check(patches_dir: Path) -> int:
     return tally.finish()
 
 
-def refresh_patch(path: Path) -> str:
-    """Re-anchors one patch on the current base/sbvh; returns what happened. Raises
+def refresh_patch(path: Path, below: list[Path] = ()) -> str:
+    """Re-anchors one patch on the current base/sbvh with the patches `below` it (those its
+    first series stacks under it, already refreshed) applied; returns what happened. Raises
     RuntimeError when a hunk cannot be placed (the patch then needs a hand edit)."""
     text = path.read_text(encoding="utf-8")
     header, body = split_patch(text)
     with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp)
-        registry.copy_builder(work)
+        work, under = Path(tmp) / "work", Path(tmp) / "under"
+        registry.copy_builder(under)
+        for lower in below:
+            subprocess.run(["patch", "-p1", "--fuzz=0", "--no-backup-if-mismatch", "-s"], cwd=under,
+                           input=split_patch(lower.read_text(encoding="utf-8"))[1], text=True, check=True)
+        shutil.copytree(under, work)
         r = subprocess.run(["patch", "-p1", "--fuzz=3", "--no-backup-if-mismatch", "--reject-file=-", "-s"],
                            cwd=work, input=body, capture_output=True, text=True)
         if r.returncode != 0:
-            raise RuntimeError(f"{path.name} no longer applies to base/sbvh:\n{r.stdout}{r.stderr}")
+            on = "base/sbvh" + "".join(f" + {b.name}" for b in below)
+            raise RuntimeError(f"{path.name} no longer applies to {on}:\n{r.stdout}{r.stderr}")
         new_body = ""
         for rel in patched_files(body):
             d = subprocess.run(["diff", "-U3", "--label", f"a/{rel}", "--label", f"b/{rel}",
-                                str(paths.BUILDER / Path(rel).relative_to("base/sbvh")), str(work / rel)],
-                               capture_output=True, text=True)
+                                str(under / rel), str(work / rel)], capture_output=True, text=True)
             if d.returncode not in (0, 1):
                 raise RuntimeError(f"diff failed for {rel}: {d.stderr}")
             new_body += d.stdout
@@ -145,11 +160,18 @@ def refresh_patch(path: Path) -> str:
 
 
 def cmd_refresh(patches_dir: Path) -> int:
+    """Each patch is refreshed on what its first series (fewest patches first) stacks under
+    it, the lower patches before the upper ones."""
     failed = False
-    for p in sorted(patches_dir.glob("*.patch")):
+    below: dict[str, list[Path]] = {}
+    for v in sorted(registry.load(patches_dir)[1:], key=lambda v: len(v.patches)):
+        for i, name in enumerate(v.patches):
+            below.setdefault(name, [patches_dir / n for n in v.patches[:i]])
+    for name in sorted(below, key=lambda n: len(below[n])):
+        p = patches_dir / name
         try:
-            print(f"{p.name}: {refresh_patch(p)}")
-        except RuntimeError as e:
+            print(f"{p.name}: {refresh_patch(p, below[name])}")
+        except (RuntimeError, subprocess.CalledProcessError) as e:
             failed = True
             print(f"FAIL {e}")
     if failed:

@@ -135,3 +135,39 @@ def test_refresh_re_anchors_patches_after_a_base_edit(tmp_path, patches):
     # Refreshing again changes nothing.
     rc, out = run("refresh", patches, builder)
     assert rc == 0 and out.count("up to date") == len(list(patches.glob("*.patch"))), out
+
+
+def test_future_patch_may_change_code_but_not_in_a_paper_series(patches):
+    """A patch used only by series of the group "future" may change code (future-leaf-first
+    does); the same patch stacked by one of the paper's series breaks the pragma-only rule."""
+    rc, out = run("check", patches)
+    assert rc == 0 and "ok   future-leaf-first.patch" in out, out
+    (patches / "series.PaperLeafFirst").write_text(
+        "# Summary: a paper variant stacking a code-changing patch\n# Group: tasking\n# Paper: no\n"
+        "# Order: 98\nroot-parallel-region.patch\nrecursive-tasks.patch\ncritical-node-allocation.patch\n"
+        "future-leaf-first.patch\n")
+    rc, out = run("check", patches)
+    assert rc != 0 and "adds a line that is not an OpenMP directive" in out and "removes a line" in out, out
+
+
+def test_tuned_specs():
+    """"V@VALUE" runs V's binary with V's Tunable variable set; a value needs a Tunable, and
+    the value must be a non-negative integer."""
+    vs = registry.by_name()
+    tunable = [v for v in vs.values() if v.tunable]
+    assert tunable, "no variant declares a Tunable: FutureTaskCutoff should"
+    v = tunable[0]
+    assert registry.parse_spec(f"{v.name}@512") == (v.name, 512)
+    assert registry.spec_env(f"{v.name}@512", vs) == {v.tunable: "512"}
+    assert registry.spec_env(v.name, vs) == {}
+    assert paths.sbvh_binary("b", "gcc", f"{v.name}@512") == paths.sbvh_binary("b", "gcc", v.name)
+    for bad in (f"{v.name}@-1", f"{v.name}@x", f"{v.name}@", "TaskingOnly@8", "Nope@8"):
+        with pytest.raises(registry.RegistryError):
+            registry.spec_env(bad, vs)
+
+
+def test_tunable_must_name_an_environment_variable(patches):
+    series = patches / "series.FutureTaskCutoff"
+    mutate(series, "# Tunable: SBVH_TASK_CUTOFF", "# Tunable: not a variable")
+    with pytest.raises(registry.RegistryError, match="Tunable"):
+        registry.load(patches)

@@ -11,6 +11,7 @@
 #include "object_split.h"
 #include "reference.h"
 #include "spatial_split.h"
+#include "util/uninitialized_array.h"
 
 #include <algorithm>
 #include <cmath>
@@ -50,11 +51,13 @@ private:
     uint64_t skipped_ = 0;
     double root_area_ = 0.0;
 
-    std::vector<Reference> pool_;      // all references, with room for duplicates
-    std::vector<Reference> staging_;   // same size: children are assembled here
-    AxisScratch scratch_[3];           // one per axis, same size as the pool
-    std::vector<Node> nodes_;          // sized up front for the largest possible tree
-    std::vector<NodeKind> kinds_;      // what each node became, for the report
+    // Sized up front and left uninitialised (util/uninitialized_array.h): each element is
+    // written before it is read, by the build call that owns it.
+    util::UninitializedArray<Reference> pool_;     // all references, with room for duplicates
+    util::UninitializedArray<Reference> staging_;  // same size: children are assembled here
+    AxisScratch scratch_[3];                       // one per axis, same size as the pool
+    util::UninitializedArray<Node> nodes_;         // room for the largest possible tree
+    util::UninitializedArray<NodeKind> kinds_;     // what each node became, for the report
     uint32_t next_node_ = 0;
 };
 
@@ -68,12 +71,12 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     if (room >= 0x7fffffffu) throw std::length_error("sbvh::build: too many triangles for 32-bit indices");
     const uint64_t capacity = room;
 
-    pool_.resize(capacity);
-    staging_.resize(capacity);
+    pool_.reset(capacity);
+    staging_.reset(capacity);
     for (AxisScratch& s : scratch_) s.resize(capacity);
     // A binary tree with at most `capacity` non-empty leaves has at most 2 * capacity - 1 nodes.
-    nodes_.resize(capacity > 0 ? 2 * capacity - 1 : 0);
-    kinds_.resize(nodes_.size(), NodeKind::Leaf);
+    nodes_.reset(capacity > 0 ? 2 * capacity - 1 : 0);
+    kinds_.reset(nodes_.size());
 }
 
 // PATCHES: critical-node-allocation makes the block a critical section, the only
@@ -268,7 +271,7 @@ Tree Builder::run(BuildStats* stats) {
     }
 
     // Compact the leaves' pool ranges into one reference array, in node order.
-    tree.nodes.assign(nodes_.begin(), nodes_.begin() + next_node_);
+    tree.nodes.assign(nodes_.data(), nodes_.data() + next_node_);
     for (Node& node : tree.nodes) {
         if (!node.is_leaf()) continue;
         const uint32_t first = uint32_t(tree.references.size());

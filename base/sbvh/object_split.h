@@ -2,10 +2,10 @@
 #pragma once
 
 #include "reference.h"
+#include "util/uninitialized_array.h"
 
 #include <cstdint>
 #include <limits>
-#include <vector>
 
 namespace sbvh {
 
@@ -17,13 +17,14 @@ struct SortKey {
 
 // One axis' private working memory. Each axis owns one, so the three searches of a node
 // share no mutable state; a node uses only the slots of its own reference range.
+// Left uninitialised, like the pool: a search writes every slot it reads.
 struct AxisScratch {
-    std::vector<SortKey> keys, keys_tmp;  // sort buffers (radix sort ping-pongs between them)
-    std::vector<Bounds> suffix;           // boxes of references [i, n) in sorted order
+    util::UninitializedArray<SortKey> keys, keys_tmp;  // sort buffers (the radix sort ping-pongs)
+    util::UninitializedArray<Bounds> suffix;           // boxes of references [i, n) in sorted order
     void resize(size_t capacity) {
-        keys.resize(capacity);
-        keys_tmp.resize(capacity);
-        suffix.resize(capacity);
+        keys.reset(capacity);
+        keys_tmp.reset(capacity);
+        suffix.reset(capacity);
     }
 };
 

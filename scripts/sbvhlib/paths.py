@@ -21,8 +21,9 @@ COMPILERS = ("gcc", "clang")
 
 
 def sbvh_binary(build: Path | str, compiler: str, variant: str) -> Path:
-    """The sbvh command of one variant, as CMake lays it out: BUILD/<compiler>/base/sbvh-<V>."""
-    return Path(build) / compiler / "base" / f"sbvh-{variant}"
+    """The sbvh command of one variant, as CMake lays it out: BUILD/<compiler>/base/sbvh-<V>.
+    A tuned spec "V@VALUE" runs V's binary (variants.parse_spec)."""
+    return Path(build) / compiler / "base" / f"sbvh-{variant.partition('@')[0]}"
 
 
 def relative_to_root(path: Path | str) -> str:

@@ -13,7 +13,9 @@ from .files import read_json
 from .variants import names as variant_names
 
 # Which preset a report or a figure reads when a machine has several: the study first.
-PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise"]
+# "beyond" and "cutoff" (the variants beyond the paper) come last: the report reads them
+# for its own section (sbvhlib/beyond.py), never in place of the study.
+PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise", "beyond", "cutoff"]
 STUDY_PRESETS = ["paper", "default", "manycore", "smoke"]
 
 

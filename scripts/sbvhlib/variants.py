@@ -7,8 +7,11 @@ base/sbvh itself. Each series file starts with comment lines that describe the v
     # Group: tasking | axis-only | future
     # Paper: where the paper defines it (e.g. "section 4.2"), or "no"
     # Order: its position in the paper's list of section 4.2 (sorts tables and figures)
+    # Tunable: ENV_VAR (optional: the one parameter the variant reads from the environment)
 
-followed by patch file names, one per line (quilt reads the same file and skips comments).
+A tunable variant is run as the spec "V@VALUE" (V's binary with ENV_VAR=VALUE), which the
+sweep treats as a variant of its own (parse_spec, spec_env). The header is followed by
+patch file names, one per line (quilt reads the same file and skips comments).
 CMake (through `variants.py cmake`), the Makefile (`variants.py list --names`), every script
 and the figures read the variants from here, so adding a series file adds a variant
 everywhere."""
@@ -27,6 +30,7 @@ from . import paths
 BASE_VARIANT = "NoOpenMP"
 GROUPS = ("serial", "tasking", "axis-only", "future", "test")
 FIELDS = ("Summary", "Group", "Paper", "Order")
+OPTIONAL_FIELDS = ("Tunable",)
 _FIELD_RE = re.compile(r"^#\s*([A-Z][A-Za-z-]*):\s*(.*?)\s*$")
 
 
@@ -43,6 +47,7 @@ class Variant:
     order: int
     patches: tuple[str, ...] = ()   # in stacking order
     series: Path | None = None      # None for the base
+    tunable: str | None = None      # the environment variable of its one parameter
 
     @property
     def is_base(self) -> bool:
@@ -82,7 +87,7 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
             continue
         if text.startswith("#"):
             m = _FIELD_RE.match(text)
-            if m and m.group(1) in FIELDS:
+            if m and m.group(1) in FIELDS + OPTIONAL_FIELDS:
                 meta[m.group(1)] = m.group(2)
             continue
         patches.append(text.split()[0])
@@ -98,7 +103,11 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
         raise RegistryError(f"{path}: Order '{meta['Order']}' is not an integer") from None
     if not patches:
         raise RegistryError(f"{path}: names no patch")
-    return Variant(name, meta.get("Summary", ""), group, meta.get("Paper", "no"), order, tuple(patches), path)
+    tunable = meta.get("Tunable")
+    if tunable is not None and not re.fullmatch(r"[A-Z][A-Z0-9_]*", tunable):
+        raise RegistryError(f"{path}: Tunable '{tunable}' is not an environment variable name")
+    return Variant(name, meta.get("Summary", ""), group, meta.get("Paper", "no"), order, tuple(patches), path,
+                   tunable)
 
 
 def load(patches_dir: Path | str | None = None) -> list[Variant]:
@@ -118,6 +127,34 @@ def load(patches_dir: Path | str | None = None) -> list[Variant]:
 
 def names(patches_dir: Path | str | None = None) -> list[str]:
     return [v.name for v in load(patches_dir)]
+
+
+def parse_spec(spec: str) -> tuple[str, int | None]:
+    """"V" -> (V, None); "V@VALUE" -> (V, VALUE), VALUE a non-negative integer."""
+    name, at, value = spec.partition("@")
+    if not at:
+        return name, None
+    if not value.isdigit():
+        raise RegistryError(f"variant spec '{spec}': the value after @ must be a non-negative integer")
+    return name, int(value)
+
+
+def check_spec(spec: str, variants: dict[str, Variant]) -> Variant:
+    """The variant a spec runs; raises RegistryError for an unknown name, or a value given
+    to a variant with no Tunable."""
+    name, value = parse_spec(spec)
+    if name not in variants:
+        raise RegistryError(f"unknown variant '{name}'; known: {', '.join(variants)}")
+    v = variants[name]
+    if value is not None and not v.tunable:
+        raise RegistryError(f"variant spec '{spec}': {name} has no Tunable parameter")
+    return v
+
+
+def spec_env(spec: str, variants: dict[str, Variant]) -> dict[str, str]:
+    """The environment a spec's runs add: {TUNABLE: VALUE} for "V@VALUE", else nothing."""
+    v, (_, value) = check_spec(spec, variants), parse_spec(spec)
+    return {v.tunable: str(value)} if value is not None else {}
 
 
 def by_name(patches_dir: Path | str | None = None) -> dict[str, Variant]:

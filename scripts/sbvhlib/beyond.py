@@ -1,0 +1,178 @@
+"""The report's "Beyond the paper" section (issue 12): the variants of the group "future" and
+the external baselines (Embree) against the best paper variants, from the sweep presets
+`beyond` and `cutoff`. Kept apart from the paper's verdicts: nothing here enters them.
+
+Every number is a median of one-process samples with its distribution-free 95% interval;
+a gain is the Hodges-Lehmann ratio (best paper variant / variant) with its 95% interval."""
+from __future__ import annotations
+
+import math
+
+from . import model as modellib
+from . import results as resultslib
+from . import stats
+from . import variants as registry
+
+BASE = registry.BASE_VARIANT
+EXTERNAL = ("Embree",)          # baselines that are not builds of base/sbvh
+TARGET_SPEEDUP = 1.9            # issue 12: best variant on dragon at 2 threads, over NoOpenMP
+
+
+def _fmt_ms(x):
+    if not x:
+        return "-"
+    m = stats.median(x)
+    lo, hi = stats.median_ci(x)
+    return f"{m:.0f} [{lo:.0f}, {hi:.0f}]" if lo == lo else f"{m:.0f} (n={len(x)})"
+
+
+def _fmt_ratio(x, y):
+    if not x or not y:
+        return "-"
+    r, (lo, hi) = stats.ratio(x, y)
+    return f"{r:.3f} [{lo:.3f}, {'inf' if math.isinf(hi) else f'{hi:.3f}'}]"
+
+
+def _report_field(mr, scene, compiler, variant, threads, key):
+    c = mr.build_cell(scene, compiler, variant, threads)
+    for s in resultslib.valid_samples(c) if c else []:
+        if key in (s.get("report") or {}):
+            return s["report"][key]
+    return None
+
+
+def _tree_hashes(mr, scene, compiler, variant, threads):
+    c = mr.build_cell(scene, compiler, variant, threads)
+    return {s["report"].get("tree_hash") for s in resultslib.valid_samples(c) if s.get("report")} if c else set()
+
+
+def _paper_variants(mr):
+    reg = registry.by_name()
+    return [v for v in mr.variants() if v in reg and reg[v].group in ("tasking", "axis-only")]
+
+
+def _future_variants(mr):
+    reg = registry.by_name()
+    return [v for v in mr.variants() if v in reg and reg[v].group == "future"]
+
+
+def _best(mr, scene, compiler, variants, threads):
+    timed = [(stats.median(mr.build_ms(scene, compiler, v, threads)), v) for v in variants
+             if mr.build_ms(scene, compiler, v, threads)]
+    return min(timed)[1] if timed else None
+
+
+def variants_table(mr) -> list[str]:
+    lines = []
+    for scene in mr.scenes():
+        for compiler in mr.compilers():
+            paper = _paper_variants(mr)
+            future = _future_variants(mr)
+            external = [v for v in EXTERNAL if mr.build_ms(scene, compiler, v, 2) or mr.build_ms(scene, compiler, v, 1)]
+            best2 = _best(mr, scene, compiler, paper, 2)
+            best1 = _best(mr, scene, compiler, paper, 1)
+            base = mr.build_ms(scene, compiler, BASE, 1)
+            base_hash = _tree_hashes(mr, scene, compiler, BASE, 1)
+            if not base or best2 is None:
+                continue
+            tri = mr.triangles(scene)
+            lines += [f"{scene} ({tri:,} triangles), {compiler}: best paper variant at 2 threads **{best2}**, "
+                      f"at 1 thread {best1}. Build ms, median [95% interval]; speedup = NoOpenMP at 1 thread / "
+                      f"variant; gain = best paper variant / variant at the same thread count (> 1: faster), "
+                      f"Hodges-Lehmann with its 95% interval.", ""]
+            rows = []
+            for v in [BASE] + paper + future + external:
+                t1 = mr.build_ms(scene, compiler, v, 1)
+                t2 = [] if v == BASE else mr.build_ms(scene, compiler, v, 2)
+                hashes = _tree_hashes(mr, scene, compiler, v, 2 if t2 else 1)
+                same = ("yes" if hashes == base_hash else "**no**") if v not in EXTERNAL else "(own tree)"
+                sah = _report_field(mr, scene, compiler, v, 2 if t2 else 1, "sah")
+                rows.append([v, _fmt_ms(t1), _fmt_ms(t2), _fmt_ratio(base, t2) if t2 else "-",
+                             _fmt_ratio(mr.build_ms(scene, compiler, best1, 1), t1) if t1 and v != BASE else "-",
+                             _fmt_ratio(mr.build_ms(scene, compiler, best2, 2), t2) if t2 else "-",
+                             f"{sah:.2f}" if sah is not None else "-", same])
+            lines += _table(["variant", "1 thread", "2 threads", "speedup at 2", "gain at 1", "gain at 2",
+                             "SAH", "tree = NoOpenMP's"], rows) + [""]
+            overall = _best(mr, scene, compiler, paper + future, 2)
+            if overall:
+                r, (lo, hi) = stats.ratio(base, mr.build_ms(scene, compiler, overall, 2))
+                verdict = "met" if lo >= TARGET_SPEEDUP else ("not met" if hi < TARGET_SPEEDUP else "not resolved")
+                lines += [f"Fastest at 2 threads: {overall}, {r:.2f}x over NoOpenMP [{lo:.2f}, {hi:.2f}]; the "
+                          f"issue's target of {TARGET_SPEEDUP}x is {verdict} (met: the interval lies above it)."]
+                for ext in external:
+                    e2 = mr.build_ms(scene, compiler, ext, 2)
+                    if e2:
+                        r, (lo, hi) = stats.ratio(e2, mr.build_ms(scene, compiler, overall, 2))
+                        lines += [f"{ext} / {overall} at 2 threads: {r:.3f} [{lo:.3f}, {hi:.3f}] (> 1: ours is faster)."]
+                lines += [""]
+    return lines
+
+
+def cutoff_table(mr) -> list[str]:
+    lines = []
+    for scene in mr.scenes():
+        for compiler in mr.compilers():
+            specs = sorted((registry.parse_spec(v)[1], v) for v in mr.variants() if "@" in v)
+            rows, timed = [], []
+            for value, spec in specs:
+                t = mr.build_ms(scene, compiler, spec, 2)
+                if t:
+                    timed.append((stats.median(t), value, spec))
+                rows.append([f"{value:,}", _fmt_ms(t)])
+            if not timed:
+                continue
+            _, best_value, best_spec = min(timed)
+            best = mr.build_ms(scene, compiler, best_spec, 2)
+            for row, (value, spec) in zip(rows, specs):
+                row.append("best" if spec == best_spec else _fmt_ratio(mr.build_ms(scene, compiler, spec, 2), best))
+            lines += [f"{scene}, {compiler}, 2 threads: build ms by cut-off (references below which no task is "
+                      f"deferred); ratio = time / the best cut-off's, Hodges-Lehmann with its 95% interval. "
+                      f"Best: **{best_value:,}**.", ""]
+            lines += _table(["cut-off", "2 threads", "time / best"], rows) + [""]
+    return lines
+
+
+def predicted_table(predictions) -> list[str]:
+    """Predicted speedups at 16 and 64 threads of the future variants (scaling model)."""
+    reg = registry.by_name()
+    lines = []
+    for machine, p in predictions.items():
+        for scene, pred in sorted(p.scenes.items()):
+            rows = []
+            for v, d in pred.get("variants", {}).items():
+                if v not in reg or reg[v].group not in ("future", "tasking"):
+                    continue
+                pm = d.get("predicted_ms", {})
+                t1 = pm.get("1")
+                rows.append([v, f"{d.get('work_ms', float('nan')):.0f}", f"{d.get('span_ms', float('nan')):.0f}",
+                             f"{d.get('parallelism', float('nan')):.1f}"] +
+                            [f"{t1 / pm[k]:.2f}" if t1 and pm.get(k) else "-" for k in ("2", "16", "64")])
+            if any(reg[r[0]].group == "future" for r in rows):
+                lines += [f"Predicted (scaling model, not measured) on {scene} from {machine}'s traces: W, S in ms, "
+                          f"speedup over the variant's own predicted 1-thread time.", ""]
+                lines += _table(["variant", "W", "S", "W/S", "T1/T2", "T1/T16", "T1/T64"], rows) + [""]
+    return lines
+
+
+def _table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return out + ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
+
+
+def section(results_root) -> list[str]:
+    """The whole section, or [] when neither preset has results."""
+    beyond = {k: v for k, v in resultslib.load(results_root, "beyond").items() if v.cells}
+    cutoff = {k: v for k, v in resultslib.load(results_root, "cutoff").items() if v.cells}
+    if not beyond and not cutoff:
+        return []
+    lines = ["These variants go beyond the paper (patches/series.Future*, Group: future; docs/variants.md) or are "
+             "external baselines. They are measured by `make beyond` (sweep presets `beyond` and `cutoff`) and are "
+             "kept out of the paper's verdicts above.", ""]
+    for name, mr in beyond.items():
+        lines += [f"### Future variants on {mr.label()}", ""] + variants_table(mr)
+    for name, mr in cutoff.items():
+        lines += [f"### Task cut-off (FutureTaskCutoff) on {mr.label()}", ""] + cutoff_table(mr)
+    predicted = predicted_table(modellib.load(results_root))
+    if predicted:
+        lines += ["### Predicted many-core speedups", ""] + predicted
+    return lines
