@@ -638,6 +638,69 @@ def write_speedup_table(machines, out_dir, written):
     written.append(path)
 
 
+# ---------------------------------------------------------------- beyond the paper (issue 12)
+
+def fig_beyond(mr, out_dir, written):
+    """Speedup over NoOpenMP at 2 threads (Hodges-Lehmann, 95% interval) of the best paper
+    variants and the future ones (and Embree, when measured), one panel per scene."""
+    scenes = [s for s in mr.scenes() if mr.build_ms(s, "clang", "NoOpenMP", 1)]
+    if not scenes:
+        return
+    compiler = "clang" if "clang" in mr.compilers() else mr.compilers()[0]
+    fig, axes = plt.subplots(1, len(scenes), figsize=(4.6 * len(scenes), 4.2), squeeze=False)
+    for ax, scene in zip(axes[0], scenes):
+        base = mr.build_ms(scene, compiler, "NoOpenMP", 1)
+        names, est, lo, hi = [], [], [], []
+        for v in mr.variants():
+            t2 = mr.build_ms(scene, compiler, v, 2)
+            if v == "NoOpenMP" or not t2:
+                continue
+            r, (a, b) = stats.ratio(base, t2)
+            names.append(v)
+            est.append(r)
+            lo.append(r - a)
+            hi.append((b - r) if np.isfinite(b) else 0)
+        y = np.arange(len(names))
+        ax.barh(y, est, xerr=[lo, hi], color=[color(v) for v in names], capsize=3)
+        ax.set_yticks(y, names, fontsize=7)
+        ax.axvline(1.0, color="k", lw=0.8)
+        ax.axvline(1.9, color="k", lw=0.8, ls=":")
+        ax.set_xlabel(f"speedup over NoOpenMP at 2 threads ({compiler})")
+        ax.set_title(scene_title(mr, scene), fontsize=9)
+    fig.suptitle(f"Beyond the paper: the future variants against the paper's (dotted: issue 12's 1.9x target)\n"
+                 f"machine {mr.label()}; bars: Hodges-Lehmann ratio, whiskers: its 95% interval", fontsize=9)
+    fig.tight_layout()
+    save(fig, out_dir, f"beyond_{mr.name}", written)
+
+
+def fig_cutoff(mr, out_dir, written):
+    """FutureTaskCutoff's build time at 2 threads against its cut-off, relative to the best
+    cut-off of each scene (medians and their 95% intervals)."""
+    specs = sorted((registry.parse_spec(v)[1], v) for v in mr.variants() if "@" in v)
+    if not specs:
+        return
+    compiler = "clang" if "clang" in mr.compilers() else mr.compilers()[0]
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for scene in mr.scenes():
+        pts = [(value, interval(mr.build_ms(scene, compiler, spec, 2))) for value, spec in specs
+               if mr.build_ms(scene, compiler, spec, 2)]
+        if not pts:
+            continue
+        best = min(m for _, (m, _, _, _) in pts)
+        xs = [v for v, _ in pts]
+        ax.errorbar(xs, [m / best for _, (m, _, _, _) in pts],
+                    yerr=[[(m - a) / best for _, (m, a, _, _) in pts], [(b - m) / best for _, (m, _, b, _) in pts]],
+                    marker="o", capsize=3, label=scene_title(mr, scene))
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel("cut-off: references below which no task is deferred (SBVH_TASK_CUTOFF)")
+    ax.set_ylabel(f"build time at 2 threads / best cut-off's ({compiler})")
+    ax.legend(fontsize=8)
+    ax.set_title(f"FutureTaskCutoff: tuning task creation (paper section 7)\nmachine {mr.label()}; "
+                 f"medians with their 95% intervals", fontsize=9)
+    fig.tight_layout()
+    save(fig, out_dir, f"cutoff_{mr.name}", written)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", default=str(ROOT / "results"))
@@ -651,10 +714,18 @@ def main(argv=None):
     if args.machines:
         machines = {k: v for k, v in machines.items() if k in args.machines}
     machines = {k: v for k, v in machines.items() if v.cells}
-    if not machines:
+    # The variants beyond the paper have presets of their own (sbvhlib/beyond.py).
+    extra = {p: [mr for mr in resultslib.load(args.results, p).values()
+                 if mr.cells and (not args.machines or mr.name in args.machines)]
+             for p in ("beyond", "cutoff")} if args.preset == "auto" else {"beyond": [], "cutoff": []}
+    if not machines and not any(extra.values()):
         print(f"figures.py: no results under {args.results} (run scripts/sweep.py first)", file=sys.stderr)
         return 1
     written = []
+    for mr in extra["beyond"]:
+        fig_beyond(mr, out_dir, written)
+    for mr in extra["cutoff"]:
+        fig_cutoff(mr, out_dir, written)
     for mr in machines.values():
         fig_renders(mr, out_dir, written)
         for comp, number in (("gcc", 6), ("clang", 7)):
@@ -664,9 +735,10 @@ def main(argv=None):
         fig_error_vs_time(mr, out_dir, written)
         fig_time_to_image(mr, out_dir, written)
         fig_sah_vs_build(mr, out_dir, written)
-    most = max(machines.values(), key=lambda m: (m.max_threads, m.name))
-    fig_scaling(most, out_dir, written)
-    write_speedup_table(machines, out_dir, written)
+    if machines:
+        most = max(machines.values(), key=lambda m: (m.max_threads, m.name))
+        fig_scaling(most, out_dir, written)
+        write_speedup_table(machines, out_dir, written)
     for name, p in modellib.load(args.results).items():
         if not args.machines or name in args.machines:
             fig_model_scaling(p, out_dir, written)

@@ -59,3 +59,73 @@ def test_bad_cutoff_is_a_clear_error(bad, tmp_path):
                            capture_output=True, text=True, timeout=60, env=dict(os.environ, **{v.tunable: bad}))
         assert p.returncode != 0 and v.tunable in p.stderr and bad in p.stderr, p.stderr
         assert not out.exists(), "no partial output"
+
+
+def write_cells(root, preset, cells, rng_seed=3):
+    """Cells as sweep.py writes them: {(scene, variant, threads): true median ms}, 6 samples
+    each with 2% noise; every tree the base's unless the variant's name says "Wrong"."""
+    import numpy as np
+    from sbvhlib import files
+    rng = np.random.default_rng(rng_seed)
+    pdir = os.path.join(root, "synth-2c", preset)
+    meta = {"name": "synth-2c", "cpu_model": "Synthetic 2-core", "cpu": {"usable_cpus": 2}}
+    files.write_json_atomic(os.path.join(pdir, "machine.json"), meta)
+    for (scene_name, v, t), ms in cells.items():
+        samples = [{"round": r, "status": "ok", "disturbed": False, "value": ms * (1 + 0.02 * rng.standard_normal()),
+                    "report": {"tree_hash": "beef" if "Wrong" in v else "cafe", "sah": 20.0, "triangles": 1000}}
+                   for r in range(6)]
+        key = f"build/{scene_name}/clang/{v}/t{t:03d}"
+        files.write_json_atomic(os.path.join(pdir, "cells", key + ".json"), {
+            "schema": 2, "key": key, "kind": "build", "preset": preset, "scene": scene_name, "compiler": "clang",
+            "variant": v, "threads": t, "status": "ok", "samples": samples, "report": samples[-1]["report"]})
+
+
+def test_beyond_section_of_the_report(tmp_path):
+    """The report's "Beyond the paper" section: the best paper variant, each future variant's
+    gain with its interval, the 1.9x target judged by the interval (met, not met, or not
+    resolved), the tree check, and the best cut-off; the paper's verdicts stay as they were."""
+    from sbvhlib import beyond
+    cells = {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 1): 4100.0,
+             ("dragon", "TaskingOnly", 2): 2400.0, ("dragon", "Tasks", 1): 4300.0, ("dragon", "Tasks", 2): 2500.0,
+             ("dragon", "FutureLeafFirst", 1): 4050.0, ("dragon", "FutureLeafFirst", 2): 2000.0,
+             ("dragon", "FutureConcurrentSplits", 1): 4500.0, ("dragon", "FutureConcurrentSplits", 2): 2300.0,
+             ("small", "NoOpenMP", 1): 1000.0, ("small", "TaskingOnly", 2): 600.0,
+             ("small", "FutureLeafFirst", 2): 900.0}
+    write_cells(str(tmp_path), "beyond", cells)
+    cut = {("dragon", "NoOpenMP", 1): 4000.0}
+    cut.update({("dragon", f"FutureTaskCutoff@{2 ** k}", 2): 2000.0 + 40.0 * abs(k - 11) ** 2 for k in range(8, 17)})
+    write_cells(str(tmp_path), "cutoff", cut)
+    text = "\n".join(beyond.section(str(tmp_path)))
+    assert "best paper variant at 2 threads **TaskingOnly**" in text
+    # 4000 / 2000 = 2.0x, the interval above 1.9: met; on "small" 1000/600 = 1.67x: not met.
+    assert "Fastest at 2 threads: FutureLeafFirst, 2.0" in text and "target of 1.9x is met" in text
+    assert "Fastest at 2 threads: TaskingOnly, 1.6" in text and "is not met" in text
+    rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| FutureLeafFirst")]
+    dragon = next(r for r in rows if r[1] != "-")                      # the one with a 1-thread cell
+    assert dragon[5].startswith(("1.1", "1.2")), dragon               # gain at 2 threads: 2400 / 2000
+    assert "Best: **2,048**" in text
+    assert "**no**" not in text
+
+
+def test_beyond_section_flags_a_different_tree(tmp_path):
+    from sbvhlib import beyond
+    write_cells(str(tmp_path), "beyond", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
+                                          ("dragon", "TaskingOnlyWrong", 2): 2300.0})
+    # an unknown name is not a future variant: only registry variants are judged
+    text = "\n".join(beyond.section(str(tmp_path)))
+    assert "TaskingOnlyWrong" not in text
+
+
+def test_beyond_figures(tmp_path):
+    import figures
+    cells = {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
+             ("dragon", "FutureLeafFirst", 2): 2000.0}
+    write_cells(str(tmp_path), "beyond", cells)
+    write_cells(str(tmp_path), "cutoff", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "FutureTaskCutoff@256", 2): 2500.0,
+                                          ("dragon", "FutureTaskCutoff@4096", 2): 2100.0})
+    (tmp_path / "synth-2c" / "default" / "cells").mkdir(parents=True)
+    out = tmp_path / "figs"
+    from conftest import quiet
+    with quiet():
+        figures.main(["--results", str(tmp_path), "--out", str(out)])
+    assert (out / "beyond_synth-2c.png").exists() and (out / "cutoff_synth-2c.png").exists()

@@ -84,6 +84,8 @@ def variants_table(mr) -> list[str]:
             for v in [BASE] + paper + future + external:
                 t1 = mr.build_ms(scene, compiler, v, 1)
                 t2 = [] if v == BASE else mr.build_ms(scene, compiler, v, 2)
+                if not t1 and not t2:
+                    continue
                 hashes = _tree_hashes(mr, scene, compiler, v, 2 if t2 else 1)
                 same = ("yes" if hashes == base_hash else "**no**") if v not in EXTERNAL else "(own tree)"
                 sah = _report_field(mr, scene, compiler, v, 2 if t2 else 1, "sah")
