@@ -159,6 +159,20 @@ def predicted_ms(m: dict, setup_ms: float) -> dict[str, float]:
     return {p: setup_ms + ms for p, ms in m["region_ms"].items()}
 
 
+def matched_scale(traced_ms: float, counted: dict, untraced_ms: float | None) -> float:
+    """The factor on a graph's own work (after the calibrated cost per event is taken out)
+    that makes its 1-thread total, the serial set-up plus the simulated region, equal the
+    untraced 1-thread build measured beside it. The tool's cost varies with the scene and the
+    variant (dragon's Tasks paid 150 ns an event, TaskingOnly 58, interior-100k 64), so one
+    calibrated cost left some graphs 30% too heavy. 1 with no untraced build. The 1-thread
+    time is then matched, not predicted."""
+    region = counted["region_ms"]["1"]
+    setup = traced_ms - counted["window_ms"]
+    if not untraced_ms or untraced_ms != untraced_ms or region <= 0 or untraced_ms <= setup:
+        return 1.0
+    return (untraced_ms - setup) / region
+
+
 def log_error(pred: float, meas: float) -> float:
     return math.log(pred / meas) ** 2
 
@@ -218,6 +232,9 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
             tr = sorted(data[("traced", "clang", v, 1)], key=lambda s: s["ms"])
             pick = tr[len(tr) // 2]
             graphs[v] = {"trace": Path(pick["trace"]), "setup_ms": pick["ms"] - pick["window_ms"]}
+        counted = analyses(lambda v: run_model(build, graphs[v]["trace"], delta, [1]), variants)
+        for v, m in zip(variants, counted):
+            graphs[v]["match"] = matched_scale(graphs[v]["setup_ms"] + m["window_ms"], m, med[("plain", "clang", v, 1)])
 
         fitted = {}
         for c in ("clang", "gcc"):
@@ -229,6 +246,7 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
         return {
             "schema": SCHEMA, "scene": scene.stem, "samples": samples, "seed": seed,
             "event_overhead_ns": delta, "trace_overhead": per_variant,
+            "match_scale": {v: g["match"] for v, g in graphs.items()},
             "costs": {c: {k: fitted[c][k] for k in ("spawn_ns", "steal_ns", "fork_ns", "nested_fork_ns")}
                       for c in fitted},
             "fork_law": FORK_LAW,
@@ -256,7 +274,8 @@ def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dic
         todo = [v for v in variants if v in graphs and measured2.get(v)]
         progress(f"  fitting {compiler} {', '.join(grid)} on {', '.join(todo) or 'nothing'}")
         runs = analyses(lambda v: run_model(build, graphs[v]["trace"], delta, [2], costs=fixed, grid=grid,
-                                            work_scale=scale[v], compiler=compiler), todo)
+                                            work_scale=scale[v] * graphs[v].get("match", 1.0), compiler=compiler),
+                        todo)
         for v, m in zip(todo, runs):
             setup = graphs[v]["setup_ms"] * scale[v]
             for row in m.get("grid") or [dict(m["costs"], region_ms=m["region_ms"])]:
@@ -343,14 +362,21 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                     x["trace"].unlink()
         out["base_companion_ms"] = {c: {"median": median([x for x in companion[(c, BASE, 1)] if x is not None]),
                                         "samples": len(companion[(c, BASE, 1)])} for c in ("clang", "gcc")}
+        # Each graph matched to the untraced clang build at 1 thread measured beside it.
+        counted = dict(zip(variants, analyses(lambda v: run_model(build, sample[v]["trace"], delta, [1]), variants)))
+        ok1 = {v: [x for x in companion.get(("clang", v, 1), []) if x is not None] for v in variants}
+        untraced1 = {v: median(ok1[v]) if ok1[v] else None for v in variants}
+        match = {v: matched_scale(sample[v]["ms"], counted[v], untraced1[v]) for v in variants}
         pairs = [(v, c) for v in variants for c in ("clang", "gcc")]
         progress(f"  simulating {len(pairs)} variant x compiler graphs at {len(threads)} thread counts")
         runs = dict(zip(pairs, analyses(
             lambda vc: run_model(build, sample[vc[0]]["trace"], delta, threads, costs=cal["costs"][vc[1]],
-                                 work_scale=cal["work_scale"][vc[1]].get(vc[0], 1.0), compiler=vc[1]), pairs)))
+                                 work_scale=cal["work_scale"][vc[1]].get(vc[0], 1.0) * match[vc[0]],
+                                 compiler=vc[1]), pairs)))
         for v in variants:
             s = sample[v]
             entry = {"traced_ms": s["ms"], "traced_samples_ms": [x["ms"] for x in traced[v]],
+                     "match_scale": match[v], "matched_to_ms": untraced1[v] if match[v] != 1.0 else None,
                      "tree_hash": s["tree_hash"], "disturbed": s["disturbed"], "retry_of": s.get("retry_of"),
                      "by_compiler": {}}
             for c in ("clang", "gcc"):

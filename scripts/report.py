@@ -1017,6 +1017,12 @@ def model_section(predictions):
             if cal.get("timed_out"):
                 lines += ["", f"Timed out in the calibration (not fitted): {', '.join(cal['timed_out'])}."]
             lines += [""]
+        matched = [(s, v, e["match_scale"]) for s in p.scene_order() for v, e in p.scenes[s]["variants"].items()
+                   if e.get("matched_to_ms") is not None and e.get("match_scale") is not None]
+        if matched:
+            lines += ["Each graph's own work (after the calibrated cost per event) is scaled to match the untraced "
+                      "clang build at 1 thread beside it, by: " +
+                      "; ".join(f"{s} {v} {x:.3f}" for s, v, x in matched) + ".", ""]
         lines += ["Work and span (clang task graphs traced at 1 thread; W and S include the serial set-up outside "
                   "the parallel regions, which the trace does not see; burdened: every spawn pays the fitted spawn "
                   "cost and every child a steal):", ""]
@@ -1047,7 +1053,10 @@ def model_section(predictions):
                   "predict.py measured interleaved with the traces, the same machine at the same time, so the "
                   "difference is the model's own error (these are the errors used above); *sweep*: the sweep's "
                   "medians on this machine, measured at another time, so they also carry the machine's drift "
-                  "between the two. The calibration scene's rows are marked and left out of the errors used above.", ""]
+                  "between the two. The calibration scene's rows are marked and left out of the errors used above. Each "
+                  "clang graph is matched to the untraced clang build at 1 thread beside it (the trace tool's cost per "
+                  "event taken as what makes the two equal), so those rows are *matched, not validated* and left out "
+                  "too; gcc's 1-thread rows and every row at 2 threads or more are tests.", ""]
         sweep = {(c.scene, c.compiler, c.variant, c.threads): c for c in modellib.checks(p, "sweep")}
         keys = list(dict.fromkeys([(c.scene, c.compiler, c.variant, c.threads) for c in cs] + list(sweep)))
         now = {(c.scene, c.compiler, c.variant, c.threads): c for c in cs}
@@ -1055,7 +1064,8 @@ def model_section(predictions):
         def cell(c):
             if c is None:
                 return ["-", "-"]
-            return [f"{c.measured:.0f} [{c.ci[0]:.0f}, {c.ci[1]:.0f}]", f"{100 * c.error:+.1f}%"]
+            err = f"{100 * c.error:+.1f}%" + (" (matched, not validated)" if c.matched else "")
+            return [f"{c.measured:.0f} [{c.ci[0]:.0f}, {c.ci[1]:.0f}]", err]
         rows = []
         for k in keys:
             a, b = now.get(k), sweep.get(k)

@@ -68,6 +68,16 @@ def test_prediction_has_the_interface(calibration, tmp_path):
         assert set(e["by_compiler"]["gcc"]["companion"]) == {"2"}
         assert all(x["samples"] == 3 and x["median"] > 0 for x in e["by_compiler"]["clang"]["companion"].values())
     assert all(p["base_companion_ms"][c]["median"] > 0 for c in ("clang", "gcc"))
+    # Each graph is matched to its untraced clang build at 1 thread (its own work scaled so);
+    # those rows are not validation.
+    for e in p["variants"].values():
+        beside = e["by_compiler"]["clang"]["companion"]["1"]["median"]
+        assert e["matched_to_ms"] == pytest.approx(beside) and e["match_scale"] > 0
+        assert e["predicted_ms"]["1"] == pytest.approx(beside, rel=1e-3), "the graph's 1-thread total is matched"
+    from sbvhlib import model as modellib
+    preds = modellib.Predictions("m", {}, {"interior-10k": p})
+    one = [c for c in modellib.checks(preds) if c.threads == 1]
+    assert one and all(c.matched == (c.compiler == "clang") for c in one)
     # TaskingOnly makes both child calls of every inner node a task: nodes - 1 tasks.
     tasks_only = p["variants"]["TaskingOnly"]
     assert tasks_only["tasks"] % 2 == 0 and tasks_only["forks"] == 0

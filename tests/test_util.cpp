@@ -146,15 +146,20 @@ TEST(Stopwatch, CountsForward) {
 }
 
 TEST(ResourceUsage, ABusyLoopIsCpuTimeOfThisProcess) {
+    // Spin until the process has used 60 ms of CPU (by its own count), however loaded the
+    // machine is: a share of the wall time would fail under make test's parallel jobs. A count
+    // that never grows ends the loop after 20 s of wall time and fails below.
     const util::UsageSnapshot a = util::usage_now();
     const util::Stopwatch clock;
     volatile double x = 0;
-    while (clock.ms() < 60) x = x + 1.0;
-    const util::UsageDelta d = util::usage_between(a, util::usage_now());
+    util::UsageDelta d;
+    do {
+        for (int i = 0; i < 100000; ++i) x = x + 1.0;
+        d = util::usage_between(a, util::usage_now());
+    } while (d.cpu_ms < 60.0 && clock.ms() < 20000.0);
+    EXPECT_GE(d.cpu_ms, 60.0);
+    // One thread spinning cannot use more CPU than wall time, give or take the clocks' resolution.
     EXPECT_GE(d.wall_ms, 60.0);
-    // One thread spinning: its CPU time is its wall time, give or take the clocks' resolution
-    // and a preemption on a busy machine.
-    EXPECT_GT(d.cpu_ms, 0.3 * d.wall_ms);
     EXPECT_LT(d.cpu_ms, 1.2 * d.wall_ms + 10.0);
     EXPECT_GE(d.involuntary_switches, 0);
     ASSERT_TRUE(d.machine_valid) << "/proc/stat unreadable";

@@ -60,6 +60,8 @@ class Check:
     measured: float
     ci: tuple
     calibration_scene: bool
+    matched: bool = False   # the graph was matched to this measurement (clang, 1 thread): not a test
+
 
     @property
     def error(self) -> float:
@@ -86,13 +88,19 @@ def checks(p: Predictions, source: str = "companion") -> list[Check]:
                     pred = ce["predicted_ms"].get(t)
                     if pred is not None and m.get("median"):
                         ci = tuple(m.get("ci") or (float("nan"), float("nan")))
-                        out.append(Check(s, c, v, int(t), pred, m["median"], ci, bool(d.get("is_calibration_scene"))))
+                        # predict.py matches each clang graph's 1-thread total to the untraced
+                        # build beside it; the sweep's 1-thread medians are still a test.
+                        matched = (source == "companion" and c == "clang" and t == "1"
+                                   and e.get("matched_to_ms") is not None)
+                        out.append(Check(s, c, v, int(t), pred, m["median"], ci, bool(d.get("is_calibration_scene")),
+                                         matched))
     return out
 
 
 def validated_error(cs: list[Check], variants=TARGET_VARIANTS, compilers=("clang",), threads=None) -> float | None:
     """The largest |error| over the scenes not calibrated on, for these variants and compilers."""
-    errs = [abs(c.error) for c in cs if not c.calibration_scene and c.variant in variants and c.compiler in compilers
+    errs = [abs(c.error) for c in cs if not c.calibration_scene and not c.matched and c.variant in variants
+            and c.compiler in compilers
             and (threads is None or c.threads in threads)]
     return max(errs) if errs else None
 
