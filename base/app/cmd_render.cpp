@@ -90,16 +90,7 @@ RenderSettings validate(const RenderCommand& c) {
                                  "file in --cache-dir");
     check_output_folder(c.out_path, "--out");
     check_output_folder(c.json_path, "--json");
-    if (!c.camera.empty()) {
-        s.camera = rt::parse_camera(c.camera);
-        s.camera_source = "option";
-    } else if (!c.manifest.empty()) {
-        s.camera = manifest_camera(c.manifest, c.scene_path);
-        if (!s.camera)
-            throw std::runtime_error("render: no camera for " + std::filesystem::path(c.scene_path).filename().string() +
-                                     " in " + c.manifest);
-        s.camera_source = "manifest";
-    }
+    s.camera = chosen_camera(c.camera, c.manifest, c.scene_path, s.camera_source);
     if (c.convergence && c.ref_spp < kReferenceToLadder)
         throw std::runtime_error("render: --ref-spp " + std::to_string(c.ref_spp) + " must be at least " +
                                  std::to_string(kReferenceToLadder) + " (" + std::to_string(kReferenceToLadder) +
@@ -126,12 +117,6 @@ RenderSettings validate(const RenderCommand& c) {
     probe.spp = c.convergence ? std::max(c.spp, c.ref_spp) : c.spp;
     rt::validate(probe);
     return s;
-}
-
-// A render-unit point in scene units; double, since a framed scene may lie beyond float.
-nlohmann::json scene_point_json(const glm::vec3& v, int scale_exp) {
-    return {std::ldexp(double(v.x), -scale_exp), std::ldexp(double(v.y), -scale_exp),
-            std::ldexp(double(v.z), -scale_exp)};
 }
 
 // The renderer's identity: which device (or the CPU reference) and how it was timed.
@@ -282,20 +267,6 @@ void run_render(const RenderCommand& c) {
 }
 
 }  // namespace
-
-void parse_image_size(const std::string& text, int& width, int& height) {
-    const size_t x = text.find_first_of("xX");
-    const auto side = [&](const std::string& s) {
-        if (s.empty() || s.size() > 6 || s.find_first_not_of("0123456789") != std::string::npos)
-            throw std::runtime_error("render: size '" + text + "' must be WxH with positive integers");
-        return std::stoi(s);
-    };
-    if (x == std::string::npos) throw std::runtime_error("render: size '" + text + "' must be WxH, e.g. 512x512");
-    width = side(text.substr(0, x));
-    height = side(text.substr(x + 1));
-    if (width < 1 || height < 1)
-        throw std::runtime_error("render: size '" + text + "' must be WxH with positive integers");
-}
 
 void add_render_command(CLI::App& app) {
     auto c = std::make_shared<RenderCommand>();

@@ -10,7 +10,4 @@ namespace app {
 
 void add_render_command(CLI::App& app);
 
-// "WxH" with both sides positive; throws std::runtime_error otherwise.
-void parse_image_size(const std::string& text, int& width, int& height);
-
 }  // namespace app

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -66,6 +67,40 @@ std::optional<rt::Camera> manifest_camera(const std::string& manifest_path, cons
         return cam;
     }
     return std::nullopt;
+}
+
+std::optional<rt::Camera> chosen_camera(const std::string& camera, const std::string& manifest,
+                                        const std::string& scene_path, std::string& source) {
+    if (!camera.empty()) {
+        source = "option";
+        return rt::parse_camera(camera);
+    }
+    if (manifest.empty()) return std::nullopt;
+    std::optional<rt::Camera> cam = manifest_camera(manifest, scene_path);
+    if (!cam)
+        throw std::runtime_error("render: no camera for " + std::filesystem::path(scene_path).filename().string() +
+                                 " in " + manifest);
+    source = "manifest";
+    return cam;
+}
+
+json scene_point_json(const glm::vec3& v, int scale_exp) {
+    return {std::ldexp(double(v.x), -scale_exp), std::ldexp(double(v.y), -scale_exp),
+            std::ldexp(double(v.z), -scale_exp)};
+}
+
+void parse_image_size(const std::string& text, int& width, int& height) {
+    const size_t x = text.find_first_of("xX");
+    const auto side = [&](const std::string& s) {
+        if (s.empty() || s.size() > 6 || s.find_first_not_of("0123456789") != std::string::npos)
+            throw std::runtime_error("render: size '" + text + "' must be WxH with positive integers");
+        return std::stoi(s);
+    };
+    if (x == std::string::npos) throw std::runtime_error("render: size '" + text + "' must be WxH, e.g. 512x512");
+    width = side(text.substr(0, x));
+    height = side(text.substr(x + 1));
+    if (width < 1 || height < 1)
+        throw std::runtime_error("render: size '" + text + "' must be WxH with positive integers");
 }
 
 }  // namespace app

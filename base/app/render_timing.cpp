@@ -56,7 +56,7 @@ rt::AoImage AoRenderer::render(const rt::CameraRays& camera, const rt::AoParams&
         return img;
     }
     const util::Stopwatch clock;
-    rt::AoImage img = rt::render_cpu(*bvh, camera, params, cpu_threads);
+    rt::AoImage img = host ? host(camera, params) : rt::render_cpu(*bvh, camera, params, cpu_threads);
     wall_ms = kernel_ms = clock.ms();
     return img;
 }

@@ -10,16 +10,20 @@
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
 #include <memory>
 #include <string>
 
 namespace app {
 
-// Either renderer behind one call, so that the timing and convergence loops are written once.
+// Any renderer behind one call, so that the timing and convergence loops are written once.
 struct AoRenderer {
-    std::unique_ptr<rt::OpenClRenderer> cl;  // null: the CPU reference
+    std::unique_ptr<rt::OpenClRenderer> cl;  // null: the CPU reference (or `host`)
     const rt::GpuBvh* bvh = nullptr;
     int cpu_threads = 0;
+    // A renderer outside the project (tools/embree's Embree tracer), used when set; timed on
+    // the host clock like the CPU reference.
+    std::function<rt::AoImage(const rt::CameraRays&, const rt::AoParams&)> host;
 
     // Without a device the host clock stands for both times.
     rt::AoImage render(const rt::CameraRays& camera, const rt::AoParams& params, double& kernel_ms, double& wall_ms);
