@@ -18,7 +18,7 @@ VARIANTS_PY := $(PYTHON) scripts/variants.py
 DEBIAN_PACKAGES := build-essential cmake pkg-config git clang libomp-dev libomp-14-dev quilt patch \
 	libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev googletest \
 	libopenimageio-dev openimageio-tools pocl-opencl-icd ocl-icd-opencl-dev opencl-headers \
-	opencl-clhpp-headers clinfo python3 python3-pip python3-matplotlib python3-numpy python3-scipy \
+	opencl-clhpp-headers clinfo libembree-dev python3 python3-pip python3-matplotlib python3-numpy python3-scipy \
 	python3-tqdm python3-pytest
 
 SCALE ?= default
