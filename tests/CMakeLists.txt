@@ -6,6 +6,7 @@ get_filename_component(SBVH_SHARED_SCENES_DEFAULT "${CMAKE_SOURCE_DIR}/../shared
 set(SBVH_SHARED_SCENES "${SBVH_SHARED_SCENES_DEFAULT}" CACHE PATH "Real scenes folder (optional)")
 
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+list(FILTER TEST_SOURCES EXCLUDE REGEX "/test_embree\\.cpp$")  # below, where Embree is
 foreach(source IN LISTS TEST_SOURCES)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
@@ -16,6 +17,14 @@ foreach(source IN LISTS TEST_SOURCES)
     SBVH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# The Embree driver's pieces (tools/embree), where it is built.
+if(TARGET sbvh_embree)
+  add_executable(test_embree test_embree.cpp)
+  target_link_libraries(test_embree PRIVATE sbvh_embree sbvh_identity_NoOpenMP sbvh_app sbvh_builder_NoOpenMP
+                        GTest::gtest_main)
+  gtest_discover_tests(test_embree DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()
 
 # The task-trace tool's probe: a small OpenMP program of known task structure (clang builds).
 if(SBVH_HAVE_OMP_TOOLS AND NOT SBVH_SANITIZE_THREAD)
