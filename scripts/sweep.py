@@ -41,11 +41,18 @@ Presets (--preset, or $SCALE; --scale is the same option):
   noise           the machine's noise floor: one binary as two identical arms (`make noise`)
   manycore        dragon at 1-16 threads in 9 minutes, for a 16-core machine (`make bundle`'s run.sh)
 
+The Embree row (--embree, or --variants ... Embree; bench-variants has it): where
+tools/embree/sbvh-embree is built, build cells of variant Embree (rtcBuildBVH, high quality,
+with the same report) at the variants' thread counts, and a render cell of Embree's CPU
+ambient occlusion on the same rays (`sbvh-embree ao`), under the first compiler that has the
+driver. Without the driver the row is absent and the sweep says so; the results keep it out
+of every verdict (sbvhlib/variants.py BASELINES).
+
 Usage: sweep.py [--preset NAME] [--results results] [--machine NAME] [--build build]
                 [--scenes NAME|FILE ...] [--threads 1 2 4-8] [--compilers gcc clang]
                 [--variants ...] [--budget S] [--min-samples N] [--max-samples N]
                 [--seed S] [--no-render] [--kinds KIND ...] [--list] [--dry-run] [--max-cells N] [--force]
-                [--retry-timeouts] [--no-images]"""
+                [--retry-timeouts] [--no-images] [--embree | --no-embree]"""
 from __future__ import annotations
 
 import argparse
@@ -72,6 +79,7 @@ from sbvhlib.stats import median, relative_half_width  # noqa: E402
 ROOT = str(paths.ROOT)
 COMPILERS = list(paths.COMPILERS)
 BASE = registry.BASE_VARIANT
+EMBREE = registry.EMBREE
 SCHEMA = 2
 RENDER_KINDS = ("render", "relayout")  # timed renders of a fresh build; relayout: renumbered depth-first
 KINDS = ("build",) + RENDER_KINDS + ("convergence", "noise")
@@ -174,6 +182,7 @@ class Preset:
     # (variant, thread counts) pairs: these variants run at these counts instead of `threads`
     # (a variant that does not scale costs a serial build per cell; --threads overrides).
     variant_threads: tuple[tuple[str, tuple[int, ...]], ...] = ()
+    embree: bool = False                # the Embree row where its driver is built (--embree)
 
 
 PRESETS = {
@@ -206,7 +215,7 @@ PRESETS = {
         variants=(BASE,)),
     "bench-variants": Preset(
         scenes=("dragon", "hairball-200k"), threads=(1, 2), warmup=1, reps=1, sampling=Sampling(6, 8),
-        budget_s=60 * 60),
+        budget_s=60 * 60, embree=True),
     "noise": Preset(
         scenes=("interior-100k",), threads=(1,), warmup=1, reps=1, sampling=Sampling(0, 0), budget_s=15 * 60,
         variants=(BASE,), noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(12, 30, 0.01))),
@@ -266,6 +275,7 @@ class SweepConfig:
     convergence_scenes: list[scenelib.Scene]
     noise: NoisePreset | None
     noise_scene: scenelib.Scene | None
+    embree: str | None = None  # the compiler whose sbvh-embree gives the Embree row; None: no row
 
 
 @dataclass
@@ -334,6 +344,9 @@ def make_cells(cfg: SweepConfig, scenes: list[scenelib.Scene]) -> list[Cell]:
                     own = cfg.variant_threads.get(v, threads)
                     for t in ([1] if v == BASE else own):  # the base ignores --threads
                         cells.append(Cell("build", sc, c, v, t, cfg.sampling))
+            if cfg.embree:
+                for t in cfg.variant_threads.get(EMBREE, threads):
+                    cells.append(Cell("build", sc, cfg.embree, EMBREE, t, cfg.sampling))
     rt = max(cfg.threads)
     if cfg.render is not None:
         for sc in cfg.render_scenes:
@@ -343,6 +356,8 @@ def make_cells(cfg: SweepConfig, scenes: list[scenelib.Scene]) -> list[Cell]:
                 for v in cfg.render.relayout:
                     if v in cfg.variants:
                         cells.append(Cell("relayout", sc, c, v, 1 if v == BASE else rt, cfg.render.sampling))
+            if cfg.embree:  # Embree's own BVH and CPU traversal on the same rays: one compiler is enough
+                cells.append(Cell("render", sc, cfg.embree, EMBREE, rt, cfg.render.sampling))
     if cfg.convergence is not None:
         for sc in cfg.convergence_scenes:
             for c in cfg.convergence.compilers:
@@ -366,7 +381,7 @@ def cell_spec(cfg: SweepConfig, cell: Cell) -> dict:
         spec.update(reps=cfg.reps, warmup=cfg.warmup)
     elif cell.kind in RENDER_KINDS:
         r = cfg.render
-        spec.update(spp=r.spp, size=r.size, reps=r.reps, locality=r.locality,
+        spec.update(spp=r.spp, size=r.size, reps=r.reps, locality=r.locality and cell.variant != EMBREE,
                     relayout="dfs" if cell.kind == "relayout" else "none")
     else:
         cv = cfg.convergence
@@ -492,11 +507,21 @@ def camera_args(scene: scenelib.Scene, manifest):
     return []  # the renderer's automatic camera
 
 
+def binary(cfg: SweepConfig, cell: Cell) -> str:
+    if cell.variant == EMBREE:
+        return str(paths.embree_binary(cfg.build, cell.compiler))
+    return str(paths.sbvh_binary(cfg.build, cell.compiler, cell.variant))
+
+
 def sample_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
     sc = str(cell.scene.path)
     if cell.kind in ("build", "noise"):
         return [exe, "build", sc, "--threads", str(cell.threads), "--warmup", str(cfg.warmup),
                 "--reps", str(cfg.reps), "--json", json_out]
+    if cell.variant == EMBREE:  # sbvh-embree ao: the render cell's rays, Embree's tracer, no image
+        r = cfg.render
+        return [exe, "ao", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet",
+                *camera_args(cell.scene, cfg.manifest), "--spp", str(r.spp), "--size", r.size, "--reps", str(r.reps)]
     cmd = [exe, "render", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet"]
     cmd += camera_args(cell.scene, cfg.manifest)
     if cfg.device is not None:
@@ -524,7 +549,7 @@ def keep_image(cfg: SweepConfig, cell: Cell, record: dict) -> bool:
         return False
     if cell.kind == "convergence":
         return True
-    return cell.kind == "render" and not record["samples"] and cell.variant == cfg.variants[0]
+    return cell.kind == "render" and not record["samples"] and cell.variant == cfg.variants[0] != EMBREE
 
 
 def image_relpath(cell: Cell) -> str:
@@ -535,7 +560,7 @@ def image_relpath(cell: Cell) -> str:
 
 def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir, round_index: int, position: int,
                timeout: float, retry_of: int | None) -> dict:
-    exe = str(paths.sbvh_binary(cfg.build, cell.compiler, cell.variant))
+    exe = binary(cfg, cell)
     sample = {"round": round_index, "position": position, "retry_of": retry_of, "timeout_s": round(timeout, 1),
               "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
               "load_avg_1m_start": machinelib.load_average()}
@@ -784,6 +809,9 @@ def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, 
     preset = PRESETS[name]
     known = registry.names()
     variants = args.variants or list(preset.variants or known)
+    # Embree is no variant of the registry: asking for it by name asks for its row.
+    want_embree = (EMBREE in variants or args.embree or (preset.embree and not args.variants)) and not args.no_embree
+    variants = [v for v in variants if v != EMBREE]
     unknown = [v for v in variants if v not in known]
     if unknown:
         raise SystemExit(f"sweep.py: unknown variants {unknown}; known: {known}")
@@ -830,6 +858,11 @@ def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, 
         variant_threads={} if args.threads else dict(preset.variant_threads), images=not args.no_images,
         render=render, render_scenes=render_scenes, convergence=convergence, convergence_scenes=convergence_scenes,
         noise=noise, noise_scene=noise_scene)
+    if want_embree:
+        cfg.embree = next((c for c in compilers if os.access(paths.embree_binary(cfg.build, c), os.X_OK)), None)
+        if cfg.embree is None:
+            print(f"note: no Embree row: {paths.embree_binary(cfg.build, compilers[0])} is not built (install "
+                  f"libembree-dev and build again; README \"The Embree row\")", file=sys.stderr)
     return cfg, scenes, skipped
 
 
@@ -856,6 +889,9 @@ def parse_args(argv=None):
                     help=f"only cells of these kinds ({', '.join(KINDS)}); e.g. render relayout to add the "
                          f"render sweep to a result set without measuring its builds again")
     ap.add_argument("--device", type=int, help="OpenCL device index passed to sbvh render")
+    ap.add_argument("--embree", action="store_true", help="add the Embree row where tools/embree is built "
+                                                          "(bench-variants has it; --no-embree leaves it out)")
+    ap.add_argument("--no-embree", action="store_true", help="no Embree row")
     ap.add_argument("--no-images", action="store_true",
                     help="the binaries cannot write images (the portable flavour): renders keep none")
     ap.add_argument("--timeout-min", type=float, help="seconds, lower bound of a sample's time-out")

@@ -11,7 +11,7 @@ import shutil
 import subprocess
 
 from .files import slug
-from .paths import ROOT, sbvh_binary
+from .paths import ROOT, embree_binary, sbvh_binary
 
 
 def _run(cmd, cwd=None, timeout=10):
@@ -135,6 +135,9 @@ def compiler_versions(build_dir, compilers):
         exe = str(sbvh_binary(build_dir, c, "NoOpenMP"))
         if os.access(exe, os.X_OK):
             entry["sbvh_version"] = _run([exe, "--version"])
+        embree = str(embree_binary(build_dir, c))
+        if os.access(embree, os.X_OK):  # the Embree row's driver, where it is built
+            entry["embree_version"] = _run([embree, "--version"])
         cxx = None
         cache = os.path.join(build_dir, c, "CMakeCache.txt")
         try:

@@ -25,6 +25,12 @@ def sbvh_binary(build: Path | str, compiler: str, variant: str) -> Path:
     return Path(build) / compiler / "base" / f"sbvh-{variant}"
 
 
+def embree_binary(build: Path | str, compiler: str) -> Path:
+    """The Embree driver (tools/embree), which CMake builds only where Embree is installed:
+    BUILD/<compiler>/tools/embree/sbvh-embree."""
+    return Path(build) / compiler / "tools" / "embree" / "sbvh-embree"
+
+
 def relative_to_root(path: Path | str) -> str:
     """`path` relative to the repository when it lies inside it, else as given."""
     p = Path(path)

@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass
 
 from .files import read_json
+from .variants import BASELINES
 from .variants import names as variant_names
 
 # Which preset a report or a figure reads when a machine has several: the study first.
@@ -43,6 +44,15 @@ class MachineResults:
         self.folder = folder
         self.preset = preset
         self.meta = meta or {}
+        # External baselines (Embree) stand apart: no verdict, table or figure of the variants
+        # sees them; the report's and figures' own Embree parts read them from here.
+        self.baseline_cells = [c for c in cells if c.get("variant") in BASELINES]
+        self.baseline_builds = {}   # (scene, compiler, variant, threads) -> record
+        self.baseline_renders = {}
+        for c in self.baseline_cells:
+            k = (c["scene"], c["compiler"], c["variant"], c["threads"])
+            {"build": self.baseline_builds, "render": self.baseline_renders}.get(c["kind"], {})[k] = c
+        cells = [c for c in cells if c.get("variant") not in BASELINES]
         self.cells = cells
         self.rounds = rounds or {}
         self.builds = {}       # (scene, compiler, variant, threads) -> record

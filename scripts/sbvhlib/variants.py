@@ -25,6 +25,11 @@ from pathlib import Path
 from . import paths
 
 BASE_VARIANT = "NoOpenMP"
+# Builders measured beside the variants that are no variant of base/sbvh (no series file,
+# their own binary): external baselines, whose cells the results keep apart from every
+# verdict on the paper's claims. Embree: tools/embree (README "The Embree row").
+EMBREE = "Embree"
+BASELINES = (EMBREE,)
 GROUPS = ("serial", "tasking", "axis-only", "future", "test")
 FIELDS = ("Summary", "Group", "Paper", "Order")
 _FIELD_RE = re.compile(r"^#\s*([A-Z][A-Za-z-]*):\s*(.*?)\s*$")
