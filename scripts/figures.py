@@ -15,7 +15,8 @@ file name and title).
                               base's, in the builder's order and after a depth-first relayout
   error_vs_time_<m>           AO RMSE against render time per spp (--convergence)
   time_to_image_<m>           build + render time against AO error, per variant and compiler
-  sah_vs_build_<m>            SAH cost against build time, every variant x compiler
+  sah_vs_build_<m>            SAH cost against build time, every variant x compiler, and Embree's
+                              rtcBuildBVH (high quality) where the sweep has its row (a star)
   speedup.md, speedup.csv     speedup table over NoOpenMP at 1 thread, every machine
   fig8_model_<m>_<scene>      PREDICTED speedup against threads 1..64 from the scaling model
                               (scripts/predict.py, lines), the measured medians overlaid (markers)
@@ -61,6 +62,7 @@ _VARIANTS = registry.load()
 COLORS = {v.name: ("#000000" if v.is_base else PALETTE[(i - 1) % len(PALETTE)]) for i, v in enumerate(_VARIANTS)}
 STYLES = {v.name: GROUP_STYLES[v.group] for v in _VARIANTS if v.group in GROUP_STYLES}
 MARKERS = {"gcc": "o", "clang": "s"}
+EMBREE_STYLE = {"marker": "*", "color": "#ffbf00", "label": "Embree rtcBuildBVH, high quality (not a variant)"}
 
 
 def color(v):
@@ -531,19 +533,32 @@ def fig_sah_vs_build(mr, out_dir, written):
                             arrowprops=dict(arrowstyle="->", color=color(v)))
                 ax.scatter(timed_out_value(cell) / 1000, sah_here, marker=">", s=40, color=color(v), edgecolors="k",
                            zorder=4)
+        embree = []  # the external baseline: its own builder, our SAH formula on its binary tree
+        for (s, c, v, t), cell in mr.baseline_builds.items():
+            values = [x["value"] for x in resultslib.valid_samples(cell)]
+            if s == scene and t in (1, tmax) and values and cell.get("report"):
+                embree.append(cell["report"]["sah"])
+                ax.scatter(stats.median(values) / 1000, cell["report"]["sah"], marker=EMBREE_STYLE["marker"], s=150,
+                           facecolors=EMBREE_STYLE["color"] if t == tmax else "none",
+                           edgecolors="k" if t == tmax else EMBREE_STYLE["color"], zorder=5)
         ax.set_xscale("log")
         ax.set_xlabel("build time (s), median; > and arrow: timed out, at least")
         ax.set_ylabel("SAH cost (Ct = Ci = 1)")
         if sahs:
             spread = max(sahs) - min(sahs)
             ax.set_title(f"{scene_title(mr, scene)}\nSAH {min(sahs):.6g} .. {max(sahs):.6g} "
-                         f"(spread {spread:.2g})", fontsize=9)
+                         f"(spread {spread:.2g})" + (f"; Embree {embree[0]:.6g}" if embree else ""), fontsize=9)
             m = np.mean(sahs)
-            ax.set_ylim(m - max(spread, abs(m) * 0.02), m + max(spread, abs(m) * 0.02))
+            lo, hi = m - max(spread, abs(m) * 0.02), m + max(spread, abs(m) * 0.02)
+            pad = 0.02 * abs(m)
+            ax.set_ylim(min([lo] + [e - pad for e in embree]), max([hi] + [e + pad for e in embree]))
         ax.grid(True, alpha=0.3)
     handles = [plt.Line2D([], [], ls="", marker="o", color=color(v), label=v) for v in mr.variants()]
     handles += [plt.Line2D([], [], ls="", marker=MARKERS[c], color="k", mfc="none", label=c) for c in mr.compilers()
                 if c in MARKERS]
+    if mr.baseline_builds:
+        handles.append(plt.Line2D([], [], ls="", marker=EMBREE_STYLE["marker"], ms=11, mfc=EMBREE_STYLE["color"],
+                                  mec="k", label=EMBREE_STYLE["label"]))
     handles += [plt.Line2D([], [], ls="", marker="o", color="gray", label="filled: most threads, hollow: 1 thread")]
     fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=7, bbox_to_anchor=(0.5, -0.02))
     fig.suptitle(f"Tree quality against build time: SAH cost of every variant x compiler\nmachine {mr.label()}",
