@@ -43,10 +43,13 @@ exe = os.path.abspath(sys.argv[0])
 variant = os.path.basename(exe).split("-", 1)[1]
 compiler = os.path.basename(os.path.dirname(os.path.dirname(exe)))
 args = sys.argv[1:]
+if variant == "embree":  # build/<compiler>/tools/embree/sbvh-embree
+    variant, compiler = "Embree", os.path.basename(os.path.dirname(os.path.dirname(os.path.dirname(exe))))
 log = os.environ.get("FAKE_SBVH_LOG")
 if log:
     with open(log, "a") as f:
         f.write(json.dumps([variant, compiler] + args) + "\n")
+args = ["render" if a == "ao" else a for a in args]  # sbvh-embree ao: a render without a tree
 if args[:1] == ["--version"]:
     print(f"sbvh {variant} {compiler} 0.0 fake runtime {{}}")
     sys.exit(0)
@@ -98,6 +101,7 @@ if cmd == "render":
     reps = int(opt("--reps", "5"))
     k = [5.0 + 0.1 * i for i in range(reps)]
     rep = {"kernel_ms": k, "kernel_ms_median": sorted(k)[len(k) // 2], "wall_ms": k, "rays": 1000,
+           "rays_per_second": 1000 / (sorted(k)[len(k) // 2] * 1e-3), "mean_value": 0.5,
            "build": {"sah": 12.5}, "build_ms": per_build * 1000, "runtime": rt, "variant": variant,
            "compiler": compiler, "triangles": 100, "platform": "FakeCL", "device": "fake device",
            "device_type": "cpu", "driver": "0", "width": 8, "height": 8, "spp": int(opt("--spp", "1")),
@@ -153,6 +157,14 @@ class FakeEnv:
         plt.imsave(self.png, np.linspace(0, 1, 64).reshape(8, 8), cmap="gray")
         self.env = {"FAKE_SBVH_LOG": self.log, "FAKE_PNG": self.png, "FAKE_BUILD_S": "0.005",
                     "FAKE_FIXED_ORDER": " ".join(v.name for v in registry.load() if v.deterministic_order)}
+
+    def add_embree(self):
+        """The fake binary as the Embree driver too, where CMake puts it (paths.embree_binary)."""
+        for c in paths.COMPILERS:
+            p = paths.embree_binary(self.build, c)
+            p.parent.mkdir(parents=True)
+            p.write_text(FAKE)
+            p.chmod(0o755)
 
     def __enter__(self):
         planted = ["FAKE_SLOW_VARIANT", "FAKE_OTHER_TREE", "FAKE_SCRAMBLED_ORDER", "FAKE_BAD_VERIFY", "FAKE_OTHER_IMAGE",
