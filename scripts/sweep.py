@@ -811,7 +811,8 @@ def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, 
     variants = args.variants or list(preset.variants or known)
     # Embree is no variant of the registry: asking for it by name asks for its row.
     want_embree = (EMBREE in variants or args.embree or (preset.embree and not args.variants)) and not args.no_embree
-    variants = [v for v in variants if v != EMBREE]
+    # Embree alone still gets the base: it sets the time-outs and is what Embree is read against.
+    variants = [v for v in variants if v != EMBREE] or [BASE]
     unknown = [v for v in variants if v not in known]
     if unknown:
         raise SystemExit(f"sweep.py: unknown variants {unknown}; known: {known}")
