@@ -33,8 +33,20 @@ def _fmt_ratio(x, y):
     return f"{r:.3f} [{lo:.3f}, {'inf' if math.isinf(hi) else f'{hi:.3f}'}]"
 
 
+def _cell(mr, scene, compiler, variant, threads):
+    """A build cell of a variant or of an external baseline (held apart by the loader)."""
+    if variant in EXTERNAL:
+        return mr.baseline_builds.get((scene, compiler, variant, threads))
+    return mr.build_cell(scene, compiler, variant, threads)
+
+
+def _ms(mr, scene, compiler, variant, threads):
+    c = _cell(mr, scene, compiler, variant, threads)
+    return [s["value"] for s in resultslib.valid_samples(c)] if c else []
+
+
 def _report_field(mr, scene, compiler, variant, threads, key):
-    c = mr.build_cell(scene, compiler, variant, threads)
+    c = _cell(mr, scene, compiler, variant, threads)
     for s in resultslib.valid_samples(c) if c else []:
         if key in (s.get("report") or {}):
             return s["report"][key]
@@ -42,7 +54,7 @@ def _report_field(mr, scene, compiler, variant, threads, key):
 
 
 def _tree_hashes(mr, scene, compiler, variant, threads):
-    c = mr.build_cell(scene, compiler, variant, threads)
+    c = _cell(mr, scene, compiler, variant, threads)
     return {s["report"].get("tree_hash") for s in resultslib.valid_samples(c) if s.get("report")} if c else set()
 
 
@@ -57,8 +69,8 @@ def _future_variants(mr):
 
 
 def _best(mr, scene, compiler, variants, threads):
-    timed = [(stats.median(mr.build_ms(scene, compiler, v, threads)), v) for v in variants
-             if mr.build_ms(scene, compiler, v, threads)]
+    timed = [(stats.median(_ms(mr, scene, compiler, v, threads)), v) for v in variants
+             if _ms(mr, scene, compiler, v, threads)]
     return min(timed)[1] if timed else None
 
 
@@ -68,10 +80,10 @@ def variants_table(mr) -> list[str]:
         for compiler in mr.compilers():
             paper = _paper_variants(mr)
             future = _future_variants(mr)
-            external = [v for v in EXTERNAL if mr.build_ms(scene, compiler, v, 2) or mr.build_ms(scene, compiler, v, 1)]
+            external = [v for v in EXTERNAL if _ms(mr, scene, compiler, v, 2) or _ms(mr, scene, compiler, v, 1)]
             best2 = _best(mr, scene, compiler, paper, 2)
             best1 = _best(mr, scene, compiler, paper, 1)
-            base = mr.build_ms(scene, compiler, BASE, 1)
+            base = _ms(mr, scene, compiler, BASE, 1)
             base_hash = _tree_hashes(mr, scene, compiler, BASE, 1)
             if not base or best2 is None:
                 continue
@@ -82,29 +94,29 @@ def variants_table(mr) -> list[str]:
                       f"Hodges-Lehmann with its 95% interval.", ""]
             rows = []
             for v in [BASE] + paper + future + external:
-                t1 = mr.build_ms(scene, compiler, v, 1)
-                t2 = [] if v == BASE else mr.build_ms(scene, compiler, v, 2)
+                t1 = _ms(mr, scene, compiler, v, 1)
+                t2 = [] if v == BASE else _ms(mr, scene, compiler, v, 2)
                 if not t1 and not t2:
                     continue
                 hashes = _tree_hashes(mr, scene, compiler, v, 2 if t2 else 1)
                 same = ("yes" if hashes == base_hash else "**no**") if v not in EXTERNAL else "(own tree)"
                 sah = _report_field(mr, scene, compiler, v, 2 if t2 else 1, "sah")
                 rows.append([v, _fmt_ms(t1), _fmt_ms(t2), _fmt_ratio(base, t2) if t2 else "-",
-                             _fmt_ratio(mr.build_ms(scene, compiler, best1, 1), t1) if t1 and v != BASE else "-",
-                             _fmt_ratio(mr.build_ms(scene, compiler, best2, 2), t2) if t2 else "-",
+                             _fmt_ratio(_ms(mr, scene, compiler, best1, 1), t1) if t1 and v != BASE else "-",
+                             _fmt_ratio(_ms(mr, scene, compiler, best2, 2), t2) if t2 else "-",
                              f"{sah:.2f}" if sah is not None else "-", same])
             lines += _table(["variant", "1 thread", "2 threads", "speedup at 2", "gain at 1", "gain at 2",
                              "SAH", "tree = NoOpenMP's"], rows) + [""]
             overall = _best(mr, scene, compiler, paper + future, 2)
             if overall:
-                r, (lo, hi) = stats.ratio(base, mr.build_ms(scene, compiler, overall, 2))
+                r, (lo, hi) = stats.ratio(base, _ms(mr, scene, compiler, overall, 2))
                 verdict = "met" if lo >= TARGET_SPEEDUP else ("not met" if hi < TARGET_SPEEDUP else "not resolved")
                 lines += [f"Fastest at 2 threads: {overall}, {r:.2f}x over NoOpenMP [{lo:.2f}, {hi:.2f}]; the "
                           f"issue's target of {TARGET_SPEEDUP}x is {verdict} (met: the interval lies above it)."]
                 for ext in external:
-                    e2 = mr.build_ms(scene, compiler, ext, 2)
+                    e2 = _ms(mr, scene, compiler, ext, 2)
                     if e2:
-                        r, (lo, hi) = stats.ratio(e2, mr.build_ms(scene, compiler, overall, 2))
+                        r, (lo, hi) = stats.ratio(e2, _ms(mr, scene, compiler, overall, 2))
                         lines += [f"{ext} / {overall} at 2 threads: {r:.3f} [{lo:.3f}, {hi:.3f}] (> 1: ours is faster)."]
                 lines += [""]
     return lines
@@ -117,16 +129,16 @@ def cutoff_table(mr) -> list[str]:
             specs = sorted((registry.parse_spec(v)[1], v) for v in mr.variants() if "@" in v)
             rows, timed = [], []
             for value, spec in specs:
-                t = mr.build_ms(scene, compiler, spec, 2)
+                t = _ms(mr, scene, compiler, spec, 2)
                 if t:
                     timed.append((stats.median(t), value, spec))
                 rows.append([f"{value:,}", _fmt_ms(t)])
             if not timed:
                 continue
             _, best_value, best_spec = min(timed)
-            best = mr.build_ms(scene, compiler, best_spec, 2)
+            best = _ms(mr, scene, compiler, best_spec, 2)
             for row, (value, spec) in zip(rows, specs):
-                row.append("best" if spec == best_spec else _fmt_ratio(mr.build_ms(scene, compiler, spec, 2), best))
+                row.append("best" if spec == best_spec else _fmt_ratio(_ms(mr, scene, compiler, spec, 2), best))
             lines += [f"{scene}, {compiler}, 2 threads: build ms by cut-off (references below which no task is "
                       f"deferred); ratio = time / the best cut-off's, Hodges-Lehmann with its 95% interval. "
                       f"Best: **{best_value:,}**.", ""]
