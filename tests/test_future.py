@@ -129,3 +129,25 @@ def test_beyond_figures(tmp_path):
     with quiet():
         figures.main(["--results", str(tmp_path), "--out", str(out)])
     assert (out / "beyond_synth-2c.png").exists() and (out / "cutoff_synth-2c.png").exists()
+
+
+def test_ab_compare_two_binaries(tmp_path):
+    """scripts/ab_compare.py (the base's 2% rule, measured side by side): one binary against
+    itself builds the same tree, every round stores both arms, and an interrupted run resumes."""
+    import sys as _sys
+    exe = real_binary("gcc", "NoOpenMP")
+    if exe is None:
+        pytest.skip("no build")
+    out = tmp_path / "ab.json"
+    cmd = [_sys.executable, os.path.join(os.path.dirname(__file__), "..", "scripts", "ab_compare.py"),
+           "--a", str(exe), "--b", str(exe), "--scene", str(scene("tiny")), "--warmup", "0", "--out", str(out)]
+    p = subprocess.run(cmd + ["--rounds", "2"], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(out.read_text())
+    assert d["same_tree"] and len(d["rounds"]) == 2 and all(set(r["samples"]) == {"a", "b"} for r in d["rounds"])
+    p = subprocess.run(cmd + ["--rounds", "3"], capture_output=True, text=True, timeout=300)
+    d = json.loads(out.read_text())
+    assert p.returncode == 0 and len(d["rounds"]) == 3, "resumed: one more round"
+    assert d["result"]["verdict"] in ("within", "slower", "not resolved")
+    p = subprocess.run(cmd[:3] + ["/nonexistent", "--b", str(exe), "--scene", "tiny"], capture_output=True, text=True)
+    assert p.returncode != 0 and "/nonexistent" in p.stderr

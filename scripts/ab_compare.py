@@ -1,0 +1,128 @@
+#!/usr/bin/env python3
+"""Two sbvh binaries side by side: is B slower than A? For changes that are not variants of
+the registry, e.g. a reshaped base against the commit before it (issue 12's rule: the
+NoOpenMP tree bit for bit the same and its 1-thread time within 2%).
+
+Samples follow the sweep's rules: a sample is one process (`BINARY build SCENE` with its
+warm-up and timed builds, the median of its timed builds), the two arms take turns in an
+order shuffled afresh each round, every rep records wall, CPU, steal and foreign CPU time,
+and a disturbed sample (sweep.rep_disturbance) is measured again, at most twice a round.
+The verdict is the Hodges-Lehmann ratio B / A with its distribution-free 95% interval:
+"within" when the whole interval lies below 1 + margin, "slower" when it lies above it,
+else "not resolved". Both arms must build the same tree (tree_hash and tree_order_hash).
+
+Usage: ab_compare.py --a BINARY --b BINARY --scene NAME|FILE [--threads 1] [--rounds 8]
+                     [--warmup 1] [--reps 1] [--margin 0.02] [--label NAME] [--out FILE]
+Results (default): results/<machine>/ab/<label>.json, rewritten atomically after every
+round, so an interrupted run keeps what it measured and the same command resumes it."""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import random
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sweep  # noqa: E402
+from sbvhlib import machine as machinelib  # noqa: E402
+from sbvhlib import paths, runner, stats  # noqa: E402
+from sbvhlib import scenes as scenelib  # noqa: E402
+from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
+
+RETRIES = 2
+
+
+def one_sample(exe, scene, threads, warmup, reps, timeout):
+    with tempfile.TemporaryDirectory(prefix="ab-") as tmp:
+        out = os.path.join(tmp, "r.json")
+        done = runner.run([exe, "build", scene, "--threads", str(threads), "--warmup", str(warmup), "--reps",
+                           str(reps), "--json", out], timeout=timeout)
+        report = read_json(out) if done.returncode == 0 else None
+        if report is None:
+            raise SystemExit(f"ab_compare.py: {exe} build {scene} failed ({done.returncode}): {done.output[-1500:]}")
+    timed = [r for r in report.get("rep_usage", []) if not r.get("warmup")]
+    why = [w for r in timed for w in sweep.rep_disturbance(r, threads)]
+    return {"value": report["build_ms_median"], "disturbed": bool(why), "disturbance": why[:4],
+            "tree_hash": report.get("tree_hash"), "tree_order_hash": report.get("tree_order_hash"),
+            "cpu_ms": sum(r.get("cpu_ms") or 0 for r in timed), "steal_ms": sum(r.get("steal_ms") or 0 for r in timed),
+            "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
+
+
+def verdict(a, b, margin):
+    r, (lo, hi) = stats.ratio(b, a)
+    if hi < 1 + margin:
+        word = "within"
+    elif lo > 1 + margin:
+        word = "slower"
+    else:
+        word = "not resolved"
+    return {"ratio_b_over_a": r, "ci95": [lo, hi], "margin": margin, "verdict": word}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--a", required=True, help="the reference binary")
+    ap.add_argument("--b", required=True, help="the binary judged against it")
+    ap.add_argument("--scene", required=True)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--rounds", type=int, default=8)
+    ap.add_argument("--warmup", type=int, default=1)
+    ap.add_argument("--reps", type=int, default=1)
+    ap.add_argument("--margin", type=float, default=0.02)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--label", default="ab")
+    ap.add_argument("--machine")
+    ap.add_argument("--out")
+    args = ap.parse_args(argv)
+    for exe in (args.a, args.b):
+        if not os.access(exe, os.X_OK):
+            raise SystemExit(f"ab_compare.py: {exe} is not an executable")
+    scene = scenelib.resolve([args.scene])[0]
+    if not scene:
+        raise SystemExit(f"ab_compare.py: no scene {args.scene}")
+    scene = str(scene[0].path)
+    meta = machinelib.collect(str(paths.BUILD), (), args.machine)
+    out = args.out or os.path.join(str(paths.RESULTS), meta["name"], "ab", f"{args.label}.json")
+    state = read_json(out) or {"label": args.label, "a": args.a, "b": args.b, "scene": scene, "threads": args.threads,
+                               "warmup": args.warmup, "reps": args.reps, "seed": args.seed, "git": meta["git"],
+                               "machine": meta["name"], "cpu_model": meta["cpu_model"], "rounds": []}
+    rng = random.Random(args.seed)
+    for _ in state["rounds"]:  # the same order of arms on resuming
+        rng.random()
+    timeout = 600.0
+    while len(state["rounds"]) < args.rounds:
+        order = ["a", "b"] if rng.random() < 0.5 else ["b", "a"]
+        samples = {}
+        for arm in order:
+            exe = args.a if arm == "a" else args.b
+            for attempt in range(RETRIES + 1):
+                s = one_sample(exe, scene, args.threads, args.warmup, args.reps, timeout)
+                s["attempt"] = attempt
+                samples.setdefault(arm, []).append(s)
+                if not s["disturbed"]:
+                    break
+        state["rounds"].append({"order": order, "samples": samples})
+        a = [s["value"] for r in state["rounds"] for s in r["samples"]["a"] if not s["disturbed"]]
+        b = [s["value"] for r in state["rounds"] for s in r["samples"]["b"] if not s["disturbed"]]
+        state["a_ms"], state["b_ms"] = a, b
+        state["result"] = verdict(a, b, args.margin) if a and b else None
+        hashes = {arm: {(s["tree_hash"], s["tree_order_hash"]) for r in state["rounds"] for s in r["samples"][arm]}
+                  for arm in ("a", "b")}
+        state["same_tree"] = len(hashes["a"] | hashes["b"]) == 1
+        write_json_atomic(out, state)
+        res = state["result"] or {}
+        print(f"round {len(state['rounds'])}/{args.rounds}: A {stats.median(a):.0f} ms, B {stats.median(b):.0f} ms, "
+              f"B/A {res.get('ratio_b_over_a', float('nan')):.4f} {res.get('ci95')}", file=sys.stderr, flush=True)
+    res = state["result"]
+    print(json.dumps({k: state[k] for k in ("label", "same_tree", "result")}, indent=1))
+    if not state["same_tree"]:
+        print("ab_compare.py: the two binaries built different trees", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
