@@ -188,6 +188,9 @@ void Builder::build(NodeTask task) {
 
     const Reference* refs = &pool_[task.begin];
     const uint32_t b = task.begin;
+    // PATCHES: future-parallel-top splits each axis search of a large node into several
+    // chunks (chunks.h), which it runs as tasks; the base searches in one.
+    uint32_t chunks = 1;
 
     // PATCHES: loop (3) of Algorithm 2. axis-tasks makes each iteration a task and waits
     // after the loop, axis-taskloop makes the loop a taskloop, axis-parallel-for a (nested)
@@ -196,7 +199,7 @@ void Builder::build(NodeTask task) {
     ObjectSplit object[3];
     for (int axis = 0; axis < 3; ++axis) {
         object[axis] = find_object_split(refs, n, axis, &scratch_[axis].keys[b],
-                                         &scratch_[axis].keys_tmp[b], &scratch_[axis].suffix[b]);
+                                         &scratch_[axis].keys_tmp[b], &scratch_[axis].suffix[b], chunks);
     }
     ObjectSplit best_object = object[0];
     for (int axis = 1; axis < 3; ++axis)
@@ -208,7 +211,7 @@ void Builder::build(NodeTask task) {
     if (overlap > params_.alpha * root_area_) {
         for (int axis = 0; axis < 3; ++axis) {
             spatial[axis] = find_spatial_split(refs, n, task.bounds, axis, params_.spatial_bins,
-                                               triangles_.data());
+                                               triangles_.data(), chunks);
         }
     }
     SpatialSplit best_spatial = spatial[0];

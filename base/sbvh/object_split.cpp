@@ -1,5 +1,7 @@
 #include "object_split.h"
 
+#include "chunks.h"
+
 #include <algorithm>
 #include <cstring>
 
@@ -13,38 +15,87 @@ uint32_t order_key(float f) {
     return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
 }
 
-// Stable LSD radix sort on 32-bit keys in three passes of 11, 11 and 10 bits; passes in
-// which every key falls into one bucket are skipped. Returns the buffer holding the result.
-// Stability keeps equal keys in index order, which is exactly what the comparison sort of
-// small nodes produces, so the order never depends on the node size threshold.
-SortKey* radix_sort(SortKey* keys, SortKey* tmp, uint32_t n) {
-    constexpr int kPasses = 3;
-    constexpr int kShift[kPasses] = {0, 11, 22};
-    constexpr uint32_t kBuckets = 2048;
-    static_assert(kBuckets == 1u << 11, "11-bit digits");
-    uint32_t histogram[kPasses * kBuckets] = {};
-    for (uint32_t i = 0; i < n; ++i)
-        for (int p = 0; p < kPasses; ++p) ++histogram[p * kBuckets + ((keys[i].key >> kShift[p]) & 2047u)];
+// The radix sort's digits: three passes of 11, 11 and 10 bits.
+constexpr int kPasses = 3;
+constexpr int kShift[kPasses] = {0, 11, 22};
+constexpr uint32_t kBuckets = 2048;
+constexpr uint32_t kHistogram = kPasses * kBuckets;  // one chunk's counts, pass by pass
+static_assert(kBuckets == 1u << 11, "11-bit digits");
+
+uint32_t digit(uint32_t key, int pass) { return (key >> kShift[pass]) & (kBuckets - 1); }
+
+// Counts the digits of every pass of keys [begin, end) into `histogram`.
+void count_digits(const SortKey* keys, uint32_t begin, uint32_t end, uint32_t* histogram) {
+    std::fill(histogram, histogram + kHistogram, 0u);
+    for (uint32_t i = begin; i < end; ++i)
+        for (int p = 0; p < kPasses; ++p) ++histogram[p * kBuckets + digit(keys[i].key, p)];
+}
+
+// Turns the counts of one pass into first destinations: bucket by bucket and, within a
+// bucket, chunk by chunk, so that keys with equal digits keep their order.
+void digit_offsets(uint32_t* histograms, uint32_t chunks, int pass) {
+    uint32_t* row = histograms + pass * kBuckets;
+    uint32_t sum = 0;
+    if (chunks == 1) {
+        for (uint32_t b = 0; b < kBuckets; ++b) {
+            const uint32_t c = row[b];
+            row[b] = sum;
+            sum += c;
+        }
+        return;
+    }
+    for (uint32_t b = 0; b < kBuckets; ++b)
+        for (uint32_t c = 0; c < chunks; ++c) {
+            uint32_t& h = row[c * kHistogram + b];
+            const uint32_t count = h;
+            h = sum;
+            sum += count;
+        }
+}
+
+// Moves keys [begin, end) of src to the next free destination of their bucket in dst.
+void scatter_digits(const SortKey* src, uint32_t begin, uint32_t end, int pass, uint32_t* offsets,
+                    SortKey* dst) {
+    for (uint32_t i = begin; i < end; ++i) dst[offsets[digit(src[i].key, pass)]++] = src[i];
+}
+
+// Stable LSD radix sort on 32-bit keys; passes in which every key falls into one bucket are
+// skipped. Returns the buffer holding the result. Stability keeps equal keys in index order,
+// which is exactly what the comparison sort of small nodes produces, so the order never
+// depends on the node size threshold. Each chunk counts and moves its own keys; the chunks'
+// destinations interleave bucket by bucket, so every chunk count gives the same order.
+SortKey* radix_sort(SortKey* keys, SortKey* tmp, uint32_t n, uint32_t chunks) {
+    uint32_t one[kHistogram];
+    std::vector<uint32_t> several;
+    uint32_t* histograms = one;  // chunk c's counts at histograms + c * kHistogram
+    if (chunks > 1) {
+        several.resize(size_t(chunks) * kHistogram);
+        histograms = several.data();
+    }
+    auto begin = [&](uint32_t c) { return chunk_begin(n, chunks, c); };
     SortKey* src = keys;
     SortKey* dst = tmp;
     for (int p = 0; p < kPasses; ++p) {
-        uint32_t* h = &histogram[p * kBuckets];
-        if (h[(src[0].key >> kShift[p]) & 2047u] == n) continue;  // one bucket: order unchanged
-        uint32_t sum = 0;
-        for (uint32_t b = 0; b < kBuckets; ++b) {
-            const uint32_t c = h[b];
-            h[b] = sum;
-            sum += c;
-        }
-        for (uint32_t i = 0; i < n; ++i) dst[h[(src[i].key >> kShift[p]) & 2047u]++] = src[i];
+        // A pass's counts over the whole range do not change as earlier passes reorder the
+        // keys, so one chunk counts once for every pass; several chunks count their new keys.
+        if (p == 0 || chunks > 1)
+            for_each_chunk(chunks, [&](uint32_t c) { count_digits(src, begin(c), begin(c + 1), histograms + c * kHistogram); });
+        const uint32_t first = p * kBuckets + digit(src[0].key, p);
+        uint32_t in_first = 0;
+        for (uint32_t c = 0; c < chunks; ++c) in_first += histograms[c * kHistogram + first];
+        if (in_first == n) continue;  // one bucket: order unchanged
+        digit_offsets(histograms, chunks, p);
+        for_each_chunk(chunks, [&](uint32_t c) {
+            scatter_digits(src, begin(c), begin(c + 1), p, histograms + c * kHistogram + p * kBuckets, dst);
+        });
         std::swap(src, dst);
     }
     return src;
 }
 
-SortKey* sort_keys(SortKey* keys, SortKey* tmp, uint32_t n) {
+SortKey* sort_keys(SortKey* keys, SortKey* tmp, uint32_t n, uint32_t chunks) {
     constexpr uint32_t kRadixThreshold = 512;
-    if (n >= kRadixThreshold) return radix_sort(keys, tmp, n);
+    if (n >= kRadixThreshold) return radix_sort(keys, tmp, n, chunks);
     std::sort(keys, keys + n, [](const SortKey& a, const SortKey& b) {
         return a.key != b.key ? a.key < b.key : a.index < b.index;
     });
@@ -53,34 +104,90 @@ SortKey* sort_keys(SortKey* keys, SortKey* tmp, uint32_t n) {
 
 uint32_t imbalance(uint32_t left, uint32_t n) { return left * 2 > n ? left * 2 - n : n - left * 2; }
 
+// One chunk [begin, end) of the sweep over the sorted references.
+struct SweepChunk {
+    Bounds forward, backward;  // box of the chunk's references, grown first to last / last to first
+    Bounds before, after;      // boxes of the references before and after the chunk
+    double cost = std::numeric_limits<double>::infinity();  // the chunk's best position
+    uint32_t left_count = 0;                                // 0: none
+    Bounds left;
+};
+
+// Boxes of every suffix [i, n) with i in the chunk, then every split position i of the chunk
+// (the first i references go left). Each box continues the growth of the one-chunk sweep from
+// where that sweep would be at the chunk's edge, so every box and cost is the same.
+void sweep_chunk(const Reference* refs, const SortKey* order, uint32_t n, uint32_t begin, uint32_t end,
+                 Bounds* suffix, SweepChunk& out) {
+    if (begin == end) return;
+    auto box = [&](uint32_t i) -> const Bounds& { return refs[order[i].index].box; };
+    Bounds right = out.after;
+    for (uint32_t i = end - 1; i >= std::max(begin, 1u); --i) {
+        right.grow(box(i));
+        suffix[i] = right;
+    }
+    Bounds left = out.before;
+    uint32_t i = begin;
+    if (i == 0) left.grow(box(i++));  // no split with nothing on the left
+    double best_cost = out.cost;
+    uint32_t best_left = 0;
+    Bounds best_box;
+    for (; i < end; ++i) {
+        const double cost = left.area() * double(i) + suffix[i].area() * double(n - i);
+        if (cost < best_cost || (cost == best_cost && imbalance(i, n) < imbalance(best_left, n))) {
+            best_cost = cost;
+            best_left = i;
+            best_box = left;
+        }
+        left.grow(box(i));
+    }
+    out.cost = best_cost;
+    out.left_count = best_left;
+    out.left = best_box;
+}
+
 }  // namespace
 
 ObjectSplit find_object_split(const Reference* refs, uint32_t n, int axis,
-                              SortKey* keys, SortKey* keys_tmp, Bounds* suffix) {
+                              SortKey* keys, SortKey* keys_tmp, Bounds* suffix, uint32_t chunks) {
     ObjectSplit best;
     if (n < 2) return best;
-    for (uint32_t i = 0; i < n; ++i) {
-        const Bounds& b = refs[i].box;
-        // Halve before adding so that coordinates near FLT_MAX cannot overflow.
-        keys[i] = {order_key(b.lo[axis] * 0.5f + b.hi[axis] * 0.5f), i};
-    }
-    const SortKey* order = sort_keys(keys, keys_tmp, n);
+    auto begin = [&](uint32_t c) { return chunk_begin(n, chunks, c); };
+    for_each_chunk(chunks, [&](uint32_t c) {
+        const uint32_t end = begin(c + 1);
+        for (uint32_t i = begin(c); i < end; ++i) {
+            const Bounds& b = refs[i].box;
+            // Halve before adding so that coordinates near FLT_MAX cannot overflow.
+            keys[i] = {order_key(b.lo[axis] * 0.5f + b.hi[axis] * 0.5f), i};
+        }
+    });
+    const SortKey* order = sort_keys(keys, keys_tmp, n, chunks);
 
-    // Right to left: boxes of every suffix. Left to right: sweep the split positions.
-    Bounds right;
-    for (uint32_t i = n - 1; i > 0; --i) {
-        right.grow(refs[order[i].index].box);
-        suffix[i] = right;
+    SweepChunk one;
+    std::vector<SweepChunk> several(chunks > 1 ? chunks : 0);
+    SweepChunk* chunk = chunks > 1 ? several.data() : &one;
+    if (chunks > 1) {
+        // Where the one-chunk sweep would be at each chunk's edges: from each chunk's box,
+        // grown in the direction of the sweep that continues from it.
+        for_each_chunk(chunks, [&](uint32_t c) {
+            SweepChunk& s = chunk[c];
+            const uint32_t first = begin(c), end = begin(c + 1);
+            for (uint32_t i = first; i < end; ++i) s.forward.grow(refs[order[i].index].box);
+            for (uint32_t i = end; i > first; --i) s.backward.grow(refs[order[i - 1].index].box);
+        });
+        for (uint32_t c = 1; c < chunks; ++c) chunk[c].before = join(chunk[c - 1].before, chunk[c - 1].forward);
+        for (uint32_t c = chunks - 1; c > 0; --c) chunk[c - 1].after = join(chunk[c].after, chunk[c].backward);
     }
-    Bounds left;
+    // Right to left: boxes of every suffix. Left to right: sweep the split positions. The
+    // chunks' best positions are then taken in order by the same rule as within a chunk.
+    for_each_chunk(chunks, [&](uint32_t c) { sweep_chunk(refs, order, n, begin(c), begin(c + 1), suffix, chunk[c]); });
     uint32_t best_left = 0;
-    for (uint32_t i = 1; i < n; ++i) {
-        left.grow(refs[order[i - 1].index].box);
-        const double cost = left.area() * double(i) + suffix[i].area() * double(n - i);
-        if (cost < best.cost || (cost == best.cost && imbalance(i, n) < imbalance(best_left, n))) {
-            best.cost = cost;
-            best_left = i;
-            best.left = left;
+    for (uint32_t c = 0; c < chunks; ++c) {
+        const SweepChunk& s = chunk[c];
+        if (s.left_count == 0) continue;
+        if (s.cost < best.cost || (s.cost == best.cost && imbalance(s.left_count, n) < imbalance(best_left, n))) {
+            best.cost = s.cost;
+            best_left = s.left_count;
+            best.left = s.left;
         }
     }
     if (best_left == 0) return best;  // unreachable for finite boxes; keeps the split valid

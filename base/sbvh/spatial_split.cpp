@@ -1,8 +1,11 @@
 #include "spatial_split.h"
 
+#include "chunks.h"
+
 #include <algorithm>
 #include <cmath>
 #include <new>
+#include <vector>
 
 namespace sbvh {
 namespace {
@@ -30,7 +33,7 @@ float bin_plane(float lo, float hi, int bins, int i) {
 }
 
 SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds& bounds, int axis,
-                                int bins, const Triangle* triangles) {
+                                int bins, const Triangle* triangles, uint32_t chunks) {
     SpatialSplit best;
     bins = std::clamp(bins, kMinSpatialBins, kMaxSpatialBins);
     const float lo = bounds.lo[axis], hi = bounds.hi[axis];
@@ -46,15 +49,37 @@ SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds&
         return int(std::clamp(t, 0.0, double(bins - 1)));
     };
 
-    for (uint32_t r = 0; r < n; ++r) {
-        const Reference& ref = refs[r];
-        const int first = bin_of(ref.box.lo[axis]);
-        const int last = std::max(first, bin_of(ref.box.hi[axis]));
-        if (first == last) bin_box[first].grow(ref.box);
-        else chop_reference(triangles[ref.triangle], ref.box, axis, plane, first, last, bin_box.data());
-        ++entries[first];
-        ++exits[last];
-    }
+    // The first chunk bins into the arrays above, each further chunk into its own, merged
+    // after them in chunk order.
+    std::vector<Bounds> more_box(size_t(chunks - 1) * bins);
+    std::vector<uint32_t> more_entries(more_box.size()), more_exits(more_box.size());
+    for_each_chunk(chunks, [&](uint32_t c) {
+        Bounds* box = bin_box.data();
+        uint32_t* enter = entries.data();
+        uint32_t* leave = exits.data();
+        if (c > 0) {
+            const size_t at = size_t(c - 1) * bins;
+            box = &more_box[at];
+            enter = &more_entries[at];
+            leave = &more_exits[at];
+        }
+        const uint32_t end = chunk_begin(n, chunks, c + 1);
+        for (uint32_t r = chunk_begin(n, chunks, c); r < end; ++r) {
+            const Reference& ref = refs[r];
+            const int first = bin_of(ref.box.lo[axis]);
+            const int last = std::max(first, bin_of(ref.box.hi[axis]));
+            if (first == last) box[first].grow(ref.box);
+            else chop_reference(triangles[ref.triangle], ref.box, axis, plane, first, last, box);
+            ++enter[first];
+            ++leave[last];
+        }
+    });
+    for (size_t at = 0; at < more_box.size(); at += bins)
+        for (int i = 0; i < bins; ++i) {
+            bin_box[i].grow(more_box[at + i]);
+            entries[i] += more_entries[at + i];
+            exits[i] += more_exits[at + i];
+        }
 
     // Right to left: boxes and exit counts of the bins right of each plane.
     Bounds acc;
