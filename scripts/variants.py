@@ -10,7 +10,8 @@
                                        DIR/V/base/sbvh = base/sbvh with series.V applied by
                                        quilt (redone only when base/sbvh or the patches changed)
   variants.py check                    every patch has its DEP-3 header, touches only
-                                       base/sbvh and adds only OpenMP lines; every series has
+                                       base/sbvh, removes no line and adds only OpenMP lines
+                                       (unless only future series use it); every series has
                                        its header and applies cleanly with quilt and with
                                        `git apply --check` on a pristine copy of base/sbvh
   variants.py refresh                  after an edit of base/sbvh: re-anchor every patch on
@@ -37,6 +38,7 @@ if os.environ.get("SBVH_BUILDER"):
     paths.BUILDER = Path(os.environ["SBVH_BUILDER"]).resolve()
 
 # Lines a patch of the paper's series may add: OpenMP directives, the OpenMP header, blank lines.
+# A patch used only by series of the future group (beyond the paper) may add any line.
 ALLOWED_ADDED = re.compile(r"^\s*(#\s*pragma\s+omp\b.*|#\s*include\s*<omp\.h>\s*|)$")
 REQUIRED_FIELDS = ("Description:", "Author:", "Forwarded:")
 BUILDER_PREFIX = "base/sbvh/"
@@ -51,7 +53,7 @@ def patched_files(body: str) -> list[str]:
     return [line[len("+++ b/"):].split("\t")[0] for line in body.splitlines() if line.startswith("+++ b/")]
 
 
-def check_patch(path: Path) -> list[str]:
+def check_patch(path: Path, pragmas_only: bool = True) -> list[str]:
     problems = []
     text = path.read_text(encoding="utf-8")
     header, body = split_patch(text)
@@ -67,7 +69,7 @@ def check_patch(path: Path) -> list[str]:
             continue
         if line.startswith("-"):
             problems.append(f"line {lineno}: removes a line: {line}")
-        elif line.startswith("+") and not ALLOWED_ADDED.match(line[1:]):
+        elif pragmas_only and line.startswith("+") and not ALLOWED_ADDED.match(line[1:]):
             problems.append(f"line {lineno}: adds a line that is not an OpenMP directive: {line}")
     return problems
 
@@ -105,8 +107,12 @@ def cmd_check(patches_dir: Path) -> int:
         tally.fail("registry", str(e))
         return tally.finish()
     patches = sorted(patches_dir.glob("*.patch"))
+    groups: dict[str, set[str]] = {}
+    for v in variants[1:]:
+        for n in v.patches:
+            groups.setdefault(n, set()).add(v.group)
     for p in patches:
-        tally.record(p.name, check_patch(p))
+        tally.record(p.name, check_patch(p, pragmas_only=groups.get(p.name) != {"future"}))
     used = set()
     for v in variants[1:]:
         used.update(v.patches)
