@@ -169,10 +169,12 @@ ObjectSplit find_object_split(const Reference* refs, uint32_t n, int axis,
         // Where the one-chunk sweep would be at each chunk's edges: from each chunk's box,
         // grown in the direction of the sweep that continues from it.
         for_each_chunk(chunks, [&](uint32_t c) {
-            SweepChunk& s = chunk[c];
             const uint32_t first = begin(c), end = begin(c + 1);
-            for (uint32_t i = first; i < end; ++i) s.forward.grow(refs[order[i].index].box);
-            for (uint32_t i = end; i > first; --i) s.backward.grow(refs[order[i - 1].index].box);
+            Bounds forward, backward;
+            for (uint32_t i = first; i < end; ++i) forward.grow(refs[order[i].index].box);
+            for (uint32_t i = end; i > first; --i) backward.grow(refs[order[i - 1].index].box);
+            chunk[c].forward = forward;
+            chunk[c].backward = backward;
         });
         for (uint32_t c = 1; c < chunks; ++c) chunk[c].before = join(chunk[c - 1].before, chunk[c - 1].forward);
         for (uint32_t c = chunks - 1; c > 0; --c) chunk[c - 1].after = join(chunk[c].after, chunk[c].backward);

@@ -49,16 +49,17 @@ SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds&
         return int(std::clamp(t, 0.0, double(bins - 1)));
     };
 
-    // The first chunk bins into the arrays above, each further chunk into its own, merged
-    // after them in chunk order.
-    std::vector<Bounds> more_box(size_t(chunks - 1) * bins);
+    // The first chunk bins into the arrays above, each further chunk into its own (a cache
+    // line or more apart), merged after them in chunk order.
+    const size_t stride = size_t(bins) + 16;
+    std::vector<Bounds> more_box(size_t(chunks - 1) * stride);
     std::vector<uint32_t> more_entries(more_box.size()), more_exits(more_box.size());
     for_each_chunk(chunks, [&](uint32_t c) {
         Bounds* box = bin_box.data();
         uint32_t* enter = entries.data();
         uint32_t* leave = exits.data();
         if (c > 0) {
-            const size_t at = size_t(c - 1) * bins;
+            const size_t at = size_t(c - 1) * stride;
             box = &more_box[at];
             enter = &more_entries[at];
             leave = &more_exits[at];
@@ -74,7 +75,7 @@ SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds&
             ++leave[last];
         }
     });
-    for (size_t at = 0; at < more_box.size(); at += bins)
+    for (size_t at = 0; at < more_box.size(); at += stride)
         for (int i = 0; i < bins; ++i) {
             bin_box[i].grow(more_box[at + i]);
             entries[i] += more_entries[at + i];
