@@ -14,6 +14,10 @@ from sbvhlib import files
 from sbvhlib import variants as registry
 
 BASE = registry.BASE_VARIANT
+# The variants the model covers: the paper's. The future group (beyond the paper) makes no
+# claim, and leaving it out keeps every draw of the random streams what it was before such
+# variants existed (a variant more would shift every later cell's draws).
+VARIANTS = [v.name for v in registry.load() if v.group != "future"]
 
 
 @dataclass
@@ -98,7 +102,7 @@ def write(root: str, name: str, cpus: int, threads: list[int], m: Model, with_re
 
     for scene, tris, base_ms in m.scenes:
         for c in m.compilers:
-            for v in registry.names():
+            for v in VARIANTS:
                 for t in ([1] if v == BASE else threads):
                     if (c, v, t) in m.timed_out:
                         record("build", scene, c, v, t, [], status="timed_out", timeout_s=60.0,
@@ -140,7 +144,7 @@ def write(root: str, name: str, cpus: int, threads: list[int], m: Model, with_re
                                    "locality": locality(misses, slow and not relaid)}})
         return out
 
-    for v in registry.names():
+    for v in VARIANTS:
         slow = v in ("Tasks", "Taskloop")
         factor = (1.10 if m.holds else 0.97) if slow else 1.0
         if v in registry.group("axis-only"):
