@@ -27,8 +27,10 @@ uint32_t digit(uint32_t key, int pass) { return (key >> kShift[pass]) & (kBucket
 // Counts the digits of every pass of keys [begin, end) into `histogram`.
 void count_digits(const SortKey* keys, uint32_t begin, uint32_t end, uint32_t* histogram) {
     std::fill(histogram, histogram + kHistogram, 0u);
-    for (uint32_t i = begin; i < end; ++i)
-        for (int p = 0; p < kPasses; ++p) ++histogram[p * kBuckets + digit(keys[i].key, p)];
+    for (uint32_t i = begin; i < end; ++i) {
+        const uint32_t key = keys[i].key;
+        for (int p = 0; p < kPasses; ++p) ++histogram[p * kBuckets + digit(key, p)];
+    }
 }
 
 // Turns the counts of one pass into first destinations: bucket by bucket and, within a
@@ -104,45 +106,44 @@ SortKey* sort_keys(SortKey* keys, SortKey* tmp, uint32_t n, uint32_t chunks) {
 
 uint32_t imbalance(uint32_t left, uint32_t n) { return left * 2 > n ? left * 2 - n : n - left * 2; }
 
-// One chunk [begin, end) of the sweep over the sorted references.
-struct SweepChunk {
-    Bounds forward, backward;  // box of the chunk's references, grown first to last / last to first
-    Bounds before, after;      // boxes of the references before and after the chunk
-    double cost = std::numeric_limits<double>::infinity();  // the chunk's best position
-    uint32_t left_count = 0;                                // 0: none
-    Bounds left;
-};
+// Whether splitting the n references after `left` at `cost` beats splitting after `than_left`
+// at `than_cost`: a lower cost, or an equal one that is more balanced.
+bool better(double cost, uint32_t left, double than_cost, uint32_t than_left, uint32_t n) {
+    return cost < than_cost || (cost == than_cost && imbalance(left, n) < imbalance(than_left, n));
+}
 
-// Boxes of every suffix [i, n) with i in the chunk, then every split position i of the chunk
-// (the first i references go left). Each box continues the growth of the one-chunk sweep from
-// where that sweep would be at the chunk's edge, so every box and cost is the same.
-void sweep_chunk(const Reference* refs, const SortKey* order, uint32_t n, uint32_t begin, uint32_t end,
-                 Bounds* suffix, SweepChunk& out) {
+// The sweep over the chunk [begin, end) of the sorted references: right to left, the boxes of
+// every suffix [i, n) with i in the chunk; left to right, every split position i of the chunk
+// (the first i references go left), kept in best's cost, left_count and left when better.
+// `before` and `after` are the boxes of the references before and after the chunk, where the
+// one-chunk sweep is at the chunk's edges, so every box and cost is the one-chunk sweep's.
+inline void sweep_chunk(const Reference* refs, const SortKey* order, uint32_t n, uint32_t begin, uint32_t end,
+                 const Bounds& before, const Bounds& after, Bounds* suffix, ObjectSplit& best) {
     if (begin == end) return;
     auto box = [&](uint32_t i) -> const Bounds& { return refs[order[i].index].box; };
-    Bounds right = out.after;
+    Bounds right = after;
     for (uint32_t i = end - 1; i >= std::max(begin, 1u); --i) {
         right.grow(box(i));
         suffix[i] = right;
     }
-    Bounds left = out.before;
+    double best_cost = best.cost;
+    uint32_t best_left = best.left_count;
+    Bounds best_box = best.left;
+    Bounds left = before;
     uint32_t i = begin;
     if (i == 0) left.grow(box(i++));  // no split with nothing on the left
-    double best_cost = out.cost;
-    uint32_t best_left = 0;
-    Bounds best_box;
     for (; i < end; ++i) {
         const double cost = left.area() * double(i) + suffix[i].area() * double(n - i);
-        if (cost < best_cost || (cost == best_cost && imbalance(i, n) < imbalance(best_left, n))) {
+        if (better(cost, i, best_cost, best_left, n)) {
             best_cost = cost;
             best_left = i;
             best_box = left;
         }
         left.grow(box(i));
     }
-    out.cost = best_cost;
-    out.left_count = best_left;
-    out.left = best_box;
+    best.cost = best_cost;
+    best.left_count = best_left;
+    best.left = best_box;
 }
 
 }  // namespace
@@ -162,40 +163,33 @@ ObjectSplit find_object_split(const Reference* refs, uint32_t n, int axis,
     });
     const SortKey* order = sort_keys(keys, keys_tmp, n, chunks);
 
-    SweepChunk one;
-    std::vector<SweepChunk> several(chunks > 1 ? chunks : 0);
-    SweepChunk* chunk = chunks > 1 ? several.data() : &one;
-    if (chunks > 1) {
-        // Where the one-chunk sweep would be at each chunk's edges: from each chunk's box,
-        // grown in the direction of the sweep that continues from it.
+    if (chunks == 1) {
+        sweep_chunk(refs, order, n, 0, n, Bounds(), Bounds(), suffix, best);
+    } else {
+        // Where the one-chunk sweep is at each chunk's edges: from each chunk's box, grown in
+        // the direction of the sweep that continues from it.
+        std::vector<Bounds> forward(chunks), backward(chunks), before(chunks), after(chunks);
         for_each_chunk(chunks, [&](uint32_t c) {
             const uint32_t first = begin(c), end = begin(c + 1);
-            Bounds forward, backward;
-            for (uint32_t i = first; i < end; ++i) forward.grow(refs[order[i].index].box);
-            for (uint32_t i = end; i > first; --i) backward.grow(refs[order[i - 1].index].box);
-            chunk[c].forward = forward;
-            chunk[c].backward = backward;
+            Bounds f, b;
+            for (uint32_t i = first; i < end; ++i) f.grow(refs[order[i].index].box);
+            for (uint32_t i = end; i > first; --i) b.grow(refs[order[i - 1].index].box);
+            forward[c] = f;
+            backward[c] = b;
         });
-        for (uint32_t c = 1; c < chunks; ++c) chunk[c].before = join(chunk[c - 1].before, chunk[c - 1].forward);
-        for (uint32_t c = chunks - 1; c > 0; --c) chunk[c - 1].after = join(chunk[c].after, chunk[c].backward);
+        for (uint32_t c = 1; c < chunks; ++c) before[c] = join(before[c - 1], forward[c - 1]);
+        for (uint32_t c = chunks - 1; c > 0; --c) after[c - 1] = join(after[c], backward[c]);
+        // Each chunk's best position, then the chunks' in order by the same rule.
+        std::vector<ObjectSplit> found(chunks);
+        for_each_chunk(chunks, [&](uint32_t c) {
+            sweep_chunk(refs, order, n, begin(c), begin(c + 1), before[c], after[c], suffix, found[c]);
+        });
+        for (const ObjectSplit& f : found)
+            if (f.left_count != 0 && better(f.cost, f.left_count, best.cost, best.left_count, n)) best = f;
     }
-    // Right to left: boxes of every suffix. Left to right: sweep the split positions. The
-    // chunks' best positions are then taken in order by the same rule as within a chunk.
-    for_each_chunk(chunks, [&](uint32_t c) { sweep_chunk(refs, order, n, begin(c), begin(c + 1), suffix, chunk[c]); });
-    uint32_t best_left = 0;
-    for (uint32_t c = 0; c < chunks; ++c) {
-        const SweepChunk& s = chunk[c];
-        if (s.left_count == 0) continue;
-        if (s.cost < best.cost || (s.cost == best.cost && imbalance(s.left_count, n) < imbalance(best_left, n))) {
-            best.cost = s.cost;
-            best_left = s.left_count;
-            best.left = s.left;
-        }
-    }
-    if (best_left == 0) return best;  // unreachable for finite boxes; keeps the split valid
+    if (best.left_count == 0) return best;  // unreachable for finite boxes; keeps the split valid
     best.axis = axis;
-    best.left_count = best_left;
-    best.right = suffix[best_left];
+    best.right = suffix[best.left_count];
     best.order = order;
     return best;
 }

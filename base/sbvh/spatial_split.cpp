@@ -24,6 +24,29 @@ struct BinArray {
     T* data() { return v; }
 };
 
+// The bin of `bins` over [lo, lo + bins / scale) that holds x (ends clamped).
+int bin_of(float x, float lo, double scale, int bins) {
+    const double t = std::floor((double(x) - double(lo)) * scale);
+    return int(std::clamp(t, 0.0, double(bins - 1)));
+}
+
+// Chops the references [begin, end) into the bins between the planes plane[0..bins]: grows
+// box[i] by each one's part in bin i and counts it in entries[] of its first bin and exits[]
+// of its last.
+void bin_references(const Reference* refs, uint32_t begin, uint32_t end, const Triangle* triangles, int axis,
+                    const float* plane, int bins, double scale, Bounds* box, uint32_t* entries, uint32_t* exits) {
+    const float lo = plane[0];
+    for (uint32_t r = begin; r < end; ++r) {
+        const Reference& ref = refs[r];
+        const int first = bin_of(ref.box.lo[axis], lo, scale, bins);
+        const int last = std::max(first, bin_of(ref.box.hi[axis], lo, scale, bins));
+        if (first == last) box[first].grow(ref.box);
+        else chop_reference(triangles[ref.triangle], ref.box, axis, plane, first, last, box);
+        ++entries[first];
+        ++exits[last];
+    }
+}
+
 }  // namespace
 
 float bin_plane(float lo, float hi, int bins, int i) {
@@ -44,10 +67,6 @@ SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds&
     float plane[kMaxSpatialBins + 1];
     for (int i = 0; i <= bins; ++i) plane[i] = bin_plane(lo, hi, bins, i);
     const double scale = double(bins) / (double(hi) - double(lo));
-    auto bin_of = [&](float x) {
-        const double t = std::floor((double(x) - double(lo)) * scale);
-        return int(std::clamp(t, 0.0, double(bins - 1)));
-    };
 
     // The first chunk bins into the arrays above, each further chunk into its own (a cache
     // line or more apart), merged after them in chunk order.
@@ -64,16 +83,8 @@ SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds&
             enter = &more_entries[at];
             leave = &more_exits[at];
         }
-        const uint32_t end = chunk_begin(n, chunks, c + 1);
-        for (uint32_t r = chunk_begin(n, chunks, c); r < end; ++r) {
-            const Reference& ref = refs[r];
-            const int first = bin_of(ref.box.lo[axis]);
-            const int last = std::max(first, bin_of(ref.box.hi[axis]));
-            if (first == last) box[first].grow(ref.box);
-            else chop_reference(triangles[ref.triangle], ref.box, axis, plane, first, last, box);
-            ++enter[first];
-            ++leave[last];
-        }
+        bin_references(refs, chunk_begin(n, chunks, c), chunk_begin(n, chunks, c + 1), triangles, axis, plane,
+                       bins, scale, box, enter, leave);
     });
     for (size_t at = 0; at < more_box.size(); at += stride)
         for (int i = 0; i < bins; ++i) {
