@@ -20,7 +20,6 @@ import sweep
 from conftest import ROOT, FakeEnv, quiet, real_binary
 from sbvhlib import files, paths
 from sbvhlib import results as resultslib
-from sbvhlib import variants as registry
 
 
 def run_sweep(argv):
@@ -158,12 +157,9 @@ def test_dry_run_and_list_run_nothing(fake_env):
         assert sweep.main(fx.args("--dry-run", "--no-noise")) == 0
     assert not fx.calls() and not fx.cells(), "dry run ran or wrote something"
     lines = [l for l in out.getvalue().splitlines() if l.startswith("pending")]
-    # smoke, with n variants (8 in the paper, the base included): 2 scenes x 2 compilers x
-    # (1 + (n - 1) x 2) builds, n renders, 5 relayout renders (the base and the 4 tasking
-    # variants), 1 convergence; 74 cells for the paper's variants
-    n = len(registry.names())
-    expected = 2 * 2 * (1 + (n - 1) * 2) + n + 5 + 1
-    assert len(lines) == expected, f"expected {expected} pending cells, listed {len(lines)}"
+    # smoke: 2 scenes x 2 compilers x (1 + 7 x 2) builds, 8 renders, 5 relayout renders (the
+    # base and the 4 variants whose recursion is parallel), 1 convergence
+    assert len(lines) == 60 + 8 + 5 + 1, f"expected 74 pending cells, listed {len(lines)}"
 
 
 def test_kinds_select_cells(fake_env):
@@ -172,8 +168,7 @@ def test_kinds_select_cells(fake_env):
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
         assert sweep.main(fx.args("--dry-run", "--kinds", "render", "relayout")) == 0
     lines = [l for l in out.getvalue().splitlines() if l.startswith("pending")]
-    n = len(registry.names())  # one render per variant, 5 relayout renders
-    assert len(lines) == n + 5 and all(" render/" in l or " relayout/" in l for l in lines), lines
+    assert len(lines) == 8 + 5 and all(" render/" in l or " relayout/" in l for l in lines), lines
 
 
 def test_timeout_is_recorded_as_a_lower_bound_and_kept(fake_env, monkeypatch):
