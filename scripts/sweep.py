@@ -37,7 +37,7 @@ Presets (--preset, or $SCALE; --scale is the same option):
                   is there), renders, convergence and the noise arms; budget 55 minutes
   paper           the paper's six scenes once `make fetch-scenes` has fetched them
   bench           the serial builder on bunny and dragon, 1 thread (`make bench`)
-  bench-variants  every variant at 1 and 2 threads on dragon and hairball-200k
+  bench-variants  every variant of the paper at 1 and 2 threads on dragon and hairball-200k
   noise           the machine's noise floor: one binary as two identical arms (`make noise`)
   manycore        dragon at 1-16 threads in 9 minutes, for a 16-core machine (`make bundle`'s run.sh)
 
@@ -160,7 +160,7 @@ class Preset:
     reps: int                           # timed builds per process
     sampling: Sampling                  # of build cells
     budget_s: float                     # the sweep stops starting samples after this
-    variants: tuple[str, ...] | None = None   # None: every variant of the registry
+    variants: tuple[str, ...] | None = None   # None: the paper's variants of the registry (not the future group)
     render: RenderPreset | None = None
     convergence: ConvergencePreset | None = None
     noise: NoisePreset | None = None
@@ -783,7 +783,9 @@ def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, 
     name = args.preset
     preset = PRESETS[name]
     known = registry.names()
-    variants = args.variants or list(preset.variants or known)
+    # A preset that names no variants runs the paper's (and the base): the variants beyond the
+    # paper (group future) run when --variants names them.
+    variants = args.variants or list(preset.variants or [v.name for v in registry.load() if v.group != "future"])
     unknown = [v for v in variants if v not in known]
     if unknown:
         raise SystemExit(f"sweep.py: unknown variants {unknown}; known: {known}")
