@@ -7,6 +7,7 @@
 #include <fstream>
 #include <stdexcept>
 #include <unordered_map>
+#include <unordered_set>
 
 namespace model {
 namespace {
@@ -25,6 +26,7 @@ struct Event {
 constexpr uint64_t kTaskComplete = 1;    // ompt_task_complete
 constexpr uint64_t kScopeBegin = 1;      // ompt_scope_begin
 constexpr uint64_t kSyncTaskwait = 5;    // ompt_sync_region_taskwait
+constexpr uint64_t kTaskFinal = 0x20000000;  // ompt_task_final
 constexpr uint64_t kSyncTaskgroup = 6;   // ompt_sync_region_taskgroup
 constexpr uint64_t kWorkLoop = 1;        // ompt_work_loop
 
@@ -159,6 +161,13 @@ TaskGraph read_trace(const std::string& path, const TraceOptions& options) {
     g.events = w1 - w0 + 1;
 
     std::unordered_map<uint64_t, uint32_t> task_of{{initial, 0}};  // trace task id -> graph task
+    // Final tasks run included in their creator (OpenMP: a final task's descendants are
+    // included; where the variants use final, the task itself is undeferred too, if(false)):
+    // they are no task of the graph, their work and spawns are their creator's, and their own
+    // taskwaits, which wait only for included descendants, are no wait of the creator's. At 1
+    // thread every task is flagged undeferred, so the flag that tells is ompt_task_final; an
+    // undeferred task that is not final (if(false) alone) is taken as deferred.
+    std::unordered_set<uint64_t> included;
     g.tasks.emplace_back();
     std::vector<Stretch> stretch(1);
     const double delta = options.event_overhead_ns;
@@ -225,6 +234,11 @@ TaskGraph read_trace(const std::string& path, const TraceOptions& options) {
                 break;
             case Ev::Create: {
                 const uint32_t parent = graph_task(e.a, e.line);
+                if (e.c & kTaskFinal) {
+                    if (!task_of.emplace(e.b, parent).second) fail(path, e.line, "task created twice");
+                    included.insert(e.b);
+                    break;
+                }
                 flush(parent);
                 const uint32_t child = uint32_t(g.tasks.size());
                 Task t;
@@ -245,6 +259,7 @@ TaskGraph read_trace(const std::string& path, const TraceOptions& options) {
             }
             case Ev::Sync:
                 if (e.b != kScopeBegin && e.a != kSyncTaskgroup) break;
+                if (included.count(e.d)) break;
                 if (e.a == kSyncTaskwait) {
                     const uint32_t t = graph_task(e.d, e.line);
                     flush(t);

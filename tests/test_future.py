@@ -151,3 +151,34 @@ def test_ab_compare_two_binaries(tmp_path):
     assert d["result"]["verdict"] in ("within", "slower", "not resolved")
     p = subprocess.run(cmd[:3] + ["/nonexistent", "--b", str(exe), "--scene", "tiny"], capture_output=True, text=True)
     assert p.returncode != 0 and "/nonexistent" in p.stderr
+
+
+@pytest.mark.parametrize("cutoff, all_tasks", [("0", True), ("4294967295", False)])
+def test_model_takes_final_tasks_as_included(cutoff, all_tasks, tmp_path):
+    """The scaling model's graph of FutureTaskCutoff: with a cut-off of 0 every task is
+    deferred, as in Tasks (the same task count); with the largest cut-off every task is final
+    and included in its creator, so the graph has none but the root's six axis searches
+    (undeferred by if(false), but not final: at 1 thread no flag tells them from deferred
+    ones, so the model takes them as deferred; only a root below the cut-off has them)."""
+    from sbvhlib import paths
+    tool = paths.BUILD / "clang" / "omp" / "libsbvh_task_trace.so"
+    model = paths.BUILD / "clang" / "model" / "sbvh-model"
+    if not (tool.exists() and model.exists() and real_binary("clang", "FutureTaskCutoff")):
+        pytest.skip("no clang build with the trace tool")
+
+    def graph(variant, env):
+        trace, out = tmp_path / f"{variant}.csv", tmp_path / f"{variant}.json"
+        p = subprocess.run([str(real_binary("clang", variant)), "build", str(scene("interior-10k")), "--threads", "1",
+                            "--warmup", "0", "--reps", "1", "--quiet"], capture_output=True, text=True, timeout=300,
+                           env=dict(os.environ, OMP_TOOL_LIBRARIES=str(tool), SBVH_TASK_TRACE=str(trace), **env))
+        assert p.returncode == 0, p.stderr
+        p = subprocess.run([str(model), str(trace), "--builds", "1", "--threads", "1,2", "--json", str(out)],
+                           capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        return json.loads(out.read_text())
+
+    g = graph("FutureTaskCutoff", {"SBVH_TASK_CUTOFF": cutoff})
+    if all_tasks:
+        assert g["tasks"] == graph("Tasks", {})["tasks"] > 0
+    else:
+        assert g["tasks"] == 6

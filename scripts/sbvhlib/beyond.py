@@ -162,8 +162,11 @@ def predicted_table(predictions) -> list[str]:
                              f"{d.get('parallelism', float('nan')):.1f}"] +
                             [f"{t1 / pm[k]:.2f}" if t1 and pm.get(k) else "-" for k in ("2", "16", "64")])
             if any(reg[r[0]].group == "future" for r in rows):
-                lines += [f"Predicted (scaling model, not measured) on {scene} from {machine}'s traces: W, S in ms, "
-                          f"speedup over the variant's own predicted 1-thread time.", ""]
+                cal = pred.get("calibration_file", "?")
+                lines += [f"PREDICTED (scaling model, not measured) on {scene} from {machine}'s clang traces, with the "
+                          f"costs of `{cal}`: W, S in ms (with the serial set-up), speedup over the variant's own "
+                          f"1-thread time (matched to its untraced build). Its error is validated at 2 threads only "
+                          f"(REPORT's \"Scaling model\").", ""]
                 lines += _table(["variant", "W", "S", "W/S", "T1/T2", "T1/T16", "T1/T64"], rows) + [""]
     return lines
 
@@ -186,7 +189,7 @@ def section(results_root) -> list[str]:
         lines += [f"### Future variants on {mr.label()}", ""] + variants_table(mr)
     for name, mr in cutoff.items():
         lines += [f"### Task cut-off (FutureTaskCutoff) on {mr.label()}", ""] + cutoff_table(mr)
-    predicted = predicted_table(modellib.load(results_root))
+    predicted = predicted_table(modellib.load(results_root, "model-future"))
     if predicted:
         lines += ["### Predicted many-core speedups", ""] + predicted
     return lines

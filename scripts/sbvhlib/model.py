@@ -30,12 +30,14 @@ class Predictions:
         return sorted(self.scenes, key=size, reverse=True)
 
 
-def load(root) -> dict[str, Predictions]:
+def load(root, folder_name: str = "model") -> dict[str, Predictions]:
+    """Every machine's predictions under RESULTS/<machine>/<folder_name> ("model": make
+    predict's; "model-future": the variants beyond the paper, predicted with that calibration)."""
     out = {}
     if not os.path.isdir(root):
         return out
     for name in sorted(os.listdir(root)):
-        folder = os.path.join(root, name, "model")
+        folder = os.path.join(root, name, folder_name)
         if not os.path.isdir(folder):
             continue
         scenes = {}
