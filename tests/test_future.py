@@ -103,7 +103,7 @@ def test_beyond_section_of_the_report(tmp_path):
     rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| FutureLeafFirst")]
     dragon = next(r for r in rows if r[1] != "-")                      # the one with a 1-thread cell
     assert dragon[5].startswith(("1.1", "1.2")), dragon               # gain at 2 threads: 2400 / 2000
-    assert "Best: **2,048**" in text
+    assert "Lowest median: **2,048**" in text
     assert "**no**" not in text
 
 

@@ -139,9 +139,15 @@ def cutoff_table(mr) -> list[str]:
             best = _ms(mr, scene, compiler, best_spec, 2)
             for row, (value, spec) in zip(rows, specs):
                 row.append("best" if spec == best_spec else _fmt_ratio(_ms(mr, scene, compiler, spec, 2), best))
+            worse = [value for value, spec in specs if spec != best_spec and mr.build_ms(scene, compiler, spec, 2)
+                     and stats.ratio(mr.build_ms(scene, compiler, spec, 2), best)[1][0] > 1.0]
+            tied = [value for value, spec in specs if spec != best_spec and value not in worse
+                    and mr.build_ms(scene, compiler, spec, 2)]
             lines += [f"{scene}, {compiler}, 2 threads: build ms by cut-off (references below which no task is "
                       f"deferred); ratio = time / the best cut-off's, Hodges-Lehmann with its 95% interval. "
-                      f"Best: **{best_value:,}**.", ""]
+                      f"Lowest median: **{best_value:,}**; slower beyond doubt (interval above 1): "
+                      f"{', '.join(f'{x:,}' for x in worse) or 'none'}; not told apart from it: "
+                      f"{', '.join(f'{x:,}' for x in tied) or 'none'}.", ""]
             lines += _table(["cut-off", "2 threads", "time / best"], rows) + [""]
     return lines
 
@@ -158,8 +164,10 @@ def predicted_table(predictions) -> list[str]:
                     continue
                 pm = d.get("predicted_ms", {})
                 t1 = pm.get("1")
+                beside = ((d.get("by_compiler") or {}).get("clang", {}).get("companion") or {}).get("2", {}).get("median")
+                check = f"{pm['2']:.0f} / {beside:.0f} ({100 * (pm['2'] / beside - 1):+.1f}%)" if beside and pm.get("2") else "-"
                 rows.append([v, f"{d.get('work_ms', float('nan')):.0f}", f"{d.get('span_ms', float('nan')):.0f}",
-                             f"{d.get('parallelism', float('nan')):.1f}"] +
+                             f"{d.get('parallelism', float('nan')):.1f}", check] +
                             [f"{t1 / pm[k]:.2f}" if t1 and pm.get(k) else "-" for k in ("2", "16", "64")])
             if any(reg[r[0]].group == "future" for r in rows):
                 cal = pred.get("calibration_file", "?")
@@ -167,7 +175,12 @@ def predicted_table(predictions) -> list[str]:
                           f"costs of `{cal}`: W, S in ms (with the serial set-up), speedup over the variant's own "
                           f"1-thread time (matched to its untraced build). Its error is validated at 2 threads only "
                           f"(REPORT's \"Scaling model\").", ""]
-                lines += _table(["variant", "W", "S", "W/S", "T1/T2", "T1/T16", "T1/T64"], rows) + [""]
+                lines += _table(["variant", "W", "S", "W/S", "2 thr.: predicted / measured beside ms", "T1/T2",
+                                 "T1/T16", "T1/T64"], rows) + [""]
+                if "FutureParallelTop" in pred.get("variants", {}):
+                    lines += ["FutureParallelTop searches in chunks only at 2 threads or more, so its 1-thread trace "
+                              "has no chunk tasks: its graph is TaskingOnly's, and the model does not see its "
+                              "data-parallel top (a trace at 2 threads would be needed).", ""]
     return lines
 
 
