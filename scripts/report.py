@@ -1122,9 +1122,9 @@ def model_section(predictions):
                   "difference is the model's own error (these are the errors used above); *sweep*: the sweep's "
                   "medians on this machine, measured at another time, so they also carry the machine's drift "
                   "between the two. The calibration scene's rows are marked and left out of the errors used above. Each "
-                  "clang graph is matched to the untraced clang build at 1 thread beside it (the trace tool's cost per "
-                  "event taken as what makes the two equal), so those rows are *matched, not validated* and left out "
-                  "too; gcc's 1-thread rows and every row at 2 threads or more are tests.", ""]
+                  "clang graph's own work is scaled to match the untraced clang build at 1 thread beside it, so those "
+                  "rows are *matched, not validated* and left out too; gcc's 1-thread rows and every row at 2 threads "
+                  "or more are tests.", ""]
         sweep = {(c.scene, c.compiler, c.variant, c.threads): c for c in modellib.checks(p, "sweep")}
         keys = list(dict.fromkeys([(c.scene, c.compiler, c.variant, c.threads) for c in cs] + list(sweep)))
         now = {(c.scene, c.compiler, c.variant, c.threads): c for c in cs}
@@ -1220,7 +1220,11 @@ def make_report(results_root, out_path, preset="auto"):
                 lines += [f"On {mr.label()}: **{p.verdict}** ({p.why}).", ""]
             if p.lines:
                 lines += p.lines + [""]
-    lines += ["## Beside the paper: Embree", ""] + embree_section(machines)
+    # The study's Embree row where it has one, else the beyond preset's (its tables sit in
+    # "Beyond the paper" beside the future variants too).
+    beside = machines if any(mr.baseline_cells for mr in machines.values()) else \
+        {k: v for k, v in resultslib.load(results_root, "beyond").items() if v.baseline_cells}
+    lines += ["## Beside the paper: Embree", ""] + embree_section(beside or machines)
     if predictions:
         lines += ["## Scaling model", ""] + model_section(predictions)
     beyond = beyondlib.section(results_root)
