@@ -21,7 +21,9 @@ the checks (the verifier takes about three times as long as the build it checks)
            builds are tied to that verified tree by the structural hash (and, for the
            serial-recursion variants, by the node-order hash, i.e. bit for bit);
   large    (LARGE and up: dragon) every variant x compiler once, at --large-threads
-           (default 2, the count that is parallel on this machine), verified.
+           (default 2, the count that is parallel on this machine); the base verified for
+           each compiler, every other build tied to it by the structural hash (a hash of every
+           node box and leaf reference, so an equal hash is the verified tree).
 
 Usage: check_variants.py [--build build] [--compilers gcc clang] [--variants V ...]
                          [--threads 1 2 4] [--medium-threads 1 2] [--large-threads 2]
@@ -187,13 +189,17 @@ def main(argv: list[str] | None = None) -> int:
         sys.exit("check_variants.py: missing scenes (run `make scenes`): " + ", ".join(missing))
 
     cells = []
+    anchor = registry.BASE_VARIANT if registry.BASE_VARIANT in chosen else chosen[0]
     for sc in scene_list:
         size = sc.triangles or 0
         threads = args.large_threads if size >= LARGE else args.medium_threads if size >= MEDIUM else args.threads
         for c in args.compilers:
             for v in chosen:
                 for t in threads:
-                    cells.append(Cell("build", sc, c, v, t, verify=size < MEDIUM or t == max(threads)))
+                    # A large scene's verifier runs once per compiler, on the base: every other build
+                    # must give that verified tree's structural hash (every box and leaf reference).
+                    verify = size < MEDIUM or (t == max(threads) and (size < LARGE or v == anchor))
+                    cells.append(Cell("build", sc, c, v, t, verify=verify))
     print(f"{len(cells)} builds ({sum(c.verify for c in cells)} verified): {len(scene_list)} scenes x "
           f"{len(args.compilers)} compilers x {len(chosen)} variants x threads {' '.join(map(str, args.threads))} "
           f"(scenes of {MEDIUM:,}+ triangles: {' '.join(map(str, args.medium_threads))}, verified at the highest; "
