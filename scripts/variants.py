@@ -9,12 +9,11 @@
   variants.py prepare --out DIR [V ...] [NAME=SERIES ...]
                                        DIR/V/base/sbvh = base/sbvh with series.V applied by
                                        quilt (redone only when base/sbvh or the patches changed)
-  variants.py check                    every patch has its DEP-3 header and touches only
-                                       base/sbvh; a patch of the paper's series adds only
-                                       OpenMP lines (one used only by series of the group
-                                       "future" may change code); every series has its header
-                                       and applies cleanly with quilt and with `git apply
-                                       --check` on a pristine copy of base/sbvh
+  variants.py check                    every patch has its DEP-3 header, touches only
+                                       base/sbvh and adds only OpenMP lines (the future
+                                       series' too); every series has its header and applies
+                                       cleanly with quilt and with `git apply --check` on a
+                                       pristine copy of base/sbvh
   variants.py refresh                  after an edit of base/sbvh: re-anchor every patch on
                                        the edited base (GNU patch, fuzz allowed), rewrite its
                                        diff with fresh context, keep its header, then check
@@ -54,10 +53,10 @@ def patched_files(body: str) -> list[str]:
     return [line[len("+++ b/"):].split("\t")[0] for line in body.splitlines() if line.startswith("+++ b/")]
 
 
-def check_patch(path: Path, pragmas_only: bool = True) -> list[str]:
-    """What is wrong with one patch. pragmas_only: the paper's rule, no line removed and none
-    added but OpenMP directives (the future series may reshape code, and their patches'
-    headers say why)."""
+def check_patch(path: Path) -> list[str]:
+    """What is wrong with one patch: no line removed and none added but OpenMP directives,
+    for the paper's series and the future ones alike (an idea a pragma cannot express goes
+    into the base, whose serial form stays the reference: docs/variants.md)."""
     problems = []
     text = path.read_text(encoding="utf-8")
     header, body = split_patch(text)
@@ -70,8 +69,6 @@ def check_patch(path: Path, pragmas_only: bool = True) -> list[str]:
         if line.startswith(("+++", "---")):
             if not re.match(rf"^(\+\+\+ b|--- a)/{re.escape(BUILDER_PREFIX)}", line):
                 problems.append(f"line {lineno}: touches a file outside {BUILDER_PREFIX}: {line}")
-            continue
-        if not pragmas_only:
             continue
         if line.startswith("-"):
             problems.append(f"line {lineno}: removes a line: {line}")
@@ -113,10 +110,8 @@ def cmd_check(patches_dir: Path) -> int:
         tally.fail("registry", str(e))
         return tally.finish()
     patches = sorted(patches_dir.glob("*.patch"))
-    in_paper = {n for v in variants[1:] if v.group != "future" for n in v.patches}
-    future_only = {n for v in variants[1:] if v.group == "future" for n in v.patches} - in_paper
     for p in patches:
-        tally.record(p.name, check_patch(p, pragmas_only=p.name not in future_only))
+        tally.record(p.name, check_patch(p))
     used = set()
     for v in variants[1:]:
         used.update(v.patches)
@@ -231,7 +226,8 @@ def main(argv: list[str] | None = None) -> int:
             out = []
             for v in chosen:
                 prepared = registry.prepare(v, args.out, patches_dir)
-                out.append(f"{v.name}|{prepared.source_dir}|{'openmp' if v.uses_openmp else 'serial'}")
+                default = f"{v.tunable}={v.tunable_default}" if v.tunable_default else ""
+                out.append(f"{v.name}|{prepared.source_dir}|{'openmp' if v.uses_openmp else 'serial'}|{default}")
             print(";".join(out))
             return 0
         names, extras = parse_extras(args.variants)

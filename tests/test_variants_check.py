@@ -137,17 +137,16 @@ def test_refresh_re_anchors_patches_after_a_base_edit(tmp_path, patches):
     assert rc == 0 and out.count("up to date") == len(list(patches.glob("*.patch"))), out
 
 
-def test_future_patch_may_change_code_but_not_in_a_paper_series(patches):
-    """A patch used only by series of the group "future" may change code (future-leaf-first
-    does); the same patch stacked by one of the paper's series breaks the pragma-only rule."""
+def test_future_patches_follow_the_same_rule(patches):
+    """The future series' patches add only OpenMP lines, like the paper's: what a pragma
+    cannot express goes into the base (future-leaf-first's test is the base's
+    may_become_leaf), so a code line added to one fails the check."""
     rc, out = run("check", patches)
     assert rc == 0 and "ok   future-leaf-first.patch" in out, out
-    (patches / "series.PaperLeafFirst").write_text(
-        "# Summary: a paper variant stacking a code-changing patch\n# Group: tasking\n# Paper: no\n"
-        "# Order: 98\nroot-parallel-region.patch\nrecursive-tasks.patch\ncritical-node-allocation.patch\n"
-        "future-leaf-first.patch\n")
+    mutate(patches / "future-leaf-first.patch", "+    #pragma omp task if(!may_become_leaf(left))\n",
+           "+    #pragma omp task if(!may_become_leaf(left))\n+    int unused = 0;\n")
     rc, out = run("check", patches)
-    assert rc != 0 and "adds a line that is not an OpenMP directive" in out and "removes a line" in out, out
+    assert rc != 0 and "adds a line that is not an OpenMP directive" in out, out
 
 
 def test_tuned_specs():

@@ -1,6 +1,7 @@
 // Builder parameters as command-line options, shared by every subcommand that builds a tree.
 #pragma once
 
+#include "app/tuning.h"
 #include "core/build.h"
 
 #include <CLI/CLI.hpp>
@@ -28,6 +29,8 @@ inline void add_build_options(CLI::App* cmd, sbvh::BuildParams& p) {
         ->check(CLI::PositiveNumber)->capture_default_str();
     cmd->add_option("--intersection-cost", p.intersection_cost, "SAH intersection cost Ci")
         ->check(CLI::PositiveNumber)->capture_default_str();
+    // The future variants' parameters, from the environment (app/tuning.h), before any build.
+    cmd->parse_complete_callback([&p] { apply_tuning(p); });
 }
 
 }  // namespace app

@@ -6,6 +6,11 @@
 #error "SBVH_VARIANT must name the builder variant this file is compiled for"
 #endif
 
+#ifndef SBVH_VARIANT_DEFAULT
+#define SBVH_VARIANT_DEFAULT ""
+#endif
+
 namespace app {
 std::string variant_name() { return SBVH_VARIANT; }
+std::string variant_default_setting() { return SBVH_VARIANT_DEFAULT; }
 }  // namespace app

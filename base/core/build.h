@@ -33,7 +33,17 @@ struct BuildParams {
                                      // as a fraction of the triangle count
     int threads = 1;                 // thread count for the variants' num_threads() clauses;
                                      // unused by the serial base
+    // For the variants beyond the paper (docs/variants.md); none changes the tree. The app
+    // sets them from SBVH_TASK_CUTOFF, SBVH_PARALLEL_TOP and SBVH_SPATIAL_FIRST, or from the
+    // default its variant's series declares (app/tuning.cpp).
+    uint32_t task_cutoff = 4096;     // FutureTaskCutoff: no deferred task below this many references
+    int64_t parallel_top = 0;        // split searches in chunks: 0 never; N, nodes of at least N
+                                     // references; kParallelTopAuto, the nodes the recursion
+                                     // leaves threads idle for (Builder::search_chunks)
+    bool spatial_first = false;      // search spatial splits before the overlap criterion asks
 };
+
+constexpr int64_t kParallelTopAuto = -1;
 
 struct BuildStats {
     uint64_t triangles = 0;          // input triangles

@@ -39,6 +39,8 @@ public:
 
 private:
     void build(NodeTask task);
+    bool may_become_leaf(const NodeTask& task) const;
+    uint32_t search_chunks(uint32_t n) const;
     void make_leaf(const NodeTask& task);
     bool spatial_partition(const NodeTask& task, const SpatialSplit& split, NodeTask& left, NodeTask& right);
     void object_partition(const NodeTask& task, const ObjectSplit& split, NodeTask& left, NodeTask& right);
@@ -184,6 +186,29 @@ bool Builder::spatial_partition(const NodeTask& task, const SpatialSplit& split,
     return true;
 }
 
+// Only a node of at most max_leaf references (or at max_depth) can become a leaf, and only its
+// own search decides whether it does. PATCHES: future-leaf-first spawns no deferred task for
+// such a child.
+bool Builder::may_become_leaf(const NodeTask& task) const {
+    return task.size() <= params_.max_leaf || task.depth >= params_.max_depth;
+}
+
+// How many chunks each axis search of a node of n references runs over (chunks.h): one,
+// unless params_.parallel_top asks for more. Chunks pay where the recursion leaves threads
+// idle, so kParallelTopAuto takes the nodes of more than a 1/threads share of the triangles
+// (fewer of those than threads are ever in flight) and of at least 65536 references; N takes
+// every node of at least N references. Up to four chunks per thread, of at least 8192
+// references each, keep the threads busy without letting each chunk's radix counts (3 x
+// 2048) outweigh its references. PATCHES: future-parallel-top runs the chunks as tasks.
+uint32_t Builder::search_chunks(uint32_t n) const {
+    const int64_t top = params_.parallel_top;
+    if (params_.threads < 2 || top == 0) return 1;
+    const bool chunked = top == kParallelTopAuto
+                             ? n >= 65536 && uint64_t(n) * uint64_t(params_.threads) > triangles_.size()
+                             : top > 0 && n >= uint64_t(top);
+    return chunked ? std::clamp(n / 8192u, 2u, 4u * uint32_t(params_.threads)) : 1;
+}
+
 void Builder::build(NodeTask task) {
     const uint32_t n = task.size();
     nodes_[task.node].box = task.bounds;
@@ -191,9 +216,7 @@ void Builder::build(NodeTask task) {
 
     const Reference* refs = &pool_[task.begin];
     const uint32_t b = task.begin;
-    // PATCHES: future-parallel-top splits each axis search of a large node into several
-    // chunks (chunks.h), which it runs as tasks; the base searches in one.
-    uint32_t chunks = 1;
+    const uint32_t chunks = search_chunks(n);
 
     // PATCHES: loop (3) of Algorithm 2. axis-tasks makes each iteration a task and waits
     // after the loop, axis-taskloop makes the loop a taskloop, axis-parallel-for a (nested)
@@ -204,6 +227,17 @@ void Builder::build(NodeTask task) {
         object[axis] = find_object_split(refs, n, axis, &scratch_[axis].keys[b],
                                          &scratch_[axis].keys_tmp[b], &scratch_[axis].suffix[b], chunks);
     }
+
+    // PATCHES: future-concurrent-splits makes these searches tasks beside loop (3)'s. Where
+    // spatial_first asks, the spatial searches start before the overlap criterion below is
+    // known; the criterion then takes their results or drops them (the base searches only
+    // where it asks).
+    SpatialSplit early[3];
+    for (int axis = 0; params_.spatial_first && axis < 3; ++axis) {
+        early[axis] = find_spatial_split(refs, n, task.bounds, axis, params_.spatial_bins,
+                                         triangles_.data(), chunks);
+    }
+
     ObjectSplit best_object = object[0];
     for (int axis = 1; axis < 3; ++axis)
         if (object[axis].cost < best_object.cost) best_object = object[axis];
@@ -211,12 +245,14 @@ void Builder::build(NodeTask task) {
     // PATCHES: loop (4) of Algorithm 3, parallelised by the same patches as loop (3).
     SpatialSplit spatial[3];
     const double overlap = intersect(best_object.left, best_object.right).area();
-    if (overlap > params_.alpha * root_area_) {
+    const bool spatial_asked = overlap > params_.alpha * root_area_;
+    if (spatial_asked && !params_.spatial_first) {
         for (int axis = 0; axis < 3; ++axis) {
             spatial[axis] = find_spatial_split(refs, n, task.bounds, axis, params_.spatial_bins,
                                                triangles_.data(), chunks);
         }
     }
+    if (spatial_asked && params_.spatial_first) std::copy(early, early + 3, spatial);
     SpatialSplit best_spatial = spatial[0];
     for (int axis = 1; axis < 3; ++axis)
         if (spatial[axis].cost < best_spatial.cost) best_spatial = spatial[axis];
@@ -225,7 +261,7 @@ void Builder::build(NodeTask task) {
     const double leaf_cost = params_.intersection_cost * double(n) * area;
     const double split_cost = params_.traversal_cost * area +
                               params_.intersection_cost * std::min(best_object.cost, best_spatial.cost);
-    if (n <= params_.max_leaf && leaf_cost <= split_cost) return make_leaf(task);
+    if (may_become_leaf(task) && leaf_cost <= split_cost) return make_leaf(task);
 
     NodeTask left, right;
     NodeKind kind = NodeKind::ObjectSplit;

@@ -7,7 +7,8 @@ base/sbvh itself. Each series file starts with comment lines that describe the v
     # Group: tasking | axis-only | future
     # Paper: where the paper defines it (e.g. "section 4.2"), or "no"
     # Order: its position in the paper's list of section 4.2 (sorts tables and figures)
-    # Tunable: ENV_VAR (optional: the one parameter the variant reads from the environment)
+    # Tunable: ENV_VAR[=DEFAULT] (optional: the one parameter the variant reads from the
+    #          environment, and the value its binary takes when the variable is unset)
 
 A tunable variant is run as the spec "V@VALUE" (V's binary with ENV_VAR=VALUE), which the
 sweep treats as a variant of its own (parse_spec, spec_env). The header is followed by
@@ -53,6 +54,7 @@ class Variant:
     patches: tuple[str, ...] = ()   # in stacking order
     series: Path | None = None      # None for the base
     tunable: str | None = None      # the environment variable of its one parameter
+    tunable_default: str | None = None  # the value its binary takes when that is unset
 
     @property
     def is_base(self) -> bool:
@@ -108,11 +110,14 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
         raise RegistryError(f"{path}: Order '{meta['Order']}' is not an integer") from None
     if not patches:
         raise RegistryError(f"{path}: names no patch")
-    tunable = meta.get("Tunable")
-    if tunable is not None and not re.fullmatch(r"[A-Z][A-Z0-9_]*", tunable):
-        raise RegistryError(f"{path}: Tunable '{tunable}' is not an environment variable name")
+    tunable, default = meta.get("Tunable"), None
+    if tunable is not None:
+        m = re.fullmatch(r"([A-Z][A-Z0-9_]*)(?:=([A-Za-z0-9]+))?", tunable)
+        if not m:
+            raise RegistryError(f"{path}: Tunable '{tunable}' is not an environment variable name (VAR or VAR=VALUE)")
+        tunable, default = m.group(1), m.group(2)
     return Variant(name, meta.get("Summary", ""), group, meta.get("Paper", "no"), order, tuple(patches), path,
-                   tunable)
+                   tunable, default)
 
 
 def load(patches_dir: Path | str | None = None) -> list[Variant]:

@@ -1,0 +1,39 @@
+#include "app/tuning.h"
+
+#include "app/commands.h"
+
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+namespace app {
+namespace {
+
+// The variable's text: the environment's, else the variant's declared default, else "".
+std::string setting(const std::string& var) {
+    const char* env = std::getenv(var.c_str());
+    if (env && *env) return env;
+    const std::string declared = variant_default_setting();
+    const std::string prefix = var + "=";
+    return declared.compare(0, prefix.size(), prefix) == 0 ? declared.substr(prefix.size()) : "";
+}
+
+uint32_t count(const std::string& var, const std::string& text) {
+    const bool digits = !text.empty() && text.size() <= 10 && text.find_first_not_of("0123456789") == std::string::npos;
+    const unsigned long long value = digits ? std::strtoull(text.c_str(), nullptr, 10) : 0;
+    if (!digits || value > 0xffffffffull)
+        throw std::invalid_argument(var + "='" + text + "' is not a non-negative integer below 2^32");
+    return uint32_t(value);
+}
+
+}  // namespace
+
+void apply_tuning(sbvh::BuildParams& p) {
+    if (const std::string t = setting("SBVH_TASK_CUTOFF"); !t.empty()) p.task_cutoff = count("SBVH_TASK_CUTOFF", t);
+    if (const std::string t = setting("SBVH_PARALLEL_TOP"); !t.empty())
+        p.parallel_top = t == "auto" ? sbvh::kParallelTopAuto : int64_t(count("SBVH_PARALLEL_TOP", t));
+    if (const std::string t = setting("SBVH_SPATIAL_FIRST"); !t.empty())
+        p.spatial_first = count("SBVH_SPATIAL_FIRST", t) != 0;
+}
+
+}  // namespace app
