@@ -4,11 +4,9 @@
 #include "app/dump.h"
 #include "app/report.h"
 #include "app/runtime.h"
-#include "core/tree_hash.h"
 #include "core/verify.h"
 #include "scene/scene.h"
 #include "util/atomic_file.h"
-#include "util/hash.h"
 #include "util/resource_usage.h"
 #include "util/stopwatch.h"
 
@@ -46,15 +44,14 @@ void run_build(const BuildCommand& c) {
         usage.push_back(usage_json(util::usage_between(before, util::usage_now()), i < c.warmup));
         if (i >= c.warmup) times.push_back(ms);
         if (!c.quiet && total > 1)
-            std::fprintf(stderr, "\r  %s %d/%d: %.1f ms   ", i < c.warmup ? "warm-up" : "rep", i + 1, total, ms);
+            print_rep_progress(i, c.warmup, total, ms);
     }
     if (!c.quiet && total > 1) std::fprintf(stderr, "\n");
 
     sbvh::VerifyReport check;
     if (c.verify) check = sbvh::verify_tree(scene.triangles, tree, sbvh::VerifyOptions{});
     if (!c.dump_path.empty()) write_dump(c.dump_path, scene.triangles, tree);
-    const std::string structure_hash = util::hex64(sbvh::tree_structure_hash(tree));
-    const std::string order_hash = util::hex64(sbvh::tree_order_hash(tree));
+    const TreeHashes hashes = tree_hashes(tree);
     if (!c.json_path.empty()) {
         nlohmann::json j = stats_json(stats);
         j["scene"] = c.scene_path;
@@ -69,11 +66,7 @@ void run_build(const BuildCommand& c) {
         j["rep_usage"] = usage;  // warm-ups first
         j["load_ms"] = load_ms;
         j["params"] = params_json(c.params);
-        j["tree_hash"] = structure_hash;
-        j["tree_order_hash"] = order_hash;
-        if (c.verify)
-            j["verify"] = {{"ok", check.ok}, {"errors", check.errors}, {"rays_checked", check.rays_checked},
-                           {"points_checked", check.points_checked}};
+        add_tree_fields(j, hashes, c.verify ? &check : nullptr);
         util::write_file_atomically(c.json_path, j.dump(2) + "\n");
     }
     if (!c.quiet) {
@@ -87,7 +80,7 @@ void run_build(const BuildCommand& c) {
         std::printf("  %llu object splits, %llu spatial splits, %llu slack fallbacks, SAH %.4f\n",
                     (unsigned long long)stats.object_splits, (unsigned long long)stats.spatial_splits,
                     (unsigned long long)stats.slack_fallbacks, stats.sah);
-        std::printf("  tree hash %s (structure), %s (node order)\n", structure_hash.c_str(), order_hash.c_str());
+        std::printf("  tree hash %s (structure), %s (node order)\n", hashes.structure.c_str(), hashes.order.c_str());
         if (c.verify) std::printf("  verify: %s\n", sbvh::format_summary(check).c_str());
     }
     if (c.verify && !check.ok) throw std::runtime_error("verification failed: " + std::to_string(check.error_count) + " errors");

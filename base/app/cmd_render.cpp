@@ -15,7 +15,6 @@
 #include "app/render_timing.h"
 #include "app/report.h"
 #include "app/runtime.h"
-#include "core/tree_hash.h"
 #include "locality/relayout.h"
 #include "locality/replay.h"
 #include "render/ao_types.h"
@@ -26,7 +25,6 @@
 #include "render/opencl_renderer.h"
 #include "scene/scene.h"
 #include "util/atomic_file.h"
-#include "util/hash.h"
 #include "util/stopwatch.h"
 
 #include <nlohmann/json.hpp>
@@ -208,13 +206,11 @@ void run_render(const RenderCommand& c) {
     j["build"] = stats_json(stats);
     j["params"] = params_json(c.params);
     j["threads"] = c.params.threads;
-    j["tree_hash"] = util::hex64(sbvh::tree_structure_hash(built));
-    j["tree_order_hash"] = util::hex64(sbvh::tree_order_hash(built));  // as built, whatever --relayout says
+    add_tree_fields(j, tree_hashes(built), nullptr);  // as built, whatever --relayout says
     j["relayout"] = {{"kind", c.relayout}};
     if (relaid) {
         j["relayout"]["ms"] = relayout_ms;
-        j["relayout"]["tree_hash"] = util::hex64(sbvh::tree_structure_hash(tree));
-        j["relayout"]["tree_order_hash"] = util::hex64(sbvh::tree_order_hash(tree));
+        add_tree_fields(j["relayout"], tree_hashes(tree), nullptr);
     }
     j["gpu_tree"] = {{"nodes", bvh.nodes.size()}, {"leaves", bvh.leaves.size()},
                      {"triangles", bvh.triangles.size()}, {"depth", bvh.depth}};

@@ -1,6 +1,10 @@
 #include "app/report.h"
 
 #include "app/commands.h"
+#include "core/tree_hash.h"
+#include "util/hash.h"
+
+#include <cstdio>
 
 #include <algorithm>
 
@@ -20,7 +24,25 @@ nlohmann::json params_json(const sbvh::BuildParams& p) {
     return {{"traversal_cost", p.traversal_cost}, {"intersection_cost", p.intersection_cost},
             {"spatial_bins", p.spatial_bins},     {"alpha", p.alpha},
             {"min_leaf", p.min_leaf},             {"max_leaf", p.max_leaf},
-            {"max_depth", p.max_depth},           {"slack", p.slack}};
+            {"max_depth", p.max_depth},           {"slack", p.slack},
+            {"task_cutoff", p.task_cutoff},       {"parallel_top", p.parallel_top},
+            {"spatial_first", p.spatial_first}};
+}
+
+TreeHashes tree_hashes(const sbvh::Tree& tree) {
+    return {util::hex64(sbvh::tree_structure_hash(tree)), util::hex64(sbvh::tree_order_hash(tree))};
+}
+
+void add_tree_fields(nlohmann::json& j, const TreeHashes& hashes, const sbvh::VerifyReport* check) {
+    j["tree_hash"] = hashes.structure;
+    j["tree_order_hash"] = hashes.order;
+    if (check)
+        j["verify"] = {{"ok", check->ok}, {"errors", check->errors}, {"rays_checked", check->rays_checked},
+                       {"points_checked", check->points_checked}};
+}
+
+void print_rep_progress(int index, int warmup, int total, double ms) {
+    std::fprintf(stderr, "\r  %s %d/%d: %.1f ms   ", index < warmup ? "warm-up" : "rep", index + 1, total, ms);
 }
 
 nlohmann::json stats_json(const sbvh::BuildStats& s) {

@@ -6,6 +6,7 @@
 #include "core/bounds.h"
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace rt {
@@ -35,5 +36,11 @@ struct AoImage {
     uint64_t primary_hits = 0;     // pixels whose primary ray hit a triangle
     uint64_t rays = 0;             // rays traced: one per pixel plus spp per hit pixel
 };
+
+// The image loop of every CPU AO tracer (the reference, Embree's): rows handed out one at a
+// time to `threads` threads (0: every core). open_rays(x, y, pixel) traces one pixel: how
+// many of its spp AO rays are unoccluded, or -1 when its primary ray hits nothing (the pixel
+// keeps the background). Fills the pixels, primary hits and ray count.
+AoImage render_rows(const AoParams& p, int threads, const std::function<int(int x, int y, uint32_t pixel)>& open_rays);
 
 }  // namespace rt

@@ -4,11 +4,9 @@
 #include "util/stopwatch.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-#include <thread>
 
 namespace embree_tool {
 
@@ -58,70 +56,48 @@ AoScene::~AoScene() {
 }
 
 rt::AoImage AoScene::render(const rt::CameraRays& cam, const rt::AoParams& p, int threads) const {
-    rt::validate(p);
-    rt::AoImage out;
-    out.width = p.width;
-    out.height = p.height;
-    out.pixels.assign(size_t(p.width) * size_t(p.height), p.background);
-    std::vector<uint8_t> hit_mask(out.pixels.size(), 0);
-
-    std::atomic<int> next_row{0};
-    const auto work = [&] {
+    return rt::render_rows(p, std::max(1, threads), [&](int x, int y, uint32_t pixel) {
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
-        for (int y = next_row++; y < p.height; y = next_row++) {
-            for (int x = 0; x < p.width; ++x) {
-                const uint32_t pixel = uint32_t(y) * uint32_t(p.width) + uint32_t(x);
-                const glm::vec3 dir = rt::primary_direction(cam, x, y);
-                RTCRayHit rh{};
-                rh.ray.org_x = cam.origin.x;
-                rh.ray.org_y = cam.origin.y;
-                rh.ray.org_z = cam.origin.z;
-                rh.ray.dir_x = dir.x;
-                rh.ray.dir_y = dir.y;
-                rh.ray.dir_z = dir.z;
-                rh.ray.tnear = 0.0f;
-                rh.ray.tfar = std::numeric_limits<float>::infinity();
-                rh.ray.mask = ~0u;
-                rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-                rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-                rtcIntersect1(scene_, &ctx, &rh);
-                if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-                // From here on the reference's own maths (render/traversal.h: trace_primary,
-                // trace_ao_sample), on Embree's hit.
-                const sbvh::Triangle& tri = triangles_[rh.hit.primID];
-                const glm::vec3 n = rt::facing_normal(tri.v[0], tri.v[1], tri.v[2], dir);
-                const glm::vec3 org = rt::offset_origin(cam.origin, dir, rh.ray.tfar, n, p.eps_floor);
-                int open = 0;
-                for (int s = 0; s < p.spp; ++s) {
-                    uint32_t state = rt::sample_state(pixel, uint32_t(s), p.seed);
-                    const glm::vec3 d = rt::cosine_direction(n, state);
-                    RTCRay r{};
-                    r.org_x = org.x;
-                    r.org_y = org.y;
-                    r.org_z = org.z;
-                    r.dir_x = d.x;
-                    r.dir_y = d.y;
-                    r.dir_z = d.z;
-                    r.tnear = 0.0f;
-                    r.tfar = p.radius;
-                    r.mask = ~0u;
-                    rtcOccluded1(scene_, &ctx, &r);
-                    if (r.tfar >= 0.0f) ++open;  // Embree sets tfar to -inf on a hit
-                }
-                out.pixels[pixel] = float(open) / float(p.spp);
-                hit_mask[pixel] = 1;
-            }
+        const glm::vec3 dir = rt::primary_direction(cam, x, y);
+        RTCRayHit rh{};
+        rh.ray.org_x = cam.origin.x;
+        rh.ray.org_y = cam.origin.y;
+        rh.ray.org_z = cam.origin.z;
+        rh.ray.dir_x = dir.x;
+        rh.ray.dir_y = dir.y;
+        rh.ray.dir_z = dir.z;
+        rh.ray.tnear = 0.0f;
+        rh.ray.tfar = std::numeric_limits<float>::infinity();
+        rh.ray.mask = ~0u;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(scene_, &ctx, &rh);
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return -1;
+        // From here on the reference's own maths (render/traversal.h: trace_primary,
+        // trace_ao_sample), on Embree's hit.
+        const sbvh::Triangle& tri = triangles_[rh.hit.primID];
+        const glm::vec3 n = rt::facing_normal(tri.v[0], tri.v[1], tri.v[2], dir);
+        const glm::vec3 org = rt::offset_origin(cam.origin, dir, rh.ray.tfar, n, p.eps_floor);
+        int open = 0;
+        for (int s = 0; s < p.spp; ++s) {
+            uint32_t state = rt::sample_state(pixel, uint32_t(s), p.seed);
+            const glm::vec3 d = rt::cosine_direction(n, state);
+            RTCRay r{};
+            r.org_x = org.x;
+            r.org_y = org.y;
+            r.org_z = org.z;
+            r.dir_x = d.x;
+            r.dir_y = d.y;
+            r.dir_z = d.z;
+            r.tnear = 0.0f;
+            r.tfar = p.radius;
+            r.mask = ~0u;
+            rtcOccluded1(scene_, &ctx, &r);
+            if (r.tfar >= 0.0f) ++open;  // Embree sets tfar to -inf on a hit
         }
-    };
-    const int n = std::max(1, std::min(threads, p.height));
-    std::vector<std::thread> pool;
-    for (int i = 1; i < n; ++i) pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
-    for (uint8_t h : hit_mask) out.primary_hits += h;
-    out.rays = uint64_t(out.pixels.size()) + out.primary_hits * uint64_t(p.spp);
-    return out;
+        return open;
+    });
 }
 
 }  // namespace embree_tool

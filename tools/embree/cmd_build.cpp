@@ -9,14 +9,12 @@
 #include "app/commands.h"
 #include "app/dump.h"
 #include "app/report.h"
-#include "core/tree_hash.h"
 #include "core/verify.h"
 #include "scene/scene.h"
 #include "tools/embree/bvh.h"
 #include "tools/embree/commands.h"
 #include "tools/embree/device.h"
 #include "util/atomic_file.h"
-#include "util/hash.h"
 #include "util/resource_usage.h"
 #include "util/stopwatch.h"
 
@@ -59,7 +57,7 @@ void run_build(const BuildCommand& c) {
             convert_ms.push_back(t.convert_ms);
         }
         if (!c.quiet && total > 1)
-            std::fprintf(stderr, "\r  %s %d/%d: %.1f ms   ", i < c.warmup ? "warm-up" : "rep", i + 1, total, t.build_ms);
+            app::print_rep_progress(i, c.warmup, total, t.build_ms);
     }
     if (!c.quiet && total > 1) std::fprintf(stderr, "\n");
 
@@ -72,8 +70,7 @@ void run_build(const BuildCommand& c) {
         check = sbvh::verify_tree(scene.triangles, tree, options);
     }
     if (!c.dump_path.empty()) app::write_dump(c.dump_path, scene.triangles, tree);
-    const std::string structure_hash = util::hex64(sbvh::tree_structure_hash(tree));
-    const std::string order_hash = util::hex64(sbvh::tree_order_hash(tree));
+    const app::TreeHashes hashes = app::tree_hashes(tree);
     if (!c.json_path.empty()) {
         nlohmann::json j = app::stats_json(stats);
         // Embree does not say how it split each node.
@@ -100,14 +97,10 @@ void run_build(const BuildCommand& c) {
         j["rep_usage"] = usage;  // warm-ups first
         j["load_ms"] = load_ms;
         nlohmann::json params = app::params_json(c.params);
-        params.erase("spatial_bins");  // our builder's, not Embree's
-        params.erase("alpha");
+        for (const char* ours : {"spatial_bins", "alpha", "task_cutoff", "parallel_top", "spatial_first"})
+            params.erase(ours);  // our builder's, not Embree's
         j["params"] = params;
-        j["tree_hash"] = structure_hash;
-        j["tree_order_hash"] = order_hash;
-        if (c.verify)
-            j["verify"] = {{"ok", check.ok}, {"errors", check.errors}, {"rays_checked", check.rays_checked},
-                           {"points_checked", check.points_checked}};
+        app::add_tree_fields(j, hashes, c.verify ? &check : nullptr);
         util::write_file_atomically(c.json_path, j.dump(2) + "\n");
     }
     if (!c.quiet) {
@@ -123,7 +116,7 @@ void run_build(const BuildCommand& c) {
                     (unsigned long long)stats.references,
                     100.0 * double(stats.slack_used) / double(std::max<uint64_t>(1, valid)), stats.sah);
         std::printf("  tree hash %s (structure), %s (node order); Embree started %d thread(s)\n",
-                    structure_hash.c_str(), order_hash.c_str(), most_threads - threads_before);
+                    hashes.structure.c_str(), hashes.order.c_str(), most_threads - threads_before);
         if (c.verify) std::printf("  verify: %s\n", sbvh::format_summary(check).c_str());
     }
     if (c.verify && !check.ok) throw std::runtime_error("verification failed: " + std::to_string(check.error_count) + " errors");
