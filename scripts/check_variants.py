@@ -15,18 +15,18 @@ the checks (the verifier takes about three times as long as the build it checks)
 
   small    (below MEDIUM triangles: the generated check set, stiff cases included)
            every variant x compiler x --threads (default 1 2 4), every build verified;
-  medium   (MEDIUM to LARGE: the shared scenes but dragon) every variant x compiler x
-           --medium-threads (default 1 2: the oversubscribed 4 is the small scenes' job),
-           each variant x compiler verified once, at its highest thread count; the other
-           builds are tied to that verified tree by the structural hash (and, for the
-           serial-recursion variants, by the node-order hash, i.e. bit for bit);
-  large    (LARGE and up: dragon) every variant x compiler once, at --large-threads
-           (default 2, the count that is parallel on this machine); the base verified for
-           each compiler, every other build tied to it by the structural hash (a hash of every
-           node box and leaf reference, so an equal hash is the verified tree).
+  medium   (MEDIUM to LARGE: the shared scenes but dragon) every variant x compiler at
+           --medium-threads (default 2, the count that is parallel here: 1 thread and the
+           oversubscribed 4 are the small scenes' job);
+  large    (LARGE and up: dragon) the same, at --large-threads (default 2).
+  On medium and large scenes the verifier runs on the base, once per compiler; every other
+  build is tied to that verified tree by the structural hash (a hash of every node box and
+  leaf reference, children as an unordered pair, so an equal hash is the verified tree up
+  to node numbering) and by its reference count, and the serial-recursion variants by the
+  node-order hash too (bit for bit).
 
 Usage: check_variants.py [--build build] [--compilers gcc clang] [--variants V ...]
-                         [--threads 1 2 4] [--medium-threads 1 2] [--large-threads 2]
+                         [--threads 1 2 4] [--medium-threads 2] [--large-threads 2]
                          [--scenes NAME|FILE ...]
                          [--jobs N] [--render-scene NAME|FILE] [--no-render]"""
 from __future__ import annotations
@@ -113,7 +113,9 @@ def judge_builds(tally: Tally, sc: scenes.Scene, results: dict[Cell, runner.Repo
             broken += 1
             tally.fail(cell.label, "verifier: " + "; ".join(r.report.get("verify", {}).get("errors", []))[:2000])
             continue
-        by_hash[r.report["tree_hash"]].append(cell.label)
+        # The reference count beside the structural hash: the hash covers the reachable tree,
+        # the count also what the reference array holds.
+        by_hash[f'{r.report["tree_hash"]} ({r.report["references"]} references)'].append(cell.label)
         orders[cell.variant].add(r.report["tree_order_hash"])
         if known[cell.variant].deterministic_order:
             fixed_orders[r.report["tree_order_hash"]].append(cell.label)
@@ -161,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--compilers", nargs="+", default=list(paths.COMPILERS))
     ap.add_argument("--variants", nargs="+", help="default: every variant of the registry")
     ap.add_argument("--threads", nargs="+", type=int, default=[1, 2, 4])
-    ap.add_argument("--medium-threads", nargs="+", type=int, default=[1, 2])
+    ap.add_argument("--medium-threads", nargs="+", type=int, default=[2])
     ap.add_argument("--large-threads", nargs="+", type=int, default=[2])
     ap.add_argument("--scenes", nargs="+", metavar="NAME|FILE", help="default: the check scenes (sbvhlib/scenes.py)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
@@ -196,14 +198,14 @@ def main(argv: list[str] | None = None) -> int:
         for c in args.compilers:
             for v in chosen:
                 for t in threads:
-                    # A large scene's verifier runs once per compiler, on the base: every other build
-                    # must give that verified tree's structural hash (every box and leaf reference).
-                    verify = size < MEDIUM or (t == max(threads) and (size < LARGE or v == anchor))
+                    # A medium or large scene's verifier runs once per compiler, on the base: every
+                    # other build must give that verified tree's structural hash and reference count.
+                    verify = size < MEDIUM or (t == max(threads) and v == anchor)
                     cells.append(Cell("build", sc, c, v, t, verify=verify))
     print(f"{len(cells)} builds ({sum(c.verify for c in cells)} verified): {len(scene_list)} scenes x "
           f"{len(args.compilers)} compilers x {len(chosen)} variants x threads {' '.join(map(str, args.threads))} "
-          f"(scenes of {MEDIUM:,}+ triangles: {' '.join(map(str, args.medium_threads))}, verified at the highest; "
-          f"of {LARGE:,}+: {' '.join(map(str, args.large_threads))})", flush=True)
+          f"(scenes of {MEDIUM:,}+ triangles: {' '.join(map(str, args.medium_threads))}; "
+          f"of {LARGE:,}+: {' '.join(map(str, args.large_threads))}; the base verified on both)", flush=True)
     tally = Tally()
     results = run_all(cells, args.build, args.jobs, "builds")
     for sc in scene_list:

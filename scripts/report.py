@@ -1247,7 +1247,7 @@ def make_report(results_root, out_path, preset="auto"):
               f"6a) exceeds {100 * GAIN_MARGIN:g}%. Calling a difference needs it beyond the noise floor too; calling no "
               "difference (or the other side) uses the stated margin alone, so an effect the machine cannot resolve is "
               "inconclusive, not contradicted.",
-              "- Renders are compared with a two-level bootstrap (fresh builds, then reps; 4000 resamples, fixed seed) "
+              f"- Renders are compared with a two-level bootstrap (fresh builds, then reps; {stats.B} resamples, fixed seed) "
               "and Bonferroni-adjusted intervals, Tasks and Taskloop against NoOpenMP and against TaskingOnly; "
               f"\"slightly\" slower means beyond {100 * RENDER_MARGIN:g}% or the render noise.",
               "- The noise floor is the widest distance from 1 of the 95% interval of two identical arms of one "

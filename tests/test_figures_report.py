@@ -75,3 +75,30 @@ def test_hierarchical_ratio():
     fast = [list(10.0 + 0.05 * np.arange(5)) for _ in range(4)]
     r, (lo, hi) = stats.hierarchical_ratio(slow, fast)
     assert 1.04 < lo <= r <= hi < 1.06
+
+
+def _loop_bootstrap(xg, yg, b, seed, f):
+    """The two-level bootstrap written as the plain loop it vectorises (reference for the test)."""
+    rng = np.random.default_rng(seed)
+
+    def draw(groups):
+        chosen = rng.integers(0, len(groups), size=len(groups))
+        return np.concatenate([groups[i][rng.integers(0, len(groups[i]), size=len(groups[i]))] for i in chosen])
+
+    rs = np.array([f(draw(xg)) / f(draw(yg)) for _ in range(b)])
+    rs = rs[np.isfinite(rs)]
+    return np.quantile(rs, 0.025), np.quantile(rs, 0.975)
+
+
+def test_hierarchical_ratio_matches_the_plain_two_level_bootstrap():
+    # Groups of unequal sizes (1 to 7 values) whose means differ, so that both levels matter.
+    rng = np.random.default_rng(5)
+    xg = [rng.normal(10.0 + rng.normal(0, 0.4), 0.2, size=k) for k in (1, 3, 7, 2, 5, 4)]
+    yg = [rng.normal(9.0 + rng.normal(0, 0.4), 0.2, size=k) for k in (6, 1, 2, 5)]
+    for stat, f in (("median", np.median), ("cv", lambda v: np.std(v, ddof=1) / np.mean(v) if len(v) > 1 else np.nan)):
+        r, (lo, hi) = stats.hierarchical_ratio(xg, yg, b=20000, stat=stat)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ref_lo, ref_hi = _loop_bootstrap([np.asarray(g) for g in xg], [np.asarray(g) for g in yg], 20000, 1, f)
+        assert lo <= r <= hi or stat == "cv"
+        width = ref_hi - ref_lo
+        assert abs(lo - ref_lo) < 0.05 * width and abs(hi - ref_hi) < 0.05 * width, (stat, lo, hi, ref_lo, ref_hi)

@@ -17,7 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
-B = 4000
+B = 20000  # bootstrap resamples: enough that the seed moves an interval's ends far less than its width
 SEED = 20240607  # fixed: the report is the same every time it is made from the same data
 NAN = float("nan")
 
@@ -164,19 +164,39 @@ def hierarchical_ratio(x_groups: Sequence[Sequence[float]], y_groups: Sequence[S
     yg = [np.asarray(g, dtype=float) for g in y_groups if len(g)]
     if not xg or not yg:
         return (NAN, (NAN, NAN))
-    f = np.median if stat == "median" else (lambda v: np.std(v, ddof=1) / np.mean(v) if len(v) > 1 else np.nan)
-    point = float(f(np.concatenate(xg)) / f(np.concatenate(yg)))
+    point = float(_group_stat(np.concatenate(xg)[None, :], stat)[0] / _group_stat(np.concatenate(yg)[None, :], stat)[0])
     rng = np.random.default_rng(seed)
-
-    def draw(groups):
-        chosen = rng.integers(0, len(groups), size=len(groups))
-        return np.concatenate([groups[i][rng.integers(0, len(groups[i]), size=len(groups[i]))] for i in chosen])
-
     with np.errstate(divide="ignore", invalid="ignore"):  # a resample of one value has no CV
-        rs = np.array([f(draw(xg)) / f(draw(yg)) for _ in range(b)])
+        rs = _group_stat(_two_level_resamples(xg, b, rng), stat) / _group_stat(_two_level_resamples(yg, b, rng), stat)
     rs = rs[np.isfinite(rs)]
     a = (1 - level) / 2
     return (point, (float(np.quantile(rs, a)), float(np.quantile(rs, 1 - a))))
+
+
+def _two_level_resamples(groups: list[np.ndarray], b: int, rng: np.random.Generator) -> np.ndarray:
+    """b resamples as the rows of one array: each picks len(groups) groups with replacement,
+    then, in each picked group, as many of its values with replacement. Rows hold the picked
+    values and NaN where a picked group is shorter than the longest (the statistics skip NaN)."""
+    sizes = np.array([len(g) for g in groups])
+    padded = np.full((len(groups), sizes.max()), np.nan)
+    for i, g in enumerate(groups):
+        padded[i, :len(g)] = g
+    chosen = rng.integers(0, len(groups), size=(b, len(groups)))             # b x G groups
+    n = sizes[chosen][:, :, None]                                              # their sizes
+    slot = np.arange(sizes.max())[None, None, :]
+    pick = np.minimum((rng.random((b, len(groups), sizes.max())) * n).astype(int), n - 1)
+    values = np.where(slot < n, padded[chosen[:, :, None], pick], np.nan)
+    return values.reshape(b, -1)
+
+
+def _group_stat(rows: np.ndarray, stat: str) -> np.ndarray:
+    """The median, or the coefficient of variation, of each row, NaN skipped."""
+    if stat == "median":
+        return np.nanmedian(rows, axis=1)
+    counts = np.sum(np.isfinite(rows), axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cv = np.nanstd(rows, axis=1, ddof=1) / np.nanmean(rows, axis=1)
+    return np.where(counts > 1, cv, np.nan)
 
 
 def log_fit(threads, speedup):

@@ -120,13 +120,29 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
                    tunable, default)
 
 
+# load()'s parsed registries, by folder and the name, time and size of every series file, so
+# that the scripts, which ask for the registry at every cell and sample, parse it once and an
+# edited series file is read again.
+_LOADED: dict[tuple, tuple[Variant, ...]] = {}
+
+
 def load(patches_dir: Path | str | None = None) -> list[Variant]:
     """Every variant, the base first, then by Order and name."""
     d = Path(patches_dir or paths.PATCHES)
+    files = [p for p in sorted(d.glob("series.*")) if not p.name.endswith("~")]
+    stamps = []
+    for p in files:
+        st = p.stat()
+        stamps.append((p.name, st.st_mtime_ns, st.st_size))
+    key = (str(d.resolve()), tuple(stamps))
+    if key not in _LOADED:
+        _LOADED[key] = tuple(_parse_registry(d, files))
+    return list(_LOADED[key])
+
+
+def _parse_registry(d: Path, files: list[Path]) -> list[Variant]:
     out = [BASE]
-    for series in sorted(d.glob("series.*")):
-        if series.name.endswith("~"):
-            continue
+    for series in files:
         out.append(parse_series(series))
     names = [v.name for v in out]
     dupes = sorted({n for n in names if names.count(n) > 1})
