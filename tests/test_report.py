@@ -82,3 +82,12 @@ def test_a_timed_out_regression_counts_as_a_lower_bound(tmp_path):
     v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], model)])
     assert v["7a"] == report.HOLDS, v["7a"]
     assert "a lower bound" in text
+
+
+def test_a_machine_with_only_the_beyond_presets_gives_no_paper_verdict(tmp_path):
+    # Its cells are read by "Beyond the paper" alone: 'auto' must not take them for the study.
+    from sbvhlib import results as resultslib
+    for machine, preset in (("study-2c", "default"), ("beyond-2c", "beyond"), ("cutoff-2c", "cutoff")):
+        (tmp_path / machine / preset / "cells").mkdir(parents=True)
+    assert sorted(resultslib.load(str(tmp_path))) == ["study-2c"]
+    assert sorted(resultslib.load(str(tmp_path), "beyond")) == ["beyond-2c"]

@@ -17,6 +17,9 @@ from .variants import names as variant_names
 # "beyond" and "cutoff" (the variants beyond the paper) come last: the report reads them
 # for its own section (sbvhlib/beyond.py), never in place of the study.
 PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise", "beyond", "cutoff"]
+# Read only when asked by name (sbvhlib/beyond.py reads them for "Beyond the paper"): 'auto' never
+# takes them, so a machine that has only these gives no verdict on the paper's claims.
+BEYOND_PRESETS = ("beyond", "cutoff")
 STUDY_PRESETS = ["paper", "default", "manycore", "smoke"]
 
 
@@ -182,7 +185,7 @@ class MachineResults:
 def load(root, preset="auto", skipped=None):
     """{machine name: MachineResults} for every machine folder of `root` with a preset folder
     holding cells/. preset 'auto': the first of PRESET_ORDER that the machine has (the study
-    before benchmarks); a preset name: only that one. Folders of the first design are listed
+    before benchmarks), never a BEYOND_PRESETS one; a preset name: only that one. Folders of the first design are listed
     in `skipped` (a list) when one is given."""
     out = {}
     if not os.path.isdir(root):
@@ -196,7 +199,7 @@ def load(root, preset="auto", skipped=None):
                                          "samples): not used"))
         available = [p for p in PRESET_ORDER if os.path.isdir(os.path.join(folder, p, "cells"))]
         if preset == "auto":
-            chosen = available[:1]
+            chosen = [p for p in available if p not in BEYOND_PRESETS][:1]
         else:
             chosen = [preset] if preset in available else []
         if not chosen:
