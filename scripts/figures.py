@@ -732,7 +732,7 @@ def main(argv=None):
     # The variants beyond the paper have presets of their own (sbvhlib/beyond.py).
     extra = {p: [mr for mr in resultslib.load(args.results, p).values()
                  if mr.cells and (not args.machines or mr.name in args.machines)]
-             for p in ("beyond", "cutoff")} if args.preset == "auto" else {"beyond": [], "cutoff": []}
+             for p in resultslib.BEYOND_PRESETS} if args.preset == "auto" else {p: [] for p in resultslib.BEYOND_PRESETS}
     if not machines and not any(extra.values()):
         print(f"figures.py: no results under {args.results} (run scripts/sweep.py first)", file=sys.stderr)
         return 1

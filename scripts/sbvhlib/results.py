@@ -14,12 +14,11 @@ from .variants import BASELINES
 from .variants import names as variant_names
 
 # Which preset a report or a figure reads when a machine has several: the study first.
-# "beyond" and "cutoff" (the variants beyond the paper) come last: the report reads them
-# for its own section (sbvhlib/beyond.py), never in place of the study.
-PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise", "beyond", "cutoff"]
-# Read only when asked by name (sbvhlib/beyond.py reads them for "Beyond the paper"): 'auto' never
-# takes them, so a machine that has only these gives no verdict on the paper's claims.
+# The presets of the variants beyond the paper come last and are read only by name, for the
+# report's own section and figures (sbvhlib/beyond.py): 'auto' never takes them, so a machine
+# that has only these gives no verdict on the paper's claims.
 BEYOND_PRESETS = ("beyond", "cutoff")
+PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise", *BEYOND_PRESETS]
 STUDY_PRESETS = ["paper", "default", "manycore", "smoke"]
 
 
@@ -185,8 +184,8 @@ class MachineResults:
 def load(root, preset="auto", skipped=None):
     """{machine name: MachineResults} for every machine folder of `root` with a preset folder
     holding cells/. preset 'auto': the first of PRESET_ORDER that the machine has (the study
-    before benchmarks), never a BEYOND_PRESETS one; a preset name: only that one. Folders of the first design are listed
-    in `skipped` (a list) when one is given."""
+    before benchmarks), never one of BEYOND_PRESETS; a preset name: only that one. Folders of
+    the first design are listed in `skipped` (a list) when one is given."""
     out = {}
     if not os.path.isdir(root):
         return out

@@ -164,7 +164,8 @@ def hierarchical_ratio(x_groups: Sequence[Sequence[float]], y_groups: Sequence[S
     yg = [np.asarray(g, dtype=float) for g in y_groups if len(g)]
     if not xg or not yg:
         return (NAN, (NAN, NAN))
-    point = float(_group_stat(np.concatenate(xg)[None, :], stat)[0] / _group_stat(np.concatenate(yg)[None, :], stat)[0])
+    f = np.median if stat == "median" else cv
+    point = float(f(np.concatenate(xg)) / f(np.concatenate(yg)))
     rng = np.random.default_rng(seed)
     with np.errstate(divide="ignore", invalid="ignore"):  # a resample of one value has no CV
         rs = _group_stat(_two_level_resamples(xg, b, rng), stat) / _group_stat(_two_level_resamples(yg, b, rng), stat)
@@ -190,13 +191,13 @@ def _two_level_resamples(groups: list[np.ndarray], b: int, rng: np.random.Genera
 
 
 def _group_stat(rows: np.ndarray, stat: str) -> np.ndarray:
-    """The median, or the coefficient of variation, of each row, NaN skipped."""
+    """The median, or the coefficient of variation (cv() by rows), of each row, NaN skipped;
+    called under the caller's errstate."""
     if stat == "median":
         return np.nanmedian(rows, axis=1)
     counts = np.sum(np.isfinite(rows), axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cv = np.nanstd(rows, axis=1, ddof=1) / np.nanmean(rows, axis=1)
-    return np.where(counts > 1, cv, np.nan)
+    spread = np.nanstd(rows, axis=1, ddof=1) / np.nanmean(rows, axis=1)
+    return np.where(counts > 1, spread, np.nan)
 
 
 def log_fit(threads, speedup):
