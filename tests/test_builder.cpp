@@ -156,6 +156,7 @@ TEST(Builder, HandComputedTwoClusters) {
     params.max_leaf = 8;
     BuildStats stats;
     const Tree tree = build(soup, params, &stats);
+    measure_tree(tree, params, stats);
     ASSERT_EQ(tree.nodes.size(), 3u);
     const Node& root = tree.nodes[0];
     ASSERT_FALSE(root.is_leaf());
@@ -207,8 +208,9 @@ TEST(Builder, SpatialSplitUsedWhereItPays) {
     BuildParams params;
     BuildStats with, without;
     const Tree tree = build(soup, params, &with);
+    measure_tree(tree, params, with);
     params.alpha = INFINITY;
-    build(soup, params, &without);
+    measure_tree(build(soup, params, &without), params, without);
     EXPECT_GT(with.spatial_splits, 0u);
     EXPECT_EQ(without.spatial_splits, 0u);
     EXPECT_GT(with.references, soup.size());
@@ -257,6 +259,7 @@ TEST(Builder, NonFiniteTrianglesAreLeftOut) {
                          tri(Vec3(INFINITY, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0))};
     BuildStats stats;
     const Tree tree = build(soup, BuildParams{}, &stats);
+    measure_tree(tree, BuildParams{}, stats);
     EXPECT_EQ(stats.skipped_triangles, 2u);
     EXPECT_EQ(stats.references, 2u);
     EXPECT_TRUE(std::isfinite(stats.sah));
@@ -266,6 +269,7 @@ TEST(Builder, NonFiniteTrianglesAreLeftOut) {
 TEST(Builder, EmptyInputGivesEmptyTree) {
     BuildStats stats;
     const Tree tree = build({}, BuildParams{}, &stats);
+    measure_tree(tree, BuildParams{}, stats);
     EXPECT_TRUE(tree.nodes.empty());
     EXPECT_EQ(stats.sah, 0.0);
 }
@@ -279,6 +283,7 @@ TEST_P(StiffScene, BuildsAValidTree) {
     BuildParams params;
     BuildStats stats;
     const Tree tree = build(soup, params, &stats);
+    measure_tree(tree, params, stats);
     EXPECT_TRUE(std::isfinite(stats.sah)) << stats.sah;
     EXPECT_GE(stats.sah, 0.0);
     EXPECT_LE(stats.references, stats.reference_capacity);
@@ -298,6 +303,7 @@ TEST(Builder, IdenticalCopiesSplitByCount) {
     TriangleSoup soup(1000, unit_tri(Vec3(1, 2, 3)));
     BuildStats stats;
     const Tree tree = build(soup, BuildParams{}, &stats);
+    measure_tree(tree, BuildParams{}, stats);
     EXPECT_LE(stats.shape.depth, 12u);
     EXPECT_LE(stats.shape.largest_leaf, 8u);
     EXPECT_EQ(stats.references, soup.size());

@@ -50,7 +50,7 @@ TEST(EmbreeBvh, InteriorPassesTheVerifierWithSpatialSplits) {
     EXPECT_LE(sbvh::tree_shape(tree).largest_leaf, 8u);
     // Same quality class as ours (our builder: the paper's; a factor 1.2 either way is generous).
     sbvh::BuildStats ours;
-    sbvh::build(soup, sbvh::BuildParams{}, &ours);
+    sbvh::measure_tree(sbvh::build(soup, sbvh::BuildParams{}, &ours), sbvh::BuildParams{}, ours);
     EXPECT_LT(sbvh::sah_cost(tree), 1.2 * ours.sah);
     EXPECT_GT(sbvh::sah_cost(tree), ours.sah / 1.2);
 }

@@ -15,6 +15,7 @@ namespace {
 void build_and_verify(const sbvh::TriangleSoup& soup, const std::string& what) {
     sbvh::BuildStats stats;
     const sbvh::Tree tree = sbvh::build(soup, sbvh::BuildParams{}, &stats);
+    sbvh::measure_tree(tree, sbvh::BuildParams{}, stats);
     EXPECT_TRUE(std::isfinite(stats.sah)) << what;
     EXPECT_LE(stats.references, stats.reference_capacity) << what;
     const sbvh::VerifyReport report = sbvh::verify_tree(soup, tree, sbvh::VerifyOptions{});

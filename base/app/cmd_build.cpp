@@ -47,6 +47,7 @@ void run_build(const BuildCommand& c) {
             print_rep_progress(i, c.warmup, total, ms);
     }
     if (!c.quiet && total > 1) std::fprintf(stderr, "\n");
+    sbvh::measure_tree(tree, c.params, stats);  // after the clock: the timed part is construction alone
 
     sbvh::VerifyReport check;
     if (c.verify) check = sbvh::verify_tree(scene.triangles, tree, sbvh::VerifyOptions{});

@@ -159,6 +159,7 @@ void run_render(const RenderCommand& c) {
     const util::Stopwatch build_clock;
     const sbvh::Tree built = sbvh::build(scene.triangles, c.params, &stats);
     const double build_ms = build_clock.ms();
+    sbvh::measure_tree(built, c.params, stats);
     // The renderer sees the builder's own node order unless --relayout asks for another.
     std::optional<sbvh::Tree> relaid;
     double relayout_ms = 0.0;

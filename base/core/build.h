@@ -54,6 +54,9 @@ struct BuildStats {
     uint64_t object_splits = 0;
     uint64_t spatial_splits = 0;
     uint64_t slack_fallbacks = 0;    // nodes that wanted a spatial split but had no room left
+    // The finished tree's measures: filled by measure_tree(), not by build(), so that a
+    // timed build() is construction alone (a tree walk in the scattered node order of the
+    // tasking variants costs them up to 3x the base's, and Embree's row is timed without it).
     TreeShape shape;
     double sah = 0.0;
 };
@@ -61,5 +64,11 @@ struct BuildStats {
 // Builds the tree over `triangles`. Deterministic: the same input and parameters give a
 // bitwise identical tree (the serial base; parallel variants may renumber nodes).
 Tree build(const TriangleSoup& triangles, const BuildParams& params, BuildStats* stats = nullptr);
+
+// Fills stats' tree measures (shape, SAH with params' costs) from a finished tree.
+inline void measure_tree(const Tree& tree, const BuildParams& params, BuildStats& stats) {
+    stats.shape = tree_shape(tree);
+    stats.sah = sah_cost(tree, params.traversal_cost, params.intersection_cost);
+}
 
 }  // namespace sbvh

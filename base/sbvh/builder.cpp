@@ -330,8 +330,6 @@ Tree Builder::run(BuildStats* stats) {
             stats->spatial_splits += kinds_[i] == NodeKind::SpatialSplit;
             stats->slack_fallbacks += kinds_[i] == NodeKind::SlackFallback;
         }
-        stats->shape = tree_shape(tree);
-        stats->sah = sah_cost(tree, params_.traversal_cost, params_.intersection_cost);
     }
     return tree;
 }

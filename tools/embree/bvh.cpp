@@ -230,8 +230,7 @@ sbvh::BuildStats tree_stats(const sbvh::Tree& tree, const BvhBuilder& builder, c
     s.reference_capacity = builder.capacity();
     const uint64_t valid = s.triangles - s.skipped_triangles;
     s.slack_used = s.references > valid ? s.references - valid : 0;
-    s.shape = sbvh::tree_shape(tree);
-    s.sah = sbvh::sah_cost(tree, params.traversal_cost, params.intersection_cost);
+    sbvh::measure_tree(tree, params, s);
     return s;
 }
 
