@@ -26,7 +26,7 @@ MACHINE ?=
 SWEEP_ARGS ?=
 BUNDLE ?= $(BUILD)/bundle
 .PHONY: all deps variants configure build scenes beyond test test-python check-variants check-patches race-check \
-	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict
+	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict ceiling
 
 all: build
 
@@ -129,10 +129,17 @@ bench-variants: build scenes
 # The variants beyond the paper (issue 12, README "Beyond the paper"): against the best paper
 # variants at 1 and 2 threads, then the task cut-off swept; figures and report.
 beyond: build scenes
+	$(PYTHON) scripts/ceiling.py --scene dragon $(if $(MACHINE),--machine $(MACHINE))
 	$(SWEEP) --preset beyond $(SWEEP_ARGS)
 	$(SWEEP) --preset cutoff $(SWEEP_ARGS)
 	$(PYTHON) scripts/figures.py
 	$(PYTHON) scripts/report.py
+
+# The machine's throughput ceiling (scripts/ceiling.py): one 1-thread build alone against one
+# per core at once, the speedup a perfectly parallel build could expect here; `make beyond`
+# measures it on dragon first, since its 1.9x target is read against it.
+ceiling: build scenes
+	$(PYTHON) scripts/ceiling.py $(if $(MACHINE),--machine $(MACHINE)) $(CEILING_ARGS)
 
 # The machine's noise floor: one binary as two identical arms, interleaved.
 noise: build scenes

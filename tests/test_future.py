@@ -107,6 +107,23 @@ def test_beyond_section_of_the_report(tmp_path):
     assert "**no**" not in text
 
 
+def test_beyond_section_sets_the_target_against_the_ceiling(tmp_path):
+    """With scripts/ceiling.py's result beside the beyond preset, the report gives the
+    machine's ceiling and says where the 1.9x target lies against its interval."""
+    import ceiling
+    from sbvhlib import beyond, files
+    write_cells(str(tmp_path), "beyond", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0})
+    path = tmp_path / "synth-2c" / "ceiling" / "dragon.json"
+    for together, where in ((4400.0, "out of reach on this machine"), (4000.0, "lies below it")):
+        alone = [4000.0 * (1 + 0.01 * k) for k in range(-4, 4)]
+        both = [together * (1 + 0.01 * k) for k in range(-4, 4)]
+        files.write_json_atomic(path, {"copies": 2, "alone_ms": alone, "together_ms": both, "git": {"commit": "abc1234"},
+                                       "result": ceiling.ceiling(alone, both, 2)})
+        text = "\n".join(beyond.section(str(tmp_path)))
+        assert "Throughput ceiling" in text and where in text, text
+    assert "about **2.00x**" in text
+
+
 def test_beyond_section_flags_a_different_tree(tmp_path):
     from sbvhlib import beyond
     write_cells(str(tmp_path), "beyond", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
@@ -151,6 +168,48 @@ def test_ab_compare_two_binaries(tmp_path):
     assert d["result"]["verdict"] in ("within", "slower", "not resolved")
     p = subprocess.run(cmd[:3] + ["/nonexistent", "--b", str(exe), "--scene", "tiny"], capture_output=True, text=True)
     assert p.returncode != 0 and "/nonexistent" in p.stderr
+
+
+def test_ceiling_judges_each_copy_by_its_siblings():
+    """scripts/ceiling.py: a copy that ran beside its sibling throughout counts; one whose
+    sibling did not overlap it, one beside a third process, one off its CPU or stolen from
+    does not; and the ceiling is P x alone / together."""
+    import ceiling
+    ok = {"wall_ms": 1000.0, "cpu_ms": 995.0, "steal_ms": 0.0, "foreign_cpu_ms": 990.0}
+    assert ceiling.sibling_disturbance(ok, 1) == []
+    assert "overlapped only" in " ".join(ceiling.sibling_disturbance(dict(ok, foreign_cpu_ms=300.0), 1))
+    assert "beyond the siblings" in " ".join(ceiling.sibling_disturbance(dict(ok, foreign_cpu_ms=1500.0), 1))
+    assert ceiling.sibling_disturbance(dict(ok, foreign_cpu_ms=2000.0), 2) == [], "two siblings"
+    assert "off the CPU" in " ".join(ceiling.sibling_disturbance(dict(ok, cpu_ms=700.0), 1))
+    assert "steal" in " ".join(ceiling.sibling_disturbance(dict(ok, steal_ms=200.0), 1))
+    assert ceiling.sibling_disturbance(dict(ok, foreign_cpu_ms=None), 1), "no foreign time: not judged valid"
+    res = ceiling.ceiling([100.0] * 8, [125.0] * 8, 2)
+    assert res["ceiling"] == pytest.approx(1.6) and res["slowdown"] == pytest.approx(1.25)
+    assert res["ci95"][0] <= 1.6 <= res["ci95"][1]
+
+
+def test_ceiling_runs_copies_together_and_resumes(tmp_path):
+    """scripts/ceiling.py end to end on a tiny scene: both arms every round, the copies' own
+    times kept, one tree, and an interrupted run resumes, never mixing another setting into its file."""
+    import sys as _sys
+    exe = real_binary("gcc", "NoOpenMP")
+    if exe is None:
+        pytest.skip("no build")
+    out = tmp_path / "ceiling.json"
+    cmd = [_sys.executable, os.path.join(os.path.dirname(__file__), "..", "scripts", "ceiling.py"), "--exe", str(exe),
+           "--scene", str(scene("tiny")), "--copies", "2", "--warmup", "0", "--out", str(out), "--allow-dirty"]
+    p = subprocess.run(cmd + ["--rounds", "2"], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(out.read_text())
+    assert d["same_tree"] and len(d["rounds"]) == 2
+    for r in d["rounds"]:
+        assert set(r["samples"]) == {"alone", "together"}
+        assert all(len(s["copies_ms"]) == 2 for s in r["samples"]["together"])
+        assert all(len(s["copies_ms"]) == 1 for s in r["samples"]["alone"])
+    p = subprocess.run(cmd + ["--rounds", "3"], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and len(json.loads(out.read_text())["rounds"]) == 3, "resumed: one more round"
+    p = subprocess.run(cmd + ["--rounds", "3", "--copies", "3"], capture_output=True, text=True, timeout=300)
+    assert p.returncode != 0 and "copies=2" in p.stderr, "another setting is not mixed into the same file"
 
 
 @pytest.mark.parametrize("cutoff, all_tasks", [("0", True), ("4294967295", False)])

@@ -7,11 +7,13 @@ a gain is the Hodges-Lehmann ratio (best paper variant / variant) with its 95% i
 from __future__ import annotations
 
 import math
+import os
 
 from . import model as modellib
 from . import results as resultslib
 from . import stats
 from . import variants as registry
+from .files import read_json
 
 BASE = registry.BASE_VARIANT
 EXTERNAL = ("Embree",)          # baselines that are not builds of base/sbvh
@@ -113,6 +115,7 @@ def variants_table(mr) -> list[str]:
                 verdict = "met" if lo >= TARGET_SPEEDUP else ("not met" if hi < TARGET_SPEEDUP else "not resolved")
                 lines += [f"Fastest at 2 threads: {overall}, {r:.2f}x over NoOpenMP [{lo:.2f}, {hi:.2f}]; the "
                           f"issue's target of {TARGET_SPEEDUP}x is {verdict} (met: the interval lies above it)."]
+                lines += ceiling_lines(mr, scene, overall, r)
                 for ext in external:
                     e2 = _ms(mr, scene, compiler, ext, 2)
                     if e2:
@@ -120,6 +123,34 @@ def variants_table(mr) -> list[str]:
                         lines += [f"{ext} / {overall} at 2 threads: {r:.3f} [{lo:.3f}, {hi:.3f}] (> 1: ours is faster)."]
                 lines += [""]
     return lines
+
+
+def load_ceiling(mr, scene):
+    """scripts/ceiling.py's result for this machine and scene, or None."""
+    d = read_json(os.path.join(os.path.dirname(mr.folder), "ceiling", f"{scene}.json"))
+    return d if d and d.get("result") else None
+
+
+def ceiling_lines(mr, scene, fastest, speedup) -> list[str]:
+    """The machine's throughput ceiling beside the fastest variant's speedup (scripts/ceiling.py)."""
+    d = load_ceiling(mr, scene)
+    if d is None:
+        return []
+    res, p = d["result"], d["copies"]
+    lo, hi = res["ci95"]
+    n = min(len(d["alone_ms"]), len(d["together_ms"]))
+    if hi < TARGET_SPEEDUP:
+        where = f"the target of {TARGET_SPEEDUP}x lies above the whole interval: out of reach on this machine"
+    elif lo > TARGET_SPEEDUP:
+        where = f"the target of {TARGET_SPEEDUP}x lies below it"
+    else:
+        where = f"the target of {TARGET_SPEEDUP}x lies inside it"
+    commit = (d.get("git") or {}).get("commit", "?")[:7]
+    return [f"Throughput ceiling (`scripts/ceiling.py`, {n}+ interleaved samples an arm, commit {commit}): {p} "
+            f"one-thread NoOpenMP builds run at once each took {res['slowdown']:.3f}x as long as one alone, so a "
+            f"perfectly parallel {p}-thread build could expect about **{res['ceiling']:.2f}x** [{lo:.2f}, {hi:.2f}] "
+            f"here (an estimate, not a bound: the copies hold {p} working sets, a build one); {where}. "
+            f"{fastest} reaches {speedup / res['ceiling']:.0%} of it (ratio of the two point estimates)."]
 
 
 def cutoff_table(mr) -> list[str]:

@@ -2,6 +2,7 @@
 that a time-out or Ctrl-C stops everything it started, with its output captured."""
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -52,6 +53,39 @@ def run(cmd: Sequence[str | os.PathLike], timeout: float | None = None, cwd: Pat
         out.seek(0)
         err.seek(0)
         return Finished(rc, out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace"), seconds)
+
+
+def run_together(cmds: Sequence[Sequence[str | os.PathLike]], timeout: float | None = None) -> list[Finished]:
+    """Start every command at once, each in its own session as run() starts one, and wait for
+    all: for measurements of processes that share the machine. A time-out (or any exception)
+    kills every group still running; a command stopped so has returncode None."""
+    start = time.monotonic()
+    with contextlib.ExitStack() as stack:
+        files = [(stack.enter_context(tempfile.TemporaryFile()), stack.enter_context(tempfile.TemporaryFile()))
+                 for _ in cmds]
+        procs = [subprocess.Popen([str(c) for c in cmd], stdout=out, stderr=err, stdin=subprocess.DEVNULL,
+                                  cwd=paths.ROOT, start_new_session=True) for cmd, (out, err) in zip(cmds, files)]
+        codes: list[int | None] = []
+        seconds: list[float] = []
+        try:
+            for p in procs:
+                left = None if timeout is None else max(0.0, timeout - (time.monotonic() - start))
+                try:
+                    codes.append(p.wait(timeout=left))
+                except subprocess.TimeoutExpired:
+                    _kill_group(p)
+                    codes.append(None)
+                seconds.append(time.monotonic() - start)
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    _kill_group(p)
+        done = []
+        for (out, err), rc, sec in zip(files, codes, seconds):
+            out.seek(0)
+            err.seek(0)
+            done.append(Finished(rc, out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace"), sec))
+        return done
 
 
 def _kill_group(p: subprocess.Popen) -> None:
