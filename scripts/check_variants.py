@@ -18,7 +18,12 @@ the checks (the verifier takes about three times as long as the build it checks)
   medium   (MEDIUM to LARGE: the shared scenes but dragon) every variant x compiler at
            --medium-threads (default 2, the count that is parallel here: 1 thread and the
            oversubscribed 4 are the small scenes' job);
-  large    (LARGE and up: dragon) the same, at --large-threads (default 2).
+  large    (LARGE and up: dragon) every variant at --large-threads (default 2) with one
+           compiler, --large-compilers (default clang), and the base with every compiler:
+           what a variant's source does at this size is the same with either compiler, and
+           each compiler's code and runtime meet every variant on the medium scenes (gcc's
+           ParallelFor alone took 165 s of dragon's 2.3 minutes here, nested regions in
+           libgomp).
   On medium and large scenes the verifier runs on the base, once per compiler; every other
   build is tied to that verified tree by the structural hash (a hash of every node box and
   leaf reference, children as an unordered pair, so an equal hash is the verified tree up
@@ -27,6 +32,7 @@ the checks (the verifier takes about three times as long as the build it checks)
 
 Usage: check_variants.py [--build build] [--compilers gcc clang] [--variants V ...]
                          [--threads 1 2 4] [--medium-threads 2] [--large-threads 2]
+                         [--large-compilers clang]
                          [--scenes NAME|FILE ...]
                          [--jobs N] [--render-scene NAME|FILE] [--no-render]"""
 from __future__ import annotations
@@ -157,6 +163,27 @@ def judge_renders(tally: Tally, results: dict[Cell, runner.Report]) -> None:
                  "distinct node orders per variant: " + ", ".join(f"{v} {len(o)}" for v, o in orders.items()))
 
 
+def build_cells(scene_list, compilers, chosen, threads, medium_threads, large_threads, large_compilers) -> list[Cell]:
+    """The build cells, by scene size (the module's docstring), the largest scenes first so
+    that the last cells to finish are short ones."""
+    cells = []
+    anchor = registry.BASE_VARIANT if registry.BASE_VARIANT in chosen else chosen[0]
+    for sc in scene_list:
+        size = sc.triangles or 0
+        counts = large_threads if size >= LARGE else medium_threads if size >= MEDIUM else threads
+        for c in compilers:
+            for v in chosen:
+                if size >= LARGE and v != anchor and c not in large_compilers:
+                    continue
+                for t in counts:
+                    # A medium or large scene's verifier runs once per compiler, on the base: every
+                    # other build must give that verified tree's structural hash and reference count.
+                    verify = size < MEDIUM or (t == max(counts) and v == anchor)
+                    cells.append(Cell("build", sc, c, v, t, verify=verify))
+    cells.sort(key=lambda c: -(c.scene.triangles or 0))
+    return cells
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", type=Path, default=paths.BUILD)
@@ -165,6 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", nargs="+", type=int, default=[1, 2, 4])
     ap.add_argument("--medium-threads", nargs="+", type=int, default=[2])
     ap.add_argument("--large-threads", nargs="+", type=int, default=[2])
+    ap.add_argument("--large-compilers", nargs="+", default=["clang"],
+                    help="the compilers of every variant on large scenes (the base: every compiler)")
     ap.add_argument("--scenes", nargs="+", metavar="NAME|FILE", help="default: the check scenes (sbvhlib/scenes.py)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--render-scene", default=RENDER_SCENE, metavar="NAME|FILE")
@@ -190,22 +219,14 @@ def main(argv: list[str] | None = None) -> int:
     if missing:
         sys.exit("check_variants.py: missing scenes (run `make scenes`): " + ", ".join(missing))
 
-    cells = []
-    anchor = registry.BASE_VARIANT if registry.BASE_VARIANT in chosen else chosen[0]
-    for sc in scene_list:
-        size = sc.triangles or 0
-        threads = args.large_threads if size >= LARGE else args.medium_threads if size >= MEDIUM else args.threads
-        for c in args.compilers:
-            for v in chosen:
-                for t in threads:
-                    # A medium or large scene's verifier runs once per compiler, on the base: every
-                    # other build must give that verified tree's structural hash and reference count.
-                    verify = size < MEDIUM or (t == max(threads) and v == anchor)
-                    cells.append(Cell("build", sc, c, v, t, verify=verify))
+    large_compilers = [c for c in args.large_compilers if c in args.compilers] or args.compilers[:1]
+    cells = build_cells(scene_list, args.compilers, chosen, args.threads, args.medium_threads, args.large_threads,
+                        large_compilers)
     print(f"{len(cells)} builds ({sum(c.verify for c in cells)} verified): {len(scene_list)} scenes x "
           f"{len(args.compilers)} compilers x {len(chosen)} variants x threads {' '.join(map(str, args.threads))} "
           f"(scenes of {MEDIUM:,}+ triangles: {' '.join(map(str, args.medium_threads))}; "
-          f"of {LARGE:,}+: {' '.join(map(str, args.large_threads))}; the base verified on both)", flush=True)
+          f"of {LARGE:,}+: {' '.join(map(str, args.large_threads))} with {' '.join(large_compilers)}, the base "
+          f"with every compiler; the base verified on both)", flush=True)
     tally = Tally()
     results = run_all(cells, args.build, args.jobs, "builds")
     for sc in scene_list:
