@@ -19,14 +19,21 @@ file(GLOB SCENE_SOURCES CONFIGURE_DEPENDS scene/*.cpp)
 add_library(sbvh_scene STATIC ${SCENE_SOURCES})
 target_link_libraries(sbvh_scene PUBLIC sbvh_core PRIVATE sbvh_util TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 
-# render: the OpenCL ambient-occlusion renderer and its CPU reference.
+# render: the OpenCL ambient-occlusion renderer and its CPU reference. Image files go through
+# OpenImageIO in a plugin that render/image_io.cpp loads on first use (render/image_files.cpp),
+# so that no binary loads OpenImageIO's ~260 libraries at start (0.22 s against 3 ms).
 file(GLOB RENDER_SOURCES CONFIGURE_DEPENDS render/*.cpp)
+list(FILTER RENDER_SOURCES EXCLUDE REGEX ".*/image_files\\.cpp$")
 add_library(sbvh_render STATIC ${RENDER_SOURCES})
-target_link_libraries(sbvh_render PUBLIC sbvh_core OpenCL::OpenCL PRIVATE sbvh_util Threads::Threads)
+target_link_libraries(sbvh_render PUBLIC sbvh_core OpenCL::OpenCL PRIVATE sbvh_util Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(sbvh_render PRIVATE SBVH_KERNEL_DIR="${SBVH_BASE}/render/kernels"
                            SBVH_WITH_IMAGES=$<BOOL:${SBVH_WITH_IMAGES}>)
 if(SBVH_WITH_IMAGES)
-  target_link_libraries(sbvh_render PRIVATE PkgConfig::OIIO)
+  add_library(sbvh_image_files MODULE render/image_files.cpp)
+  target_link_libraries(sbvh_image_files PRIVATE PkgConfig::OIIO)
+  set_target_properties(sbvh_image_files PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/render)
+  target_compile_definitions(sbvh_render PRIVATE SBVH_IMAGE_PLUGIN="$<TARGET_FILE:sbvh_image_files>")
+  add_dependencies(sbvh_render sbvh_image_files)
 endif()
 
 # locality: memory-locality measures of a tree's layout, the cache-model replay of a render's

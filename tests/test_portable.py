@@ -89,6 +89,27 @@ def test_renders_are_timed_without_an_image_and_image_files_are_refused(tmp_path
     assert not (tmp_path / "x.png").exists()
 
 
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+def test_the_normal_build_loads_openimageio_only_for_image_files(compiler, tmp_path):
+    """The normal build's binaries do not link OpenImageIO (its plugin is loaded on the first
+    image read or write): an image file is still written, and a plugin that cannot be loaded
+    is a clear error, before any work, naming the plugin and the file, with no file left."""
+    exe = real_binary(compiler, "NoOpenMP")
+    if exe is None:
+        pytest.skip(f"the normal {compiler} build is absent (make build)")
+    ldd = run(["ldd", exe]).stdout
+    assert "libOpenImageIO" not in ldd, f"the normal build links OpenImageIO at start:\n{ldd}"
+    scene = small_scene()
+    small = ["--size", "16x12", "--spp", "2", "--reps", "1", "--cpu", "--quiet"]
+    p = run([exe, "render", scene, *small, "--out", tmp_path / "a.exr"])
+    assert p.returncode == 0 and (tmp_path / "a.exr").stat().st_size > 0, p.stderr
+    missing = tmp_path / "no-plugin.so"
+    p = run([exe, "render", scene, *small, "--out", tmp_path / "b.png"],
+            env=dict(os.environ, SBVH_IMAGE_PLUGIN=str(missing)))
+    assert p.returncode != 0 and f"cannot load the OpenImageIO plugin {missing}" in p.stderr, p.stderr
+    assert f"--out {tmp_path / 'b.png'} cannot be written" in p.stderr and not (tmp_path / "b.png").exists()
+
+
 def test_without_an_opencl_platform_only_cpu_renders_run(tmp_path):
     exe, scene = portable("NoOpenMP"), small_scene()
     env = dict(os.environ, OCL_ICD_VENDORS=str(tmp_path))  # an empty vendor folder: no ICD, no platform

@@ -82,10 +82,11 @@ RenderSettings validate(const RenderCommand& c) {
         throw std::runtime_error("render: --out " + c.out_path + ": the extension must be .exr or .png");
     // The portable flavour says so before any work, not after the renders.
     if (!c.out_path.empty() && !rt::image_files_available())
-        throw std::runtime_error("render: built without OpenImageIO: --out " + c.out_path + " cannot be written");
+        throw std::runtime_error("render: " + rt::image_files_unavailable() + ": --out " + c.out_path +
+                                 " cannot be written");
     if (c.convergence && !rt::image_files_available())
-        throw std::runtime_error("render: built without OpenImageIO: --convergence keeps its reference as an image "
-                                 "file in --cache-dir");
+        throw std::runtime_error("render: " + rt::image_files_unavailable() + ": --convergence keeps its reference "
+                                 "as an image file in --cache-dir");
     check_output_folder(c.out_path, "--out");
     check_output_folder(c.json_path, "--json");
     s.camera = chosen_camera(c.camera, c.manifest, c.scene_path, s.camera_source);

@@ -2,14 +2,15 @@
 
 #include "util/atomic_file.h"
 
-#if SBVH_WITH_IMAGES
-#include <OpenImageIO/imageio.h>
-#endif
-
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
+
+#if SBVH_WITH_IMAGES
+#include <dlfcn.h>
+#endif
 
 namespace rt {
 namespace {
@@ -23,6 +24,38 @@ std::string lower_extension(const std::string& path) {
     return ext;
 }
 
+#if SBVH_WITH_IMAGES
+// OpenImageIO lives in a plugin (render/image_files.cpp), loaded once, on first use.
+using WriteFn = bool (*)(const std::string&, bool, int, int, const float*, std::string&);
+using ReadFn = bool (*)(const std::string&, int&, int&, std::vector<float>&, std::string&);
+
+struct ImagePlugin {
+    WriteFn write = nullptr;
+    ReadFn read = nullptr;
+    std::string why_not;  // empty when loaded
+};
+
+ImagePlugin load_plugin() {
+    ImagePlugin p;
+    const char* env = std::getenv("SBVH_IMAGE_PLUGIN");  // for a relocated build
+    const std::string path = env && *env ? env : SBVH_IMAGE_PLUGIN;
+    void* lib = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        p.why_not = "cannot load the OpenImageIO plugin " + path + ": " + dlerror();
+        return p;
+    }
+    p.write = reinterpret_cast<WriteFn>(dlsym(lib, "sbvh_image_write"));
+    p.read = reinterpret_cast<ReadFn>(dlsym(lib, "sbvh_image_read"));
+    if (!p.write || !p.read) p.why_not = "the OpenImageIO plugin " + path + " lacks its functions";
+    return p;
+}
+
+const ImagePlugin& plugin() {
+    static const ImagePlugin p = load_plugin();  // thread-safe, once
+    return p;
+}
+#endif
+
 }  // namespace
 
 bool is_supported_image_path(const std::string& path) {
@@ -32,7 +65,7 @@ bool is_supported_image_path(const std::string& path) {
 
 #if SBVH_WITH_IMAGES
 
-bool image_files_available() { return true; }
+std::string image_files_unavailable() { return plugin().why_not; }
 
 void write_image(const std::string& path, int width, int height, const std::vector<float>& pixels) {
     const std::string ext = lower_extension(path);
@@ -40,19 +73,13 @@ void write_image(const std::string& path, int width, int height, const std::vect
         throw std::runtime_error("image: " + path + ": the extension must be .exr or .png");
     if (width <= 0 || height <= 0 || pixels.size() != size_t(width) * size_t(height))
         throw std::runtime_error("image: " + path + ": pixel count does not match the size");
+    const ImagePlugin& p = plugin();
+    if (!p.why_not.empty()) throw std::runtime_error("image: " + path + " cannot be written: " + p.why_not);
     // OpenImageIO opens the file itself; the temporary keeps the extension it picks the format by.
     util::AtomicFile file(path);
-    const std::string& tmp = file.temp_path();
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) throw std::runtime_error("image: no writer for " + path + ": " + OIIO::geterror());
-    OIIO::ImageSpec spec(width, height, 1, ext == ".exr" ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8);
-    spec.channelnames = {"Y"};
-    if (ext == ".exr") spec.attribute("compression", "zip");
-    bool ok = out->open(tmp, spec);
-    // For PNG, OIIO converts the floats to 8 bits, clamping to [0, 1].
-    ok = ok && out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
-    ok = out->close() && ok;
-    if (!ok) throw std::runtime_error("image: writing " + path + " failed: " + out->geterror());
+    std::string error;
+    if (!p.write(file.temp_path(), ext == ".exr", width, height, pixels.data(), error))
+        throw std::runtime_error("image: writing " + path + " failed: " + error);
     try {
         file.commit();
     } catch (const std::exception& e) {
@@ -61,23 +88,17 @@ void write_image(const std::string& path, int width, int height, const std::vect
 }
 
 std::vector<float> read_image(const std::string& path, int& width, int& height) {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw std::runtime_error("image: cannot open " + path + ": " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    width = spec.width;
-    height = spec.height;
-    std::vector<float> all(size_t(width) * size_t(height) * size_t(spec.nchannels));
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()))
-        throw std::runtime_error("image: reading " + path + " failed: " + in->geterror());
-    in->close();
-    std::vector<float> first(size_t(width) * size_t(height));
-    for (size_t i = 0; i < first.size(); ++i) first[i] = all[i * size_t(spec.nchannels)];
+    const ImagePlugin& p = plugin();
+    if (!p.why_not.empty()) throw std::runtime_error("image: " + path + " cannot be read: " + p.why_not);
+    std::vector<float> first;
+    std::string error;
+    if (!p.read(path, width, height, first, error)) throw std::runtime_error("image: " + path + ": " + error);
     return first;
 }
 
 #else  // the portable flavour
 
-bool image_files_available() { return false; }
+std::string image_files_unavailable() { return "built without OpenImageIO"; }
 
 void write_image(const std::string& path, int, int, const std::vector<float>&) {
     throw std::runtime_error("image: built without OpenImageIO: " + path + " cannot be written");
@@ -88,5 +109,7 @@ std::vector<float> read_image(const std::string& path, int&, int&) {
 }
 
 #endif
+
+bool image_files_available() { return image_files_unavailable().empty(); }
 
 }  // namespace rt
