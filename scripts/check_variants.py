@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""The variant matrix, checked: every variant x compiler x thread count
+"""The variant matrix, checked: every variant x compiler x thread count (as much of it as
+a scene's size calls for, below)
 
   builds   a tree that passes the independent verifier (`sbvh build --verify`);
   shares   one tree per scene: a single structural hash (children as an unordered pair)

@@ -37,7 +37,7 @@ void run_build(const BuildCommand& c) {
     const util::Stopwatch load_clock;
     const scene::Scene scene = scene::load_gltf(c.scene_path);
     const double load_ms = load_clock.ms();
-    const int threads_before = process_threads();  // the libraries' own (OpenImageIO starts some)
+    const int threads_before = process_threads();  // the libraries' own, started before Embree's
     const Device device(c.params.threads);
     BvhBuilder builder(device, scene.triangles, c.params);
 
