@@ -21,19 +21,15 @@ import argparse
 import datetime
 import json
 import os
-import random
 import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paths, runner, stats  # noqa: E402
+from sbvhlib import paired, paths, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
-
-RETRIES = 2
-
 
 def one_sample(exe, scene, threads, warmup, reps, timeout):
     with tempfile.TemporaryDirectory(prefix="ab-") as tmp:
@@ -43,7 +39,7 @@ def one_sample(exe, scene, threads, warmup, reps, timeout):
         report = read_json(out) if done.returncode == 0 else None
         if report is None:
             raise SystemExit(f"ab_compare.py: {exe} build {scene} failed ({done.returncode}): {done.output[-1500:]}")
-    timed = [r for r in report.get("rep_usage", []) if not r.get("warmup")]
+    timed = paired.timed_reps(report)
     why = [w for r in timed for w in sweep.rep_disturbance(r, threads)]
     return {"value": report["build_ms_median"], "disturbed": bool(why), "disturbance": why[:4],
             "tree_hash": report.get("tree_hash"), "tree_order_hash": report.get("tree_order_hash"),
@@ -89,24 +85,13 @@ def main(argv=None):
     state = read_json(out) or {"label": args.label, "a": args.a, "b": args.b, "scene": scene, "threads": args.threads,
                                "warmup": args.warmup, "reps": args.reps, "seed": args.seed, "git": meta["git"],
                                "machine": meta["name"], "cpu_model": meta["cpu_model"], "rounds": []}
-    rng = random.Random(args.seed)
-    for _ in state["rounds"]:  # the same order of arms on resuming
-        rng.random()
     timeout = 600.0
-    while len(state["rounds"]) < args.rounds:
-        order = ["a", "b"] if rng.random() < 0.5 else ["b", "a"]
-        samples = {}
-        for arm in order:
-            exe = args.a if arm == "a" else args.b
-            for attempt in range(RETRIES + 1):
-                s = one_sample(exe, scene, args.threads, args.warmup, args.reps, timeout)
-                s["attempt"] = attempt
-                samples.setdefault(arm, []).append(s)
-                if not s["disturbed"]:
-                    break
-        state["rounds"].append({"order": order, "samples": samples})
-        a = [s["value"] for r in state["rounds"] for s in r["samples"]["a"] if not s["disturbed"]]
-        b = [s["value"] for r in state["rounds"] for s in r["samples"]["b"] if not s["disturbed"]]
+
+    def sample(arm):
+        return one_sample(args.a if arm == "a" else args.b, scene, args.threads, args.warmup, args.reps, timeout)
+
+    def after_round(state):
+        a, b = paired.valid_values(state, "a"), paired.valid_values(state, "b")
         state["a_ms"], state["b_ms"] = a, b
         state["result"] = verdict(a, b, args.margin) if a and b else None
         hashes = {arm: {(s["tree_hash"], s["tree_order_hash"]) for r in state["rounds"] for s in r["samples"][arm]}
@@ -116,7 +101,8 @@ def main(argv=None):
         res = state["result"] or {}
         print(f"round {len(state['rounds'])}/{args.rounds}: A {stats.median(a):.0f} ms, B {stats.median(b):.0f} ms, "
               f"B/A {res.get('ratio_b_over_a', float('nan')):.4f} {res.get('ci95')}", file=sys.stderr, flush=True)
-    res = state["result"]
+
+    paired.run_rounds(state, ("a", "b"), sample, args.rounds, args.seed, after_round)
     print(json.dumps({k: state[k] for k in ("label", "same_tree", "result")}, indent=1))
     if not state["same_tree"]:
         print("ab_compare.py: the two binaries built different trees", file=sys.stderr)

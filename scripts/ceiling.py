@@ -29,23 +29,17 @@ import argparse
 import datetime
 import json
 import os
-import random
 import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paths, runner, stats  # noqa: E402
+from sbvhlib import paired, paths, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 
-RETRIES = 2
 TIMEOUT_S = 900.0
-
-
-def _timed_reps(report):
-    return [r for r in report.get("rep_usage", []) if not r.get("warmup")]
 
 
 def sibling_disturbance(rep: dict, siblings: int) -> list[str]:
@@ -82,10 +76,10 @@ def one_sample(exe, scene, copies, warmup, reps):
             reports.append(report)
     why = []
     for report in reports:
-        for rep in _timed_reps(report):
+        for rep in paired.timed_reps(report):
             why += sibling_disturbance(rep, copies - 1) if copies > 1 else sweep.rep_disturbance(rep, 1)
     values = [r["build_ms_median"] for r in reports]
-    timed = [rep for r in reports for rep in _timed_reps(r)]
+    timed = [rep for r in reports for rep in paired.timed_reps(r)]
     return {"value": sum(values) / len(values), "copies_ms": values, "disturbed": bool(why), "disturbance": why[:4],
             "trees": sorted({(r.get("tree_hash"), r.get("tree_order_hash")) for r in reports}),
             "cpu_ms": sum(r.get("cpu_ms") or 0 for r in timed), "steal_ms": sum(r.get("steal_ms") or 0 for r in timed),
@@ -136,22 +130,12 @@ def main(argv=None):
         if state.get(key) != fresh[key]:
             raise SystemExit(f"ceiling.py: {out} was measured with {key}={state.get(key)}, not {fresh[key]}; "
                              f"give another --out")
-    rng = random.Random(args.seed)
-    for _ in state["rounds"]:  # the same order of arms on resuming
-        rng.random()
-    while len(state["rounds"]) < args.rounds:
-        order = ["alone", "together"] if rng.random() < 0.5 else ["together", "alone"]
-        samples = {}
-        for arm in order:
-            for attempt in range(RETRIES + 1):
-                s = one_sample(exe, str(scene.path), 1 if arm == "alone" else copies, args.warmup, args.reps)
-                s["attempt"] = attempt
-                samples.setdefault(arm, []).append(s)
-                if not s["disturbed"]:
-                    break
-        state["rounds"].append({"order": order, "samples": samples})
-        valid = {arm: [s["value"] for r in state["rounds"] for s in r["samples"][arm] if not s["disturbed"]]
-                 for arm in ("alone", "together")}
+
+    def sample(arm):
+        return one_sample(exe, str(scene.path), 1 if arm == "alone" else copies, args.warmup, args.reps)
+
+    def after_round(state):
+        valid = {arm: paired.valid_values(state, arm) for arm in ("alone", "together")}
         state["alone_ms"], state["together_ms"] = valid["alone"], valid["together"]
         state["result"] = ceiling(valid["alone"], valid["together"], copies) if all(valid.values()) else None
         state["same_tree"] = len({tuple(t) for r in state["rounds"] for arm in r["samples"].values()
@@ -161,6 +145,8 @@ def main(argv=None):
         print(f"round {len(state['rounds'])}/{args.rounds}: alone {stats.median(valid['alone'] or [float('nan')]):.0f} ms, "
               f"{copies} together {stats.median(valid['together'] or [float('nan')]):.0f} ms, ceiling "
               f"{res.get('ceiling', float('nan')):.3f} {res.get('ci95')}", file=sys.stderr, flush=True)
+
+    paired.run_rounds(state, ("alone", "together"), sample, args.rounds, args.seed, after_round)
     print(json.dumps({k: state[k] for k in ("scene", "copies", "same_tree", "result")}, indent=1))
     if not state["same_tree"]:
         print("ceiling.py: the copies built different trees", file=sys.stderr)

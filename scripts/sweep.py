@@ -71,7 +71,7 @@ from dataclasses import dataclass, field
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paths, runner  # noqa: E402
+from sbvhlib import paired, paths, runner  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
@@ -613,7 +613,7 @@ def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir, round_index: in
         sample["status"] = "ok"
         sample["report"] = report
         sample["value"] = sample_value(cell.kind, report)
-        timed = [r for r in report.get("rep_usage", []) if not r.get("warmup")]
+        timed = paired.timed_reps(report)
         why = [w for r in timed for w in rep_disturbance(r, cell.threads)]
         sample["disturbed_reps"] = sum(1 for r in timed if rep_disturbance(r, cell.threads))
         sample["disturbed"] = bool(why) and cell.kind != "convergence"

@@ -37,34 +37,21 @@ def run(cmd: Sequence[str | os.PathLike], timeout: float | None = None, cwd: Pat
     """Run cmd in its own session; on a time-out (or any exception, KeyboardInterrupt
     included) kill its whole process group. Output goes through files, so a chatty child
     cannot block on a full pipe."""
-    start = time.monotonic()
-    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
-        p = subprocess.Popen([str(c) for c in cmd], stdout=out, stderr=err, stdin=subprocess.DEVNULL,
-                             cwd=cwd or paths.ROOT, env=env, start_new_session=True)
-        try:
-            rc: int | None = p.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            _kill_group(p)
-            rc = None
-        except BaseException:
-            _kill_group(p)
-            raise
-        seconds = time.monotonic() - start
-        out.seek(0)
-        err.seek(0)
-        return Finished(rc, out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace"), seconds)
+    return run_together([cmd], timeout, cwd, env)[0]
 
 
-def run_together(cmds: Sequence[Sequence[str | os.PathLike]], timeout: float | None = None) -> list[Finished]:
-    """Start every command at once, each in its own session as run() starts one, and wait for
-    all: for measurements of processes that share the machine. A time-out (or any exception)
-    kills every group still running; a command stopped so has returncode None."""
+def run_together(cmds: Sequence[Sequence[str | os.PathLike]], timeout: float | None = None,
+                 cwd: Path | str | None = None, env: dict[str, str] | None = None) -> list[Finished]:
+    """Start every command at once, each as run() starts one, and wait for all: for
+    measurements of processes that share the machine. A time-out (or any exception) kills
+    every group still running; a command stopped so has returncode None."""
     start = time.monotonic()
     with contextlib.ExitStack() as stack:
         files = [(stack.enter_context(tempfile.TemporaryFile()), stack.enter_context(tempfile.TemporaryFile()))
                  for _ in cmds]
         procs = [subprocess.Popen([str(c) for c in cmd], stdout=out, stderr=err, stdin=subprocess.DEVNULL,
-                                  cwd=paths.ROOT, start_new_session=True) for cmd, (out, err) in zip(cmds, files)]
+                                  cwd=cwd or paths.ROOT, env=env, start_new_session=True)
+                 for cmd, (out, err) in zip(cmds, files)]
         codes: list[int | None] = []
         seconds: list[float] = []
         try:

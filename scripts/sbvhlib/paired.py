@@ -1,0 +1,42 @@
+"""Two arms measured in interleaved rounds, as the sweep measures cells (scripts/ab_compare.py,
+scripts/ceiling.py): each round takes one sample of each arm, in an order drawn afresh from a
+seeded generator, and measures a disturbed sample again, at most RETRIES times a round. The
+rounds live in a state dict (`state["rounds"]`) that the caller writes after every round, so an
+interrupted run resumes with the same orders."""
+from __future__ import annotations
+
+import random
+from typing import Callable
+
+RETRIES = 2
+
+
+def timed_reps(report: dict) -> list[dict]:
+    """An `sbvh build --json` report's timed reps, warm-ups left out."""
+    return [r for r in report.get("rep_usage", []) if not r.get("warmup")]
+
+
+def run_rounds(state: dict, arms: tuple[str, str], sample: Callable[[str], dict], rounds: int, seed: int,
+               after_round: Callable[[dict], None]) -> None:
+    """Rounds until state holds `rounds` of them; sample(arm) returns a dict with at least
+    `value` and `disturbed`; after_round(state) runs after each (to judge and write it)."""
+    rng = random.Random(seed)
+    for _ in state["rounds"]:  # the same order of arms on resuming
+        rng.random()
+    while len(state["rounds"]) < rounds:
+        order = list(arms) if rng.random() < 0.5 else list(reversed(arms))
+        samples: dict[str, list[dict]] = {}
+        for arm in order:
+            for attempt in range(RETRIES + 1):
+                s = sample(arm)
+                s["attempt"] = attempt
+                samples.setdefault(arm, []).append(s)
+                if not s["disturbed"]:
+                    break
+        state["rounds"].append({"order": order, "samples": samples})
+        after_round(state)
+
+
+def valid_values(state: dict, arm: str) -> list[float]:
+    """The values of an arm's undisturbed samples, over every round."""
+    return [s["value"] for r in state["rounds"] for s in r["samples"][arm] if not s["disturbed"]]
