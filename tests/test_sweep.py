@@ -348,3 +348,58 @@ def test_real_binaries_two_cells():
         assert c["report"]["tree_hash"] == mr.build_cell("spanning", "gcc", "NoOpenMP", 1)["report"]["tree_hash"]
     finally:
         shutil.rmtree(d)
+
+
+def _manifest_with(tmp_path, scenes):
+    path = tmp_path / "manifest.json"
+    path.write_text(json.dumps({"version": 1, "scenes": scenes}))
+    return path
+
+
+def test_a_scenes_build_args_reach_every_builder_that_builds_its_tree(fake_env, tmp_path):
+    """A manifest scene's build_args (interior-300k's --slack 2) go to every sbvh build and render
+    and to Embree's build on that scene, enter its cells' specs, and go nowhere else: not to
+    Embree's AO (its tracer's own BVH), not to the other scene."""
+    fx = fake_env
+    fx.add_embree()
+    manifest = _manifest_with(tmp_path, [
+        {"name": "alpha", "source": "file", "path": fx.scenes[0], "build_args": ["--slack", "2"]},
+        {"name": "beta", "source": "file", "path": fx.scenes[1]}])
+    argv = fx.args("--variants", "NoOpenMP", "TaskingOnly", "--embree", "--compilers", "clang", "--threads", "1", "2",
+                   "--manifest", str(manifest))
+    argv[argv.index("--scenes") + 1:argv.index("--scenes") + 3] = ["alpha", "beta"]
+    assert run_sweep(argv) == 0
+    calls = fx.calls()
+    on = {name: [c for c in calls if c[3] == path] for name, path in zip(("alpha", "beta"), fx.scenes)}
+    tree_calls = [c for c in on["alpha"] if c[2] in ("build", "render")]
+    assert {c[0] for c in tree_calls if c[2] == "build"} == {"NoOpenMP", "TaskingOnly", "Embree"}
+    assert any(c[2] == "render" for c in tree_calls) and any(c[2] == "ao" for c in on["alpha"])
+    for c in tree_calls:
+        assert c[c.index("--slack") + 1] == "2", c
+    assert all("--slack" not in c for c in on["beta"] + [c for c in on["alpha"] if c[2] == "ao"])
+    recs = [r for r in records(fx).values() if r["scene"] == "alpha"]
+    assert recs and all(r["spec"].get("build_args") == ["--slack", "2"] for r in recs
+                        if not (r["variant"] == "Embree" and r["kind"] != "build"))
+    assert all("build_args" not in r["spec"] for r in records(fx).values() if r["scene"] == "beta")
+
+    # The report's beyond tables say so in the scene's header line, and flag cells that differ.
+    from sbvhlib import beyond
+    mr = resultslib.load(fx.results)["fake-box"]
+    assert beyond._scene_settings(mr, "alpha", "clang") == ", every builder with `--slack 2` (scenes/manifest.json)"
+    assert beyond._scene_settings(mr, "beta", "clang") == ""
+    mr.builds[("alpha", "clang", "NoOpenMP", 1)]["spec"].pop("build_args")
+    assert "different settings: defaults; --slack 2" in beyond._scene_settings(mr, "alpha", "clang")
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--slack"], "list of option, value"),
+    ("--slack 2", "list of option, value"),
+    (["--alpha", "0"], "'--alpha' is not one of"),
+    (["--slack", "lots"], "'lots' is not a non-negative number"),
+    (["--max-leaf", "-1"], "'-1' is not a non-negative number")])
+def test_a_bad_build_args_entry_names_the_manifest_and_the_scene(tmp_path, args, says):
+    from sbvhlib import scenes as scenelib
+    manifest = _manifest_with(tmp_path, [{"name": "odd", "source": "file", "path": "x.glb", "build_args": args}])
+    with pytest.raises(scenelib.ManifestError) as e:
+        scenelib.catalog(manifest)
+    assert str(manifest) in str(e.value) and "scene 'odd'" in str(e.value) and says in str(e.value)
