@@ -223,10 +223,13 @@ def predicted_table(predictions) -> list[str]:
                           f"(REPORT's \"Scaling model\").", ""]
                 lines += _table(["variant", "W", "S", "W/S", "2 thr.: predicted / measured beside ms", "T1/T2",
                                  "T1/T16", "T1/T64"], rows) + [""]
-                if "FutureParallelTop" in pred.get("variants", {}):
-                    lines += ["FutureParallelTop searches in chunks only at 2 threads or more, so its 1-thread trace "
-                              "has no chunk tasks: its graph is TaskingOnly's, and the model does not see its "
-                              "data-parallel top (a trace at 2 threads would be needed).", ""]
+                chunked = [v for v in pred.get("variants", {}) if v in reg and
+                           reg[v].tunable == "SBVH_PARALLEL_TOP"]
+                if chunked:
+                    lines += [f"{' and '.join(chunked)} search in chunks only at 2 threads or more, so a 1-thread "
+                              "trace has no chunk tasks: the graph is that of the same recursion without chunks, "
+                              "and the model does not see the data-parallel top (a trace at 2 threads would be "
+                              "needed).", ""]
     return lines
 
 
