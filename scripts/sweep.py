@@ -249,11 +249,12 @@ PRESETS = {
     # The variants beyond the paper (issue 12) against the best paper variants at 2 threads
     # (TaskingOnly with clang, Tasks with gcc: bench_variants) and the base, clang only (the
     # issue's target compiler; gcc's libgomp is the paper's slower runtime here). interior-300k
-    # is the issue's second scene of 250k+ triangles for the Embree target. A round of these
-    # 4 scenes x 9 cells took about 3.5 minutes on intel-xeon-2c, so 7 rounds fill the budget.
+    # is the issue's second scene of 250k+ triangles for the Embree target. With 10 builders a
+    # round of the 4 scenes should take about 4.5 minutes here (3.4 for 3 scenes and 9 at
+    # 79d9453), so the budget leaves room for the 6 rounds a cell needs at least.
     "beyond": Preset(
         scenes=("dragon", "hairball-200k", "interior-100k", "interior-300k"), threads=(1, 2), warmup=1, reps=1,
-        sampling=Sampling(6, 8), budget_s=26 * 60, compilers=("clang",),
+        sampling=Sampling(6, 8), budget_s=30 * 60, compilers=("clang",),
         variants=(BASE, "TaskingOnly", "Tasks") + tuple(registry.group("future")), embree=True),
     # The task cut-off swept over 2^8 .. 2^16 references at 2 threads (the paper's section 7:
     # "finding an appropriate metric that can be used for tuning the task creation").
