@@ -241,6 +241,27 @@ TEST(Builder, ZeroSlackNeverOverflows) {
     expect_valid(soup, tree, "zero slack");
 }
 
+// A node whose spatial split finds no room for its duplicates is judged again with the object
+// split alone. Six copies of a flat triangle: clipping them would pay (the two halves' boxes
+// hold less area than the whole), splitting them whole cannot (both sides get the same box),
+// so without room they are one leaf, not an object split of 3 + 3.
+TEST(Builder, NoRoomForASpatialSplitJudgesTheLeafAgainstTheObjectSplit) {
+    const TriangleSoup soup(6, unit_tri(Vec3(0)));
+    BuildParams params;
+    params.slack = 0;
+    BuildStats stats;
+    const Tree tree = build(soup, params, &stats);
+    ASSERT_EQ(tree.nodes.size(), 1u);
+    EXPECT_EQ(tree.nodes[0].count, 6u);
+    EXPECT_EQ(stats.slack_fallbacks, 0u);
+    expect_valid(soup, tree, "six copies, no slack");
+    // With room the spatial split is taken, so it is the cheaper choice the leaf lost to.
+    params.slack = 2;
+    const Tree roomy = build(soup, params, &stats);
+    EXPECT_GT(roomy.nodes.size(), 1u);
+    EXPECT_GT(stats.spatial_splits, 0u);
+}
+
 TEST(Builder, SlackBoundsReferenceGrowth) {
     for (double slack : {0.05, 0.5, 2.0}) {
         const TriangleSoup soup = scene::generate("spanning", 2, 0);

@@ -53,7 +53,8 @@ struct BuildStats {
     uint64_t slack_used = 0;         // duplicates, i.e. pool entries used beyond one per triangle
     uint64_t object_splits = 0;
     uint64_t spatial_splits = 0;
-    uint64_t slack_fallbacks = 0;    // nodes that wanted a spatial split but had no room left
+    uint64_t slack_fallbacks = 0;    // nodes that wanted a spatial split, had no room left and
+                                     // took the object split (not those a leaf then beat)
     // The finished tree's measures: filled by measure_tree(), not by build(), so that a
     // timed build() is construction alone (a tree walk in the scattered node order of the
     // tasking variants costs them up to 3x the base's, and Embree's row is timed without it).

@@ -269,6 +269,11 @@ void Builder::build(NodeTask task) {
         kind = spatial_partition(task, best_spatial, left, right) ? NodeKind::SpatialSplit
                                                                   : NodeKind::SlackFallback;
     }
+    // Without room for the spatial split's duplicates the object split is the only split left,
+    // and a leaf may beat it where it did not beat the spatial split.
+    if (kind == NodeKind::SlackFallback && may_become_leaf(task) &&
+        leaf_cost <= params_.traversal_cost * area + params_.intersection_cost * best_object.cost)
+        return make_leaf(task);
     if (kind != NodeKind::SpatialSplit) object_partition(task, best_object, left, right);
 
     const uint32_t first = allocate_nodes(2);
