@@ -248,12 +248,12 @@ PRESETS = {
         timeout_factor=2.5, timeout_min=5.0, timeout_max=40.0, parallel_only_from=0),
     # The variants beyond the paper (issue 12) against the best paper variants at 2 threads
     # (TaskingOnly with clang, Tasks with gcc: bench_variants) and the base, clang only (the
-    # issue's target compiler; gcc's libgomp is the paper's slower runtime here). interior-300k
+    # issue's target compiler; gcc's libgomp is the paper's slower runtime here). hairball-300k
     # is the issue's second scene of 250k+ triangles for the Embree target. With 10 builders a
     # round of the 4 scenes should take about 4.5 minutes here (3.4 for 3 scenes and 9 at
     # 79d9453), so the budget leaves room for the 6 rounds a cell needs at least.
     "beyond": Preset(
-        scenes=("dragon", "hairball-200k", "interior-100k", "interior-300k"), threads=(1, 2), warmup=1, reps=1,
+        scenes=("dragon", "hairball-300k", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
         sampling=Sampling(6, 8), budget_s=30 * 60, compilers=("clang",),
         variants=(BASE, "TaskingOnly", "Tasks") + tuple(registry.group("future")), embree=True),
     # The task cut-off swept over 2^8 .. 2^16 references at 2 threads (the paper's section 7:
@@ -396,8 +396,6 @@ def cell_spec(cfg: SweepConfig, cell: Cell) -> dict:
     another spec are not mixed with new ones (the cell starts again)."""
     spec = {"kind": cell.kind, "variant": cell.variant, "compiler": cell.compiler, "threads": cell.threads,
             "scene": cell.scene.name, "schema": SCHEMA}
-    if scene_build_args(cell):  # only where a scene fixes some, so that older cells stay valid
-        spec["build_args"] = list(scene_build_args(cell))
     if cell.kind in ("build", "noise"):
         spec.update(reps=cfg.reps, warmup=cfg.warmup)
     elif cell.kind in RENDER_KINDS:
@@ -534,25 +532,16 @@ def binary(cfg: SweepConfig, cell: Cell) -> str:
     return str(paths.sbvh_binary(cfg.build, cell.compiler, cell.variant))
 
 
-def scene_build_args(cell: Cell) -> tuple[str, ...]:
-    """The tree settings the scene fixes (manifest build_args) for the cells that build a tree
-    with them: every build cell, Embree's included, and sbvh's render cells; not Embree's AO
-    cells, whose tracer builds Embree's own scene BVH."""
-    if cell.variant == EMBREE and cell.kind not in ("build", "noise"):
-        return ()
-    return cell.scene.build_args
-
-
 def sample_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
     sc = str(cell.scene.path)
     if cell.kind in ("build", "noise"):
         return [exe, "build", sc, "--threads", str(cell.threads), "--warmup", str(cfg.warmup),
-                "--reps", str(cfg.reps), "--json", json_out, *scene_build_args(cell)]
+                "--reps", str(cfg.reps), "--json", json_out]
     if cell.variant == EMBREE:  # sbvh-embree ao: the render cell's rays, Embree's tracer, no image
         r = cfg.render
         return [exe, "ao", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet",
                 *camera_args(cell.scene, cfg.manifest), "--spp", str(r.spp), "--size", r.size, "--reps", str(r.reps)]
-    cmd = [exe, "render", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet", *scene_build_args(cell)]
+    cmd = [exe, "render", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet"]
     cmd += camera_args(cell.scene, cfg.manifest)
     if cfg.device is not None:
         cmd += ["--device", str(cfg.device)]

@@ -60,20 +60,6 @@ def _tree_hashes(mr, scene, compiler, variant, threads):
     return {s["report"].get("tree_hash") for s in resultslib.valid_samples(c) if s.get("report")} if c else set()
 
 
-def _scene_settings(mr, scene, compiler):
-    """', every builder with `--slack 2`' where the scene fixes tree settings (its manifest
-    build_args, kept in each cell's spec); '' where it fixes none. Cells of one scene that
-    disagree are named, since their rows would not compare like with like."""
-    cells = [c for c in list(mr.builds.values()) + list(mr.baseline_builds.values())
-             if c.get("scene") == scene and c.get("compiler") == compiler]
-    seen = {tuple((c.get("spec") or {}).get("build_args") or ()) for c in cells}
-    if len(seen) > 1:
-        return ", **its cells were built with different settings: " + "; ".join(" ".join(a) or "defaults"
-                                                                              for a in sorted(seen)) + "**"
-    args = next(iter(seen), ())
-    return f", every builder with `{' '.join(args)}` (scenes/manifest.json)" if args else ""
-
-
 def _paper_variants(mr):
     reg = registry.by_name()
     return [v for v in mr.variants() if v in reg and reg[v].group in ("tasking", "axis-only")]
@@ -104,8 +90,7 @@ def variants_table(mr) -> list[str]:
             if not base or best2 is None:
                 continue
             tri = mr.triangles(scene)
-            settings = _scene_settings(mr, scene, compiler)
-            lines += [f"{scene} ({tri:,} triangles{settings}), {compiler}: best paper variant at 2 threads **{best2}**, "
+            lines += [f"{scene} ({tri:,} triangles), {compiler}: best paper variant at 2 threads **{best2}**, "
                       f"at 1 thread {best1}. Build ms, median [95% interval]; speedup = NoOpenMP at 1 thread / "
                       f"variant; gain = best paper variant / variant at the same thread count (> 1: faster), "
                       f"Hodges-Lehmann with its 95% interval.", ""]

@@ -23,7 +23,6 @@ class Scene:
     camera: dict | None = field(default=None, compare=False)  # {eye, target, up, fov_deg}; None: automatic
     in_manifest: bool = False      # sbvh render can take its camera with --manifest
     paper_name: str | None = None
-    build_args: tuple[str, ...] = ()  # tree settings every builder gets on this scene (BUILD_OPTIONS)
 
     @property
     def available(self) -> bool:
@@ -34,29 +33,6 @@ class Scene:
                 "fetch": "run `make fetch-scenes`"}.get(self.source, "file absent")
 
 
-# The tree settings a manifest scene may fix ("build_args"): those that sbvh build and render
-# and sbvh-embree build all take with the same meaning, so that every builder timed on the scene
-# gets the same ones.
-BUILD_OPTIONS = ("--slack", "--min-leaf", "--max-leaf", "--max-depth", "--traversal-cost", "--intersection-cost")
-
-
-def _build_args(path, scene: dict) -> tuple[str, ...]:
-    args = scene.get("build_args", [])
-    where = f"{path}: scene '{scene.get('name')}': build_args"
-    if not isinstance(args, list) or len(args) % 2 or not all(isinstance(a, str) for a in args):
-        raise ManifestError(f"{where} must be a list of option, value strings, e.g. [\"--slack\", \"2\"]")
-    for opt, value in zip(args[::2], args[1::2]):
-        if opt not in BUILD_OPTIONS:
-            raise ManifestError(f"{where}: '{opt}' is not one of {', '.join(BUILD_OPTIONS)}")
-        try:
-            ok = float(value) >= 0
-        except ValueError:
-            ok = False
-        if not ok:
-            raise ManifestError(f"{where}: {opt} '{value}' is not a non-negative number")
-    return tuple(args)
-
-
 def load_manifest(path: Path | str = paths.MANIFEST) -> dict[str, Any]:
     data = read_json(path)
     if data is None:
@@ -65,8 +41,6 @@ def load_manifest(path: Path | str = paths.MANIFEST) -> dict[str, Any]:
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
         raise ManifestError(f"{path}: scene names used twice: {', '.join(dupes)}")
-    for s in data.get("scenes", []):
-        _build_args(path, s)
     return data
 
 
@@ -85,13 +59,13 @@ def catalog(manifest: Path | str = paths.MANIFEST, fetch_config: Path | str = pa
     out: dict[str, Scene] = {}
     for s in load_manifest(manifest).get("scenes", []):
         out[s["name"]] = Scene(s["name"], _manifest_path(s["path"]) if s.get("path") else None, s.get("source", "file"),
-                               s.get("triangles"), s.get("camera"), True, build_args=_build_args(manifest, s))
+                               s.get("triangles"), s.get("camera"), True)
     for s in (read_json(fetch_config) or {}).get("scenes", []):
         old = out.get(s["name"])
         out[s["name"]] = Scene(
             s["name"], (paths.ROOT / s["out"]).resolve() if s.get("out") else (old.path if old else None), "fetch",
             (old.triangles if old else None) or s.get("paper_triangles"), (old.camera if old else None) or s.get("camera"),
-            bool(old and old.in_manifest), s.get("title"), old.build_args if old else ())
+            bool(old and old.in_manifest), s.get("title"))
     return out
 
 
