@@ -307,13 +307,21 @@ def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dic
 
 # ---------------------------------------------------------------- prediction
 
-def measured(mr, scene: str, compiler: str, variant: str) -> dict:
-    """Thread count -> median ms (and its 95% interval) of the sweep's samples."""
+def sweep_tree_hashes(mr, scene: str, compiler: str, variant: str, threads: int) -> set:
+    cell = mr.build_cell(scene, compiler, variant, threads)
+    return {(s.get("report") or {}).get("tree_hash") for s in resultslib.valid_samples(cell)} if cell else set()
+
+
+def measured(mr, scene: str, compiler: str, variant: str, tree_hash: str | None = None) -> dict:
+    """Thread count -> median ms (and its 95% interval) of the sweep's samples; with tree_hash,
+    only of cells that built that tree (a sweep of an older base measured another one)."""
     out = {}
     if mr is None:
         return out
     for t in mr.threads(scene, compiler):
         x = mr.build_ms(scene, compiler, variant, t)
+        if tree_hash is not None and x and sweep_tree_hashes(mr, scene, compiler, variant, t) != {tree_hash}:
+            continue
         if x and (variant != BASE or t == 1):
             lo, hi = median_ci(x)
             out[str(t)] = {"median": median(x), "ci": [lo, hi], "samples": len(x)}
@@ -325,8 +333,7 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
     delta = cal["event_overhead_ns"]
     out = {"schema": SCHEMA, "scene": scene.stem, "scene_file": paths.relative_to_root(scene),
            "calibration_scene": cal["scene"], "is_calibration_scene": scene.stem == cal["scene"],
-           "event_overhead_ns": delta, "costs": cal["costs"], "threads": threads, "variants": {},
-           "base_measured_ms": {c: measured(mr, scene.stem, c, BASE).get("1") for c in ("clang", "gcc")}}
+           "event_overhead_ns": delta, "costs": cal["costs"], "threads": threads, "variants": {}}
     with tempfile.TemporaryDirectory(prefix="sbvh-predict-", dir=paths.BUILD if paths.BUILD.exists() else None) as tmp:
         # Each variant traced `trace_samples` times, its graph the trace of the median build (a
         # single 1-thread build here varies by 10% and more); interleaved with them in shuffled
@@ -382,7 +389,7 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
             for c in ("clang", "gcc"):
                 scale = cal["work_scale"][c].get(v, 1.0)
                 m = runs[(v, c)]
-                sweep_ms = measured(mr, scene.stem, c, v)
+                sweep_ms = measured(mr, scene.stem, c, v, s["tree_hash"])
                 setup = (s["ms"] - m["window_ms"]) * scale
                 pred = predicted_ms(m, setup)
                 entry["by_compiler"][c] = {
@@ -406,6 +413,10 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                           ("work_ms", "span_ms", "parallelism", "burdened_span_ms", "burdened_parallelism",
                            "span_by_depth_ms", "setup_ms", "predicted_ms", "measured_ms")})
             out["variants"][v] = entry
+    # The base's sweep time, where the sweep built the traced builds' tree (every variant builds
+    # the base's tree, so any traced one names it).
+    tree = next((e["tree_hash"] for e in out["variants"].values() if e.get("tree_hash")), None)
+    out["base_measured_ms"] = {c: measured(mr, scene.stem, c, BASE, tree).get("1") for c in ("clang", "gcc")}
     return out
 
 

@@ -99,3 +99,26 @@ def test_bad_arguments_are_clear_errors(calibration, tmp_path):
     assert done.returncode != 0 and "missing.glb" in done.stderr
     done = predict("--scene", SCENE, "--calibration", tmp_path / "none.json")
     assert done.returncode != 0 and "no calibration" in done.stderr
+
+
+def test_sweep_times_of_another_tree_are_not_the_prediction_s_measurement():
+    """measured_ms compares a prediction with the sweep only where the sweep built the traced
+    tree: a sweep of an older base (another tree_hash) is left out, not mixed in."""
+    import predict
+
+    class Results:  # the part of sbvhlib.results.MachineResults that measured() reads
+        def threads(self, scene, compiler):
+            return [1, 2]
+
+        def build_ms(self, scene, compiler, variant, threads):
+            return [100.0, 104.0, 108.0]
+
+        def build_cell(self, scene, compiler, variant, threads):
+            tree = "new" if threads == 2 else "old"
+            return {"samples": [{"status": "ok", "value": v, "report": {"tree_hash": tree}} for v in (100, 104, 108)]}
+
+    mr = Results()
+    assert set(predict.measured(mr, "s", "clang", "Tasks")) == {"1", "2"}, "no tree given: every cell"
+    assert set(predict.measured(mr, "s", "clang", "Tasks", "new")) == {"2"}
+    assert predict.measured(mr, "s", "clang", "Tasks", "newer") == {}
+    assert predict.measured(mr, "s", "clang", "Tasks", "new")["2"]["median"] == 104.0
