@@ -1059,10 +1059,17 @@ def model_section(predictions):
                       and not c.calibration_scene]
             if target:
                 worst = max(abs(c.error) for c in target)
+                # Met only when every one of the target's cells was judged (a sweep of another
+                # tree, or a scene not predicted, leaves a cell out).
+                missing = sorted({(s, v) for s in modellib.TARGET_SCENES for v in modellib.TARGET_VARIANTS}
+                                 - {(c.scene, c.variant) for c in target})
+                verdict = ("not met" if worst > modellib.TARGET_ERROR else "met" if not missing
+                           else "not tested in full")
+                gap = (f"; nothing to judge {', '.join(f'{s} {v}' for s, v in missing)} against" if missing else "")
                 lines += [f"Target (issue 10): within {100 * modellib.TARGET_ERROR:g}% at 2 threads for TaskingOnly, "
                           f"Tasks and Taskloop on dragon and hairball-200k with clang, against {what}: largest error "
-                          f"{100 * worst:.1f}% ({', '.join(f'{c.scene} {c.variant} {100 * c.error:+.1f}%' for c in target)}):"
-                          f" **{'met' if worst <= modellib.TARGET_ERROR else 'not met'}**.", ""]
+                          f"{100 * worst:.1f}% ({', '.join(f'{c.scene} {c.variant} {100 * c.error:+.1f}%' for c in target)}"
+                          f"{gap}): **{verdict}**.", ""]
         if cal:
             lines += [f"Calibration on {cal.get('scene')} ({cal.get('samples')} interleaved rounds, commit "
                       f"{((cal.get('machine') or {}).get('git') or {}).get('commit', '?')[:12]}): the trace tool costs "

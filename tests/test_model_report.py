@@ -103,3 +103,22 @@ def test_report_and_figures_keep_predictions_apart(tmp_path):
     for stem in ("fig8_model_m-16c_dragon", "span_by_depth_m-16c"):
         assert os.path.getsize(os.path.join(fig, f"{stem}.png")) > 1000, stem
     assert "PREDICT" in open(os.path.join(fig, "fig8_model_m-16c_dragon.svg")).read()
+
+
+def test_the_target_is_met_only_when_all_its_cells_are_judged(tmp_path):
+    """Dragon within 5% but no hairball-200k prediction: 'not tested in full', naming what is
+    missing; with hairball-200k's three variants also within 5%: 'met'; one off by 15%: 'not met'."""
+    def target_lines(root, hairball_error=None):
+        p = write(str(root), 4.0, 0.05)
+        if hairball_error is not None:
+            write_json_atomic(os.path.join(str(root), "m-16c", "model", "hairball-200k.json"),
+                              scene("hairball-200k", 4.0, hairball_error))
+            p = modellib.load(str(root))["m-16c"]
+        return [x for x in report.model_section({"m-16c": p}) if x.startswith("Target (issue 10)")]
+
+    lines = target_lines(tmp_path / "a")
+    assert len(lines) == 2 and all(x.endswith("**not tested in full**.") for x in lines), lines
+    assert all("nothing to judge hairball-200k TaskingOnly, hairball-200k Taskloop, hairball-200k Tasks" in x
+               for x in lines), lines
+    assert all(x.endswith("**met**.") for x in target_lines(tmp_path / "b", 0.05))
+    assert all(x.endswith("**not met**.") for x in target_lines(tmp_path / "c", 0.15))
