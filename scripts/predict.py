@@ -307,11 +307,6 @@ def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dic
 
 # ---------------------------------------------------------------- prediction
 
-def sweep_tree_hashes(mr, scene: str, compiler: str, variant: str, threads: int) -> set:
-    cell = mr.build_cell(scene, compiler, variant, threads)
-    return {(s.get("report") or {}).get("tree_hash") for s in resultslib.valid_samples(cell)} if cell else set()
-
-
 def measured(mr, scene: str, compiler: str, variant: str, tree_hash: str | None = None) -> dict:
     """Thread count -> median ms (and its 95% interval) of the sweep's samples; with tree_hash,
     only of cells that built that tree (a sweep of an older base measured another one)."""
@@ -320,7 +315,7 @@ def measured(mr, scene: str, compiler: str, variant: str, tree_hash: str | None 
         return out
     for t in mr.threads(scene, compiler):
         x = mr.build_ms(scene, compiler, variant, t)
-        if tree_hash is not None and x and sweep_tree_hashes(mr, scene, compiler, variant, t) != {tree_hash}:
+        if tree_hash is not None and x and resultslib.tree_hashes(mr.build_cell(scene, compiler, variant, t)) != {tree_hash}:
             continue
         if x and (variant != BASE or t == 1):
             lo, hi = median_ci(x)

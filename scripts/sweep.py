@@ -250,8 +250,8 @@ PRESETS = {
     # (TaskingOnly with clang, Tasks with gcc: bench_variants) and the base, clang only (the
     # issue's target compiler; gcc's libgomp is the paper's slower runtime here). hairball-300k
     # is the second scene of 250k+ triangles for the Embree target. With 10 builders a
-    # round of the 4 scenes should take about 4.5 minutes here (3.4 for 3 scenes and 9 at
-    # 79d9453), so the budget leaves room for the 6 rounds a cell needs at least.
+    # round of the 4 scenes took 4.3 minutes on intel-xeon-2c (7 rounds in 30 minutes at
+    # 1dab953), so the budget leaves room for the 6 rounds a cell needs at least.
     "beyond": Preset(
         scenes=("dragon", "hairball-300k", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
         sampling=Sampling(6, 8), budget_s=30 * 60, compilers=("clang",),

@@ -259,9 +259,11 @@ void Builder::build(NodeTask task) {
 
     const double area = task.bounds.area();
     const double leaf_cost = params_.intersection_cost * double(n) * area;
-    const double split_cost = params_.traversal_cost * area +
-                              params_.intersection_cost * std::min(best_object.cost, best_spatial.cost);
-    if (may_become_leaf(task) && leaf_cost <= split_cost) return make_leaf(task);
+    auto split_cost = [&](double children) {
+        return params_.traversal_cost * area + params_.intersection_cost * children;
+    };
+    if (may_become_leaf(task) && leaf_cost <= split_cost(std::min(best_object.cost, best_spatial.cost)))
+        return make_leaf(task);
 
     NodeTask left, right;
     NodeKind kind = NodeKind::ObjectSplit;
@@ -271,8 +273,7 @@ void Builder::build(NodeTask task) {
     }
     // Without room for the spatial split's duplicates the object split is the only split left,
     // and a leaf may beat it where it did not beat the spatial split.
-    if (kind == NodeKind::SlackFallback && may_become_leaf(task) &&
-        leaf_cost <= params_.traversal_cost * area + params_.intersection_cost * best_object.cost)
+    if (kind == NodeKind::SlackFallback && may_become_leaf(task) && leaf_cost <= split_cost(best_object.cost))
         return make_leaf(task);
     if (kind != NodeKind::SpatialSplit) object_partition(task, best_object, left, right);
 

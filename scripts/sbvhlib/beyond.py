@@ -56,8 +56,7 @@ def _report_field(mr, scene, compiler, variant, threads, key):
 
 
 def _tree_hashes(mr, scene, compiler, variant, threads):
-    c = _cell(mr, scene, compiler, variant, threads)
-    return {s["report"].get("tree_hash") for s in resultslib.valid_samples(c) if s.get("report")} if c else set()
+    return resultslib.tree_hashes(_cell(mr, scene, compiler, variant, threads))
 
 
 def _paper_variants(mr):

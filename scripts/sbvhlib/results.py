@@ -36,6 +36,11 @@ def valid_samples(record: dict) -> list[dict]:
     return clean if len(clean) >= 3 or len(clean) == len(ok) else ok
 
 
+def tree_hashes(record: dict | None) -> set:
+    """The tree_hash of every valid sample of a build cell (one, where the cell built one tree)."""
+    return {(s.get("report") or {}).get("tree_hash") for s in valid_samples(record)} if record else set()
+
+
 @dataclass
 class Skipped:
     machine: str
