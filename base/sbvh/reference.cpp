@@ -79,8 +79,15 @@ void chop_reference(const Triangle& triangle, const Bounds& box, int axis, const
     // rounded to float, widened by a bound on the error of both steps (a few units in the
     // last place of the triangle's largest coordinate). Along the axis every value is a plane
     // or a vertex, exact already.
+    //
+    // Each array starts on 16 bytes, since the compiler moves lo[0..1] and hi[0..1] as 16-byte
+    // pairs: a pair at 8 mod 16 on the stack straddles two cache lines in one of four stack
+    // depths (a split store, then loads that cannot forward from it). Which depth a call gets
+    // depends on the OpenMP call chain above it: with hi at 8 mod 16, clang's Taskloop spent 40%
+    // more time in this function than Tasks at 2 threads, for the same calls.
     struct BoxD {
-        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        alignas(16) double lo[3] = {INFINITY, INFINITY, INFINITY};
+        alignas(16) double hi[3] = {-INFINITY, -INFINITY, -INFINITY};
         void grow(double x, double y, double z) {
             const double p[3] = {x, y, z};
             for (int k = 0; k < 3; ++k) {
