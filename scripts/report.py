@@ -1150,8 +1150,8 @@ def model_section(predictions):
         lines += table(["scene", "compiler", "variant", "threads", "predicted ms", "beside: measured ms [95%]",
                         "error", "sweep: median ms [95%]", "error"], rows)
         lines += ["", "What the model leaves out: code layout (each task's work is its 1-thread time, so a slowdown "
-                  "that only one variant's 2-thread call chain brings, like the split stack store fixed in f81259a, "
-                  "is not seen), memory bandwidth and caches (threads sharing them run slower than "
+                  "that only one variant's 2-thread call chain brings, like the cache-line-split stack store that "
+                  "chop_reference once had, is not seen), memory bandwidth and caches (threads sharing them run slower than "
                   "alone), oversubscribed cores (a nested team's threads are taken as free), the differences between a loop's iterations (taken as "
                   "equal), libgomp's central task queue (gcc is modelled as libomp with gcc's costs); the fork cost's "
                   "growth past 2 threads (log2 P for libomp, P - 1 for libgomp) is assumed, not fitted. Its error past "
