@@ -149,6 +149,7 @@ noise: build scenes
 # Sweeps, figures and results/REPORT.md (README "Reproducing the paper").
 reproduce: build scenes
 	$(SWEEP) --preset $(SCALE) $(SWEEP_ARGS)
+	$(PYTHON) scripts/predict.py --remeasure --build $(BUILD) $(if $(MACHINE),--machine $(MACHINE))
 	$(PYTHON) scripts/figures.py
 	$(PYTHON) scripts/report.py
 

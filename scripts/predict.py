@@ -15,6 +15,9 @@ scene and the predictions judged on the others.
       burdened span, span by depth, predicted_ms (threads -> ms) and measured_ms (threads -> the
       median of the sweep's samples on this machine, where it has them), for clang and gcc.
   predict.py --all        (make predict) the calibration, then every default scene present.
+  predict.py --remeasure [JSON...]
+      The sweep's current medians put beside stored predictions (after `make reproduce`), which
+      are not traced again: only cells that built the traced tree are used.
 
 Predictions are labelled as such everywhere they appear; the report and the figures keep them
 apart from measurements. The gcc builds cannot be traced (libgomp has no OMPT): their graph is
@@ -384,7 +387,6 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
             for c in ("clang", "gcc"):
                 scale = cal["work_scale"][c].get(v, 1.0)
                 m = runs[(v, c)]
-                sweep_ms = measured(mr, scene.stem, c, v, s["tree_hash"])
                 setup = (s["ms"] - m["window_ms"]) * scale
                 pred = predicted_ms(m, setup)
                 entry["by_compiler"][c] = {
@@ -394,8 +396,6 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                     "burdened_span_ms": m["burdened_span_ms"] + setup,
                     "burdened_parallelism": (m["work_ms"] + setup) / (m["burdened_span_ms"] + setup),
                     "span_by_depth_ms": m["span_by_depth_ms"], "predicted_ms": pred,
-                    "measured_ms": {t: x["median"] for t, x in sweep_ms.items()},
-                    "measured": sweep_ms,
                     "companion": {str(t): {"median": median([x for x in xs if x is not None]),
                                            "ci": list(median_ci([x for x in xs if x is not None])),
                                            "samples": len([x for x in xs if x is not None])}
@@ -406,13 +406,41 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                                                     "critical_tasks")})
             entry.update({k: entry["by_compiler"]["clang"][k] for k in
                           ("work_ms", "span_ms", "parallelism", "burdened_span_ms", "burdened_parallelism",
-                           "span_by_depth_ms", "setup_ms", "predicted_ms", "measured_ms")})
+                           "span_by_depth_ms", "setup_ms", "predicted_ms")})
             out["variants"][v] = entry
+    return attach_sweep(out, mr)
+
+
+def attach_sweep(pred: dict, mr) -> dict:
+    """Puts the sweep's medians of this machine beside a prediction (`measured`, `measured_ms`
+    per compiler, `base_measured_ms`), only of cells that built the traced tree: at prediction
+    time, and again by --remeasure after a later sweep. The prediction itself is not touched."""
+    scene = pred["scene"]
+    for v, entry in pred["variants"].items():
+        for c, ce in entry["by_compiler"].items():
+            ce["measured"] = measured(mr, scene, c, v, entry.get("tree_hash"))
+            ce["measured_ms"] = {t: x["median"] for t, x in ce["measured"].items()}
+        entry["measured_ms"] = entry["by_compiler"]["clang"]["measured_ms"]
     # The base's sweep time, where the sweep built the traced builds' tree (every variant builds
     # the base's tree, so any traced one names it).
-    tree = next((e["tree_hash"] for e in out["variants"].values() if e.get("tree_hash")), None)
-    out["base_measured_ms"] = {c: measured(mr, scene.stem, c, BASE, tree).get("1") for c in ("clang", "gcc")}
-    return out
+    tree = next((e["tree_hash"] for e in pred["variants"].values() if e.get("tree_hash")), None)
+    pred["base_measured_ms"] = {c: measured(mr, scene, c, BASE, tree).get("1") for c in ("clang", "gcc")}
+    return pred
+
+
+def remeasure(files: list[Path], mr, progress=print) -> int:
+    """--remeasure: the sweep's current medians put beside stored predictions."""
+    for f in files:
+        pred = read_json(f)
+        if not pred or pred.get("schema") != SCHEMA or not pred.get("variants"):
+            raise SystemExit(f"predict.py: --remeasure {f}: not a prediction of schema {SCHEMA}")
+        attach_sweep(pred, mr)
+        judged = sum(bool(ce["measured"]) for e in pred["variants"].values() for ce in e["by_compiler"].values())
+        cells = sum(len(e["by_compiler"]) for e in pred["variants"].values())
+        write_json_atomic(f, pred)
+        progress(f"predict.py: {f}: the sweep's medians put beside {judged} of {cells} variant x compiler "
+                 "predictions (the others' cells are missing or built another tree)")
+    return 0
 
 
 def scene_path(name_or_file: str) -> Path:
@@ -438,6 +466,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--calibrate", action="store_true", help="calibrate the costs (on --scene, default interior-100k)")
     ap.add_argument("--all", action="store_true", help="calibrate, then predict every default scene present")
+    ap.add_argument("--remeasure", nargs="*", metavar="JSON",
+                    help="put the sweep's current medians beside stored predictions, tracing nothing "
+                         "(default: every scene file of results/<machine>/model)")
     ap.add_argument("--scene", help="a scene name of the manifest or a .glb file")
     ap.add_argument("--variants", nargs="+", help="default: every OpenMP variant")
     ap.add_argument("--threads", default=",".join(str(t) for t in THREADS))
@@ -465,6 +496,12 @@ def main(argv=None) -> int:
     mr = resultslib.load(os.path.abspath(args.results)).get(machine)
     info = {"machine": machine, "git": meta["git"], "cpu_model": meta["cpu_model"], "collected": meta["collected"]}
     progress = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
+    if args.remeasure is not None:
+        files = [Path(f) for f in args.remeasure] or sorted(
+            f for f in mdir.glob("*.json") if f.name != "calibration.json" and not f.name.startswith("."))
+        if not files:
+            progress(f"predict.py --remeasure: no predictions in {mdir} (make predict): nothing to do")
+        return remeasure(files, mr, progress)
 
     if args.calibrate or args.all:
         scene = scene_path(args.scene or CALIBRATION_SCENE) if args.calibrate else scene_path(CALIBRATION_SCENE)

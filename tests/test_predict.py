@@ -101,24 +101,60 @@ def test_bad_arguments_are_clear_errors(calibration, tmp_path):
     assert done.returncode != 0 and "no calibration" in done.stderr
 
 
+class FakeSweep:
+    """The part of sbvhlib.results.MachineResults that predict.measured() reads: three samples
+    per cell; the 2-thread cells built tree "new", the 1-thread ones tree "old" (the base's
+    1-thread cell is "new" too)."""
+    def threads(self, scene, compiler):
+        return [1, 2]
+
+    def build_ms(self, scene, compiler, variant, threads):
+        return [100.0, 104.0, 108.0] if compiler == "clang" else [200.0, 210.0, 220.0]
+
+    def build_cell(self, scene, compiler, variant, threads):
+        tree = "new" if threads == 2 or variant == "NoOpenMP" else "old"
+        return {"samples": [{"status": "ok", "value": v, "report": {"tree_hash": tree}} for v in (100, 104, 108)]}
+
+
 def test_sweep_times_of_another_tree_are_not_the_prediction_s_measurement():
     """measured_ms compares a prediction with the sweep only where the sweep built the traced
     tree: a sweep of an older base (another tree_hash) is left out, not mixed in."""
     import predict
 
-    class Results:  # the part of sbvhlib.results.MachineResults that measured() reads
-        def threads(self, scene, compiler):
-            return [1, 2]
-
-        def build_ms(self, scene, compiler, variant, threads):
-            return [100.0, 104.0, 108.0]
-
-        def build_cell(self, scene, compiler, variant, threads):
-            tree = "new" if threads == 2 else "old"
-            return {"samples": [{"status": "ok", "value": v, "report": {"tree_hash": tree}} for v in (100, 104, 108)]}
-
-    mr = Results()
+    mr = FakeSweep()
     assert set(predict.measured(mr, "s", "clang", "Tasks")) == {"1", "2"}, "no tree given: every cell"
     assert set(predict.measured(mr, "s", "clang", "Tasks", "new")) == {"2"}
     assert predict.measured(mr, "s", "clang", "Tasks", "newer") == {}
     assert predict.measured(mr, "s", "clang", "Tasks", "new")["2"]["median"] == 104.0
+
+
+def test_remeasure_puts_a_later_sweep_beside_a_stored_prediction(tmp_path):
+    """--remeasure (make reproduce, after its sweep): the sweep's medians of the traced tree go
+    beside a stored prediction, replacing stale ones; the prediction itself is left as it was."""
+    import predict
+
+    pred = {"schema": predict.SCHEMA, "scene": "s", "variants": {v: {
+        "tree_hash": "new", "predicted_ms": {"1": 90.0, "2": 50.0}, "measured_ms": {"1": 1.0},
+        "by_compiler": {c: {"predicted_ms": {"1": 90.0, "2": 50.0}, "measured_ms": {"1": 1.0},
+                            "measured": {"1": {"median": 1.0}}, "companion": {"2": {"median": 52.0}}}
+                        for c in ("clang", "gcc")}} for v in ("Tasks", "Taskloop")}}
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps(pred))
+    said = []
+    assert predict.remeasure([f], FakeSweep(), said.append) == 0
+    got = json.loads(f.read_text())
+    for v, e in got["variants"].items():
+        for c, ce in e["by_compiler"].items():
+            assert set(ce["measured"]) == {"2"}, "the 1-thread cells built another tree: left out, the stale one gone"
+            assert ce["measured_ms"] == {"2": 104.0 if c == "clang" else 210.0}
+            assert ce["measured"]["2"]["samples"] == 3
+            assert ce["predicted_ms"] == {"1": 90.0, "2": 50.0} and ce["companion"] == {"2": {"median": 52.0}}
+        assert e["measured_ms"] == e["by_compiler"]["clang"]["measured_ms"]
+    assert got["base_measured_ms"]["clang"]["median"] == 104.0 and got["base_measured_ms"]["gcc"]["median"] == 210.0
+    assert said and "4 of 4" in said[0]
+    # Nothing stored that is not a prediction: a clear error naming the file, the file untouched.
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"schema": 99}))
+    with pytest.raises(SystemExit, match="bad.json"):
+        predict.remeasure([bad], FakeSweep(), said.append)
+    assert json.loads(bad.read_text()) == {"schema": 99}
