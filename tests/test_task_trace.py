@@ -91,15 +91,18 @@ def test_the_model_reads_the_probes_known_task_graph(tmp_path):
     sites = m["task_sites"]
     assert sum(s["tasks"] for s in sites if s["recursion"]) == 2, "only the middle tasks create tasks"
     assert sorted(s["tasks"] for s in sites if not s["recursion"])[-1] == 4, "the taskloop's 4 tasks share a site"
-    # Spins last at least their time (longer only if preempted): work 24 ms, span 8.5 ms.
-    assert 24.0 <= m["work_ms"] < 36.0, m["work_ms"]
-    assert 8.5 <= m["span_ms"] < 13.0, m["span_ms"]
+    # Spins last at least their time (longer only if preempted, by however much the machine
+    # takes, so no upper bound in ms): work 24 ms, span 8.5 ms.
+    assert m["work_ms"] >= 24.0 and m["span_ms"] >= 8.5, (m["work_ms"], m["span_ms"])
     assert sum(m["span_by_depth_ms"]) == pytest.approx(m["span_ms"], rel=1e-9)
     r = m["region_ms"]
     assert r["1"] == pytest.approx(m["work_ms"], rel=1e-9), "one worker does all the work"
     assert r["1000"] == pytest.approx(m["span_ms"], rel=1e-9), "unboundedly many take the span"
-    # 2 workers: 2 + (1 + 6 + 0.5) + 2 + 2 = 13.5 ms of spins, the model's schedule of this graph.
-    assert 13.5 <= r["2"] < 13.5 * 1.5 and r["2"] >= max(m["work_ms"] / 2, m["span_ms"])
+    # 2 workers: 2 + (1 + 6 + 0.5) + 2 + 2 = 13.5 ms of spins, the model's schedule of this
+    # graph; whatever the spins really took, within the bounds of a greedy schedule (Brent:
+    # at most W/2 + S, which a schedule that ran nothing in parallel, W, exceeds unless a
+    # preempted serial spin made S that long).
+    assert r["2"] >= 13.5 and max(m["work_ms"] / 2, m["span_ms"]) <= r["2"] <= m["work_ms"] / 2 + m["span_ms"]
 
 
 def test_the_model_refuses_a_trace_of_several_threads(tmp_path):
