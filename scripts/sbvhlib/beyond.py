@@ -187,7 +187,10 @@ def predicted_table(predictions) -> list[str]:
     reg = registry.by_name()
     lines = []
     for machine, p in predictions.items():
-        for scene, pred in sorted(p.scenes.items()):
+        for scene in p.scene_order():
+            pred = p.scenes[scene]
+            if pred.get("is_calibration_scene"):
+                continue  # its costs were fitted there: not a prediction to show
             rows = []
             for v, d in pred.get("variants", {}).items():
                 if v not in reg or reg[v].group not in ("future", "tasking"):
@@ -235,7 +238,7 @@ def section(results_root) -> list[str]:
         lines += [f"### Future variants on {mr.label()}", ""] + variants_table(mr)
     for name, mr in cutoff.items():
         lines += [f"### Task cut-off (FutureTaskCutoff) on {mr.label()}", ""] + cutoff_table(mr)
-    predicted = predicted_table(modellib.load(results_root, "model-future"))
+    predicted = predicted_table(modellib.load(results_root))
     if predicted:
         lines += ["### Predicted many-core speedups", ""] + predicted
     return lines

@@ -31,8 +31,8 @@ class Predictions:
 
 
 def load(root, folder_name: str = "model") -> dict[str, Predictions]:
-    """Every machine's predictions under RESULTS/<machine>/<folder_name> ("model": make
-    predict's; "model-future": the variants beyond the paper, predicted with that calibration)."""
+    """Every machine's predictions under RESULTS/<machine>/<folder_name> (make predict's
+    "model", which predicts every OpenMP variant, the paper's and those beyond it)."""
     out = {}
     if not os.path.isdir(root):
         return out
