@@ -26,6 +26,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbvhlib import machine as machinelib  # noqa: E402
 from sbvhlib import paths  # noqa: E402
 from sbvhlib.files import write_json_atomic  # noqa: E402
 
@@ -228,9 +229,12 @@ def main(argv=None) -> int:
         except TraceError as e:
             raise SystemExit(f"utilisation.py: {e}")
     if report is not None:
+        u["trace"] = None  # a temporary file, removed
         u["run"] = {"variant": args.variant, "compiler": args.compiler, "threads": args.threads,
                     "scene": paths.relative_to_root(Path(args.scene).resolve()),
-                    "build_ms": report.get("build_ms_median"), "tree_hash": report.get("tree_hash")}
+                    "build_ms": report.get("build_ms_median"), "tree_hash": report.get("tree_hash"),
+                    "machine": machinelib.machine_name(), "git": machinelib.git_info(),
+                    "load_average": machinelib.load_average()}
         label += f", build {u['run']['build_ms']:.0f} ms (traced)"
     print_summary(u, label)
     if args.json:
