@@ -236,9 +236,9 @@ def main(argv=None) -> int:
                     "machine": machinelib.machine_name(), "git": machinelib.git_info(),
                     "load_average": machinelib.load_average()}
         label += f", build {u['run']['build_ms']:.0f} ms (traced)"
-    print_summary(u, label)
     if args.json:
         write_json_atomic(Path(args.json), u)
+    print_summary(u, label)
     return 0
 
 
