@@ -105,3 +105,34 @@ def test_a_real_two_thread_trace_adds_up(tmp_path):
     assert all(0 <= x <= 2 + 1e-9 for x in u["busy_threads_by_bin"])
     assert u["window_ms"] <= u["run"]["build_ms"], "the window is part of the timed build"
     assert u["run"]["threads"] == 2 and u["run"]["tree_hash"] and "busy" in done.stdout
+
+
+def test_the_report_shows_the_ranges_over_runs(tmp_path):
+    """report.py's section from results/<machine>/utilisation/*.json: one row per machine, scene,
+    compiler, variant and thread count, with the range over its runs."""
+    import report
+
+    assert report.utilisation_section(str(tmp_path)) == [], "no utilisation folder: no section"
+    folder = tmp_path / "m" / "utilisation"
+    folder.mkdir(parents=True)
+    # The hand-made trace with every time in ms instead of ns.
+    f = tmp_path / "t.csv"
+    f.write_text("".join(line if line.startswith("#") or line.startswith("thread") else
+                         ",".join([x if i != 1 else str(int(x) * 1000000) for i, x in enumerate(line.split(","))])
+                         for line in TRACE.splitlines(keepends=True)))
+    for k, build_ms in enumerate((1050.0, 1070.0)):
+        u = ut.utilisation(f, builds=2, bins=20)
+        u["run"] = {"variant": "Tasks", "compiler": "clang", "threads": 2, "scene": "scenes/x/s.glb",
+                    "build_ms": build_ms, "git": {"commit": "abcdef0123", "dirty": k == 1}}
+        (folder / f"r{k}.json").write_text(json.dumps(u))
+    (folder / "notes.txt").write_text("not a run")
+    lines = report.utilisation_section(str(tmp_path))
+    rows = [line for line in lines if line.startswith("| m |")]
+    assert len(rows) == 1, lines
+    cells = [c.strip() for c in rows[0].strip("|").split("|")]
+    assert cells[:7] == ["m", "s", "clang", "Tasks", "2", "2", "1000"]
+    assert cells[7] == "62.5%", "1250 of 2000 thread-ms busy"
+    assert cells[8] == "barrier 250-400", "each thread's wait, the range over threads and runs"
+    assert cells[9] == "1.00", "one thread busy over the first tenth: the other outside, then waiting"
+    assert cells[10] == "50-70", "the timed build minus the window"
+    assert cells[11] == "abcdef0, abcdef0+dirty", "a dirty tree is named as such"
