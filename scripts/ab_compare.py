@@ -9,7 +9,9 @@ order shuffled afresh each round, every rep records wall, CPU, steal and foreign
 and a disturbed sample (sweep.rep_disturbance) is measured again, at most twice a round.
 The verdict is the Hodges-Lehmann ratio B / A with its distribution-free 95% interval:
 "within" when the whole interval lies below 1 + margin, "slower" when it lies above it,
-else "not resolved". Both arms must build the same tree (tree_hash and tree_order_hash).
+else "not resolved". Both arms must build the same tree (tree_hash, the structure); whether
+they also numbered its nodes alike (tree_order_hash) is recorded as same_order, since a
+variant with parallel recursion numbers them differently from run to run.
 
 Usage: ab_compare.py --a BINARY --b BINARY --scene NAME|FILE [--threads 1] [--rounds 8]
                      [--warmup 1] [--reps 1] [--margin 0.02] [--label NAME] [--out FILE]
@@ -94,16 +96,16 @@ def main(argv=None):
         a, b = paired.valid_values(state, "a"), paired.valid_values(state, "b")
         state["a_ms"], state["b_ms"] = a, b
         state["result"] = verdict(a, b, args.margin) if a and b else None
-        hashes = {arm: {(s["tree_hash"], s["tree_order_hash"]) for r in state["rounds"] for s in r["samples"][arm]}
-                  for arm in ("a", "b")}
-        state["same_tree"] = len(hashes["a"] | hashes["b"]) == 1
+        samples = [s for r in state["rounds"] for arm in ("a", "b") for s in r["samples"][arm]]
+        state["same_tree"] = len({s["tree_hash"] for s in samples}) == 1
+        state["same_order"] = len({s["tree_order_hash"] for s in samples}) == 1
         write_json_atomic(out, state)
         res = state["result"] or {}
         print(f"round {len(state['rounds'])}/{args.rounds}: A {stats.median(a):.0f} ms, B {stats.median(b):.0f} ms, "
               f"B/A {res.get('ratio_b_over_a', float('nan')):.4f} {res.get('ci95')}", file=sys.stderr, flush=True)
 
     paired.run_rounds(state, ("a", "b"), sample, args.rounds, args.seed, after_round)
-    print(json.dumps({k: state[k] for k in ("label", "same_tree", "result")}, indent=1))
+    print(json.dumps({k: state[k] for k in ("label", "same_tree", "same_order", "result")}, indent=1))
     if not state["same_tree"]:
         print("ab_compare.py: the two binaries built different trees", file=sys.stderr)
         return 1

@@ -5,10 +5,11 @@ be a clear error before any build."""
 import json
 import os
 import subprocess
+from pathlib import Path
 
 import pytest
 
-from conftest import real_binary
+from conftest import quiet, real_binary
 from sbvhlib import scenes as scenelib
 from sbvhlib import variants as registry
 
@@ -162,12 +163,42 @@ def test_ab_compare_two_binaries(tmp_path):
     assert p.returncode == 0, p.stderr
     d = json.loads(out.read_text())
     assert d["same_tree"] and len(d["rounds"]) == 2 and all(set(r["samples"]) == {"a", "b"} for r in d["rounds"])
+    assert d["same_order"], "the serial base numbers its nodes the same every time"
     p = subprocess.run(cmd + ["--rounds", "3"], capture_output=True, text=True, timeout=300)
     d = json.loads(out.read_text())
     assert p.returncode == 0 and len(d["rounds"]) == 3, "resumed: one more round"
     assert d["result"]["verdict"] in ("within", "slower", "not resolved")
     p = subprocess.run(cmd[:3] + ["/nonexistent", "--b", str(exe), "--scene", "tiny"], capture_output=True, text=True)
     assert p.returncode != 0 and "/nonexistent" in p.stderr
+
+
+def test_ab_compare_tells_a_tree_from_its_numbering(tmp_path):
+    """Two arms with the same tree but another node order (a parallel recursion's) are the same
+    tree; another structure is not, and the run says so with a non-zero exit."""
+    import unittest.mock as mock
+
+    import ab_compare
+    exes = {}
+    for name in ("A", "B", "C"):
+        exes[name] = tmp_path / name
+        exes[name].write_text("#!/bin/sh\nexit 1\n")
+        exes[name].chmod(0o755)
+
+    def fake_sample(exe, *rest):
+        name = Path(exe).name
+        return {"value": 100.0, "disturbed": False, "disturbance": [], "cpu_ms": 100.0, "steal_ms": 0.0,
+                "tree_hash": "other" if name == "C" else "t", "tree_order_hash": "o1" if name == "A" else "o2"}
+
+    with mock.patch.object(ab_compare, "one_sample", side_effect=fake_sample), quiet():
+        out = tmp_path / "ab.json"
+        rc = ab_compare.main(["--a", str(exes["A"]), "--b", str(exes["B"]), "--scene", str(scene("tiny")),
+                              "--rounds", "1", "--out", str(out)])
+        d = json.loads(out.read_text())
+        assert rc == 0 and d["same_tree"] and not d["same_order"], "another numbering of one tree"
+        out = tmp_path / "ab2.json"
+        rc = ab_compare.main(["--a", str(exes["A"]), "--b", str(exes["C"]), "--scene", str(scene("tiny")),
+                              "--rounds", "1", "--out", str(out)])
+        assert rc == 1 and not json.loads(out.read_text())["same_tree"], "another tree"
 
 
 def test_ceiling_judges_each_copy_by_its_siblings():
