@@ -38,6 +38,7 @@ from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import machine as machinelib  # noqa: E402
+from sbvhlib import model as modellib  # noqa: E402
 from sbvhlib import paths, runner  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
@@ -497,8 +498,7 @@ def main(argv=None) -> int:
     info = {"machine": machine, "git": meta["git"], "cpu_model": meta["cpu_model"], "collected": meta["collected"]}
     progress = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
     if args.remeasure is not None:
-        files = [Path(f) for f in args.remeasure] or sorted(
-            f for f in mdir.glob("*.json") if f.name != "calibration.json" and not f.name.startswith("."))
+        files = [Path(f) for f in args.remeasure or modellib.scene_files(mdir)]
         if not files:
             progress(f"predict.py --remeasure: no predictions in {mdir} (make predict): nothing to do")
         return remeasure(files, mr, progress)

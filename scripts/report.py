@@ -1211,8 +1211,8 @@ def utilisation_section(results_root) -> list[str]:
         kinds = sorted({k for d in runs for t in d["threads"].values() for k in t["waiting_ms"]})
         waits = "; ".join(f"{k} {span([t['waiting_ms'].get(k, 0.0) for d in runs for t in d['threads'].values()])}"
                           for k in kinds) or "none"
-        head = [sum(d["busy_threads_by_bin"][:max(1, len(d["busy_threads_by_bin"]) // 10)]) /
-                max(1, len(d["busy_threads_by_bin"]) // 10) for d in runs]
+        firsts = [d["busy_threads_by_bin"][:max(1, len(d["busy_threads_by_bin"]) // 10)] for d in runs]
+        head = [sum(b) / len(b) for b in firsts]
         outside = [d["run"]["build_ms"] - d["window_ms"] for d in runs if d["run"].get("build_ms")]
         commits = sorted({(d["run"].get("git") or {}).get("commit", "?")[:7] +
                           ("+dirty" if (d["run"].get("git") or {}).get("dirty") else "") for d in runs})

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -82,7 +81,6 @@ def build_window(threads: dict[int, list[tuple]], builds: int) -> tuple[int, int
     """The last build's (start, end) in ns and the initial thread: from the first top-level
     parallel region after the process's (builds - 1) longest gaps between top-level regions
     (each build begins with its serial set-up) to the end of the last one, as sbvh-model reads it."""
-    first = min(((rows[0][0], th) for th, rows in threads.items() if rows), default=None)
     initial = None
     for th, rows in threads.items():
         for t, ev, a, b, c, d in rows:
@@ -90,7 +88,7 @@ def build_window(threads: dict[int, list[tuple]], builds: int) -> tuple[int, int
                 initial = (t, th, c)
             if ev == "implicit":
                 break
-    if first is None or initial is None:
+    if initial is None:
         raise TraceError("no initial task in the trace")
     _, init_thread, init_task = initial
     begins, ends = {}, {}
@@ -171,19 +169,14 @@ def utilisation(path: Path, builds: int = 2, bins: int = 20) -> dict:
 
 
 def traced_run(variant: str, scene: Path, threads: int, compiler: str, build: Path, trace: Path) -> dict:
-    """One traced process (a warm-up and one timed build); the sbvh report's numbers."""
-    import json
-    exe = paths.sbvh_binary(build, compiler, variant)
-    tool = build / "clang" / "omp" / "libsbvh_task_trace.so"
-    if compiler != "clang" or not exe.exists() or not tool.exists():
-        raise SystemExit(f"utilisation.py: needs the clang build of {variant} and its trace tool {tool} (make build)")
-    report = trace.with_suffix(".json")
-    env = dict(os.environ, OMP_TOOL_LIBRARIES=str(tool), SBVH_TASK_TRACE=str(trace))
-    done = subprocess.run([str(exe), "build", str(scene), "--threads", str(threads), "--warmup", "1", "--reps", "1",
-                           "--json", str(report)], env=env, capture_output=True, text=True, timeout=600)
-    if done.returncode != 0:
-        raise SystemExit(f"utilisation.py: {exe.name} build {scene}: {done.stderr.strip()[-2000:]}")
-    return json.loads(report.read_text())
+    """One traced process (a warm-up and one timed build), run as predict.py runs its traces."""
+    import predict
+    if compiler != "clang":
+        raise SystemExit("utilisation.py: only the clang builds can be traced (libgomp has no OMPT)")
+    s = predict.build_once(build, compiler, variant, scene, threads, trace)
+    if s is None:
+        raise SystemExit(f"utilisation.py: the traced {variant} build of {scene} timed out")
+    return s
 
 
 def print_summary(u: dict, label: str):
@@ -232,7 +225,7 @@ def main(argv=None) -> int:
         u["trace"] = None  # a temporary file, removed
         u["run"] = {"variant": args.variant, "compiler": args.compiler, "threads": args.threads,
                     "scene": paths.relative_to_root(Path(args.scene).resolve()),
-                    "build_ms": report.get("build_ms_median"), "tree_hash": report.get("tree_hash"),
+                    "build_ms": report["ms"], "tree_hash": report.get("tree_hash"),
                     "machine": machinelib.machine_name(), "git": machinelib.git_info(),
                     "load_average": machinelib.load_average()}
         label += f", build {u['run']['build_ms']:.0f} ms (traced)"

@@ -30,6 +30,14 @@ class Predictions:
         return sorted(self.scenes, key=size, reverse=True)
 
 
+def scene_files(folder) -> list[str]:
+    """The per-scene prediction files of a model folder (every JSON but the calibration)."""
+    if not os.path.isdir(folder):
+        return []
+    return [os.path.join(folder, f) for f in sorted(os.listdir(folder))
+            if f.endswith(".json") and f != "calibration.json" and not f.startswith(".")]
+
+
 def load(root, folder_name: str = "model") -> dict[str, Predictions]:
     """Every machine's predictions under RESULTS/<machine>/<folder_name> (make predict's
     "model", which predicts every OpenMP variant, the paper's and those beyond it)."""
@@ -41,11 +49,10 @@ def load(root, folder_name: str = "model") -> dict[str, Predictions]:
         if not os.path.isdir(folder):
             continue
         scenes = {}
-        for f in sorted(os.listdir(folder)):
-            if f.endswith(".json") and f != "calibration.json" and not f.startswith("."):
-                d = read_json(os.path.join(folder, f))
-                if d and d.get("variants") is not None and d.get("scene"):
-                    scenes[d["scene"]] = d
+        for f in scene_files(folder):
+            d = read_json(f)
+            if d and d.get("variants") is not None and d.get("scene"):
+                scenes[d["scene"]] = d
         cal = read_json(os.path.join(folder, "calibration.json"))
         if scenes or cal:
             out[name] = Predictions(name, cal, scenes)
