@@ -25,7 +25,7 @@ SCALE ?= default
 MACHINE ?=
 SWEEP_ARGS ?=
 BUNDLE ?= $(BUILD)/bundle
-.PHONY: all deps variants configure build scenes beyond test test-python check-variants check-patches race-check \
+.PHONY: all deps variants configure build scenes beyond target test test-python check-variants check-patches race-check \
 	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict ceiling
 
 all: build
@@ -133,6 +133,12 @@ beyond: build scenes
 	$(SWEEP) --preset beyond $(SWEEP_ARGS)
 	$(SWEEP) --preset cutoff $(SWEEP_ARGS)
 	$(PYTHON) scripts/figures.py
+	$(PYTHON) scripts/report.py
+
+# Issue 12's targets on dragon (1.9x over NoOpenMP at 2 threads; faster than Embree), sampled to
+# +/-2% with only the cells they compare (sweep preset `target`, about 25 minutes); report.
+target: build scenes
+	$(SWEEP) --preset target $(SWEEP_ARGS)
 	$(PYTHON) scripts/report.py
 
 # The machine's throughput ceiling (scripts/ceiling.py): one 1-thread build alone against one

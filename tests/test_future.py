@@ -125,6 +125,24 @@ def test_beyond_section_sets_the_target_against_the_ceiling(tmp_path):
     assert "about **2.00x**" in text
 
 
+def test_target_preset_results_come_first_in_the_section(tmp_path):
+    """The `target` preset's tables (only the cells issue 12's targets compare, 2-thread
+    variants against the 1-thread base) head the section, apart from the beyond preset's,
+    with the target judged on their own samples: here 4000 / 2222 = 1.8x, whose interval lies
+    below 1.9, "not met", while the beyond preset's 2.0x is met."""
+    from sbvhlib import beyond
+    write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
+                                          ("dragon", "FutureLeafFirst", 2): 2222.0, ("dragon", "Embree", 2): 2300.0})
+    write_cells(str(tmp_path), "beyond", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
+                                          ("dragon", "FutureLeafFirst", 2): 2000.0})
+    text = "\n".join(beyond.section(str(tmp_path)))
+    head, _, rest = text.partition("### Future variants on")
+    assert "### Issue 12's targets on" in head and rest, text
+    assert "Fastest at 2 threads: FutureLeafFirst, 1.80x" in head and "target of 1.9x is not met" in head
+    assert "Embree / FutureLeafFirst at 2 threads: 1.0" in head
+    assert "target of 1.9x is met" in rest
+
+
 def test_beyond_section_flags_a_different_tree(tmp_path):
     from sbvhlib import beyond
     write_cells(str(tmp_path), "beyond", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,

@@ -280,6 +280,20 @@ def test_manycore_preset_cells(fake_env):
     assert {c.threads for c in sweep.make_cells(cfg, scenes) if c.variant == "NoTaskingFor"} == {1, 4}
 
 
+def test_target_preset_cells(fake_env):
+    """Issue 12's targets: dragon, the base at 1 thread, the variants they compare at 2 only,
+    clang, and Embree at 2 where its driver is built."""
+    fx = fake_env
+    cfg, scenes, _ = sweep.configure(sweep.parse_args(["--preset", "target", "--build", fx.build, "--scenes",
+                                                       fx.scenes[0]]))
+    got = sorted((c.compiler, c.variant, c.threads) for c in sweep.make_cells(cfg, scenes) if c.kind == "build")
+    want = [("clang", "NoOpenMP", 1)] + [("clang", v, 2) for v in sweep.PRESETS["target"].variants[1:]]
+    if cfg.embree:
+        want.append((cfg.embree, "Embree", 2))
+    assert got == sorted(want)
+    assert cfg.render is None and cfg.noise is None and cfg.sampling.precision == 0.02
+
+
 def test_manycore_results_are_the_study_of_their_machine(fake_env):
     fx = fake_env
     assert run_sweep(fx.args("--preset", "manycore", "--scenes", fx.scenes[0], "--max-cells", "3")) == 0

@@ -229,11 +229,15 @@ def section(results_root) -> list[str]:
     """The whole section, or [] when neither preset has results."""
     beyond = {k: v for k, v in resultslib.load(results_root, "beyond").items() if v.cells}
     cutoff = {k: v for k, v in resultslib.load(results_root, "cutoff").items() if v.cells}
-    if not beyond and not cutoff:
+    target = {k: v for k, v in resultslib.load(results_root, "target").items() if v.cells}
+    if not beyond and not cutoff and not target:
         return []
     lines = ["These variants go beyond the paper (patches/series.Future*, Group: future; docs/variants.md) or are "
-             "external baselines. They are measured by `make beyond` (sweep presets `beyond` and `cutoff`) and are "
-             "kept out of the paper's verdicts above.", ""]
+             "external baselines. They are measured by `make beyond` (sweep presets `beyond` and `cutoff`) and "
+             "`make target` (preset `target`), and are kept out of the paper's verdicts above.", ""]
+    for name, mr in target.items():
+        lines += [f"### Issue 12's targets on {mr.label()} (preset `target`: only the cells they compare, "
+                  f"sampled to +/-2%)", ""] + variants_table(mr)
     for name, mr in beyond.items():
         lines += [f"### Future variants on {mr.label()}", ""] + variants_table(mr)
     for name, mr in cutoff.items():

@@ -17,7 +17,7 @@ from .variants import names as variant_names
 # The presets of the variants beyond the paper come last and are read only by name, for the
 # report's own section and figures (sbvhlib/beyond.py): 'auto' never takes them, so a machine
 # that has only these gives no verdict on the paper's claims.
-BEYOND_PRESETS = ("beyond", "cutoff")
+BEYOND_PRESETS = ("beyond", "cutoff", "target")
 PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise", *BEYOND_PRESETS]
 STUDY_PRESETS = ["paper", "default", "manycore", "smoke"]
 
