@@ -140,6 +140,7 @@ def test_target_preset_results_come_first_in_the_section(tmp_path):
     assert "### Issue 12's targets on" in head and rest, text
     assert "Fastest at 2 threads: FutureLeafFirst, 1.80x" in head and "target of 1.9x is not met" in head
     assert "Embree / FutureLeafFirst at 2 threads: 1.0" in head
+    assert "None" not in head and "(no 1-thread cells but the base's)" in head
     assert "target of 1.9x is met" in rest
 
 

@@ -89,8 +89,9 @@ def variants_table(mr) -> list[str]:
             if not base or best2 is None:
                 continue
             tri = mr.triangles(scene)
-            lines += [f"{scene} ({tri:,} triangles), {compiler}: best paper variant at 2 threads **{best2}**, "
-                      f"at 1 thread {best1}. Build ms, median [95% interval]; speedup = NoOpenMP at 1 thread / "
+            at1 = f", at 1 thread {best1}" if best1 else " (no 1-thread cells but the base's)"
+            lines += [f"{scene} ({tri:,} triangles), {compiler}: best paper variant at 2 threads **{best2}**"
+                      f"{at1}. Build ms, median [95% interval]; speedup = NoOpenMP at 1 thread / "
                       f"variant; gain = best paper variant / variant at the same thread count (> 1: faster), "
                       f"Hodges-Lehmann with its 95% interval.", ""]
             rows = []
