@@ -10,14 +10,12 @@
 #include "core/build.h"
 #include "object_split.h"
 #include "reference.h"
-#include "chunks.h"
 #include "spatial_split.h"
 #include "util/uninitialized_array.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <vector>
 
 namespace sbvh {
 namespace {
@@ -43,9 +41,6 @@ private:
     void build(NodeTask task);
     bool may_become_leaf(const NodeTask& task) const;
     uint32_t search_chunks(uint32_t n) const;
-    uint32_t outer_chunks(uint64_t n) const;
-    uint32_t gather_references(NodeTask& root);
-    void compact_references(Tree& tree);
     void make_leaf(const NodeTask& task);
     bool spatial_partition(const NodeTask& task, const SpatialSplit& split, NodeTask& left, NodeTask& right);
     void object_partition(const NodeTask& task, const ObjectSplit& split, NodeTask& left, NodeTask& right);
@@ -55,6 +50,7 @@ private:
 
     const TriangleSoup& triangles_;
     const BuildParams params_;
+    uint64_t skipped_ = 0;
     double root_area_ = 0.0;
 
     // Sized up front and left uninitialised (util/uninitialized_array.h): each element is
@@ -67,16 +63,15 @@ private:
     uint32_t next_node_ = 0;
 };
 
-// The pool's room for n references and their duplicates.
-static uint64_t reference_room(uint64_t n, double slack) { return n + uint64_t(std::max(0.0, slack) * double(n)); }
-
-// Sized for every triangle; run() counts the finite ones, which alone get references and room
-// (the rest of the arrays, never touched, costs nothing).
 Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     : triangles_(triangles), params_(params) {
-    const uint64_t capacity = reference_room(triangles.size(), params.slack);
+    uint64_t valid = 0;
+    for (const Triangle& t : triangles) valid += t.is_finite() ? 1 : 0;
+    skipped_ = triangles.size() - valid;
+    const uint64_t room = valid + uint64_t(std::max(0.0, params.slack) * double(valid));
     // Node and reference indices are 32-bit; the tree needs up to 2 * capacity nodes.
-    if (capacity >= 0x7fffffffu) throw std::length_error("sbvh::build: too many triangles for 32-bit indices");
+    if (room >= 0x7fffffffu) throw std::length_error("sbvh::build: too many triangles for 32-bit indices");
+    const uint64_t capacity = room;
 
     pool_.reset(capacity);
     staging_.reset(capacity);
@@ -214,74 +209,6 @@ uint32_t Builder::search_chunks(uint32_t n) const {
     return chunked ? std::clamp(n / 8192u, 2u, 4u * uint32_t(params_.threads)) : 1;
 }
 
-// How many chunks the set-up and the compaction run over, each one pass over n triangles or
-// nodes: one, unless params_.parallel_top asks for a data-parallel top; then one per thread, of
-// at least 65536 elements (kParallelTopAuto) or N (parallel_top = N).
-uint32_t Builder::outer_chunks(uint64_t n) const {
-    const int64_t top = params_.parallel_top;
-    if (params_.threads < 2 || top == 0) return 1;
-    const uint64_t least = top == kParallelTopAuto ? 65536 : uint64_t(std::max<int64_t>(top, 1));
-    return uint32_t(std::clamp<uint64_t>(n / least, 1, uint64_t(params_.threads)));
-}
-
-// The set-up: a reference for each finite triangle, in triangle order, and the root's box and
-// range. Returns how many. Each chunk of the triangles counts its finite ones, then writes their
-// references from its first slot; the chunks' boxes join exactly (chunks.h).
-uint32_t Builder::gather_references(NodeTask& root) {
-    const uint32_t count = uint32_t(triangles_.size());
-    const uint32_t chunks = outer_chunks(count);
-    std::vector<uint32_t> first(chunks + 1, 0);  // chunk c's references start at first[c]
-    std::vector<Bounds> box(chunks);
-    for_each_outer_chunk(chunks, params_.threads, [&](uint32_t c) {
-        uint32_t finite = 0;
-        for (uint32_t i = chunk_begin(count, chunks, c); i < chunk_begin(count, chunks, c + 1); ++i)
-            finite += triangles_[i].is_finite() ? 1 : 0;
-        first[c + 1] = finite;
-    });
-    for (uint32_t c = 0; c < chunks; ++c) first[c + 1] += first[c];
-    for_each_outer_chunk(chunks, params_.threads, [&](uint32_t c) {
-        uint32_t k = first[c];
-        for (uint32_t i = chunk_begin(count, chunks, c); i < chunk_begin(count, chunks, c + 1); ++i) {
-            if (!triangles_[i].is_finite()) continue;
-            pool_[k] = {triangles_[i].bounds(), i};
-            box[c].grow(pool_[k++].box);
-        }
-    });
-    for (const Bounds& b : box) root.bounds.grow(b);
-    const uint32_t valid = first[chunks];
-    root.begin = 0;
-    root.end = valid;
-    root.room_end = uint32_t(reference_room(valid, params_.slack));
-    return valid;
-}
-
-// The compaction: the leaves' pool ranges into one reference array, in node order. Each chunk
-// of the nodes counts its leaves' references, then copies them from its first slot.
-void Builder::compact_references(Tree& tree) {
-    tree.nodes.assign(nodes_.data(), nodes_.data() + next_node_);
-    const uint32_t count = next_node_;
-    const uint32_t chunks = outer_chunks(count);
-    std::vector<uint64_t> first(chunks + 1, 0);
-    for_each_outer_chunk(chunks, params_.threads, [&](uint32_t c) {
-        uint64_t refs = 0;
-        for (uint32_t i = chunk_begin(count, chunks, c); i < chunk_begin(count, chunks, c + 1); ++i)
-            refs += tree.nodes[i].count;
-        first[c + 1] = refs;
-    });
-    for (uint32_t c = 0; c < chunks; ++c) first[c + 1] += first[c];
-    tree.references.resize(first[chunks]);
-    for_each_outer_chunk(chunks, params_.threads, [&](uint32_t c) {
-        uint32_t k = uint32_t(first[c]);
-        for (uint32_t i = chunk_begin(count, chunks, c); i < chunk_begin(count, chunks, c + 1); ++i) {
-            Node& node = tree.nodes[i];
-            if (!node.is_leaf()) continue;
-            for (uint32_t j = 0; j < node.count; ++j) tree.references[k + j] = pool_[node.a + j].triangle;
-            node.a = k;
-            k += node.count;
-        }
-    });
-}
-
 void Builder::build(NodeTask task) {
     const uint32_t n = task.size();
     nodes_[task.node].box = task.bounds;
@@ -366,10 +293,19 @@ void Builder::build(NodeTask task) {
 Tree Builder::run(BuildStats* stats) {
     Tree tree;
     NodeTask root;
-    const uint32_t valid = gather_references(root);
+    uint32_t valid = 0;
+    for (uint32_t i = 0; i < triangles_.size(); ++i) {
+        if (!triangles_[i].is_finite()) continue;
+        pool_[valid] = {triangles_[i].bounds(), i};
+        root.bounds.grow(pool_[valid].box);
+        ++valid;
+    }
     if (valid > 0) {
         root_area_ = root.bounds.area();
         root.node = allocate_nodes(1);
+        root.begin = 0;
+        root.end = valid;
+        root.room_end = uint32_t(pool_.size());
 
         // PATCHES: root-parallel-region opens the parallel region here
         // (num_threads(params_.threads)) with a single construct around the root call, so
@@ -379,14 +315,21 @@ Tree Builder::run(BuildStats* stats) {
         }
     }
 
-    compact_references(tree);
+    // Compact the leaves' pool ranges into one reference array, in node order.
+    tree.nodes.assign(nodes_.data(), nodes_.data() + next_node_);
+    for (Node& node : tree.nodes) {
+        if (!node.is_leaf()) continue;
+        const uint32_t first = uint32_t(tree.references.size());
+        for (uint32_t k = 0; k < node.count; ++k) tree.references.push_back(pool_[node.a + k].triangle);
+        node.a = first;
+    }
 
     if (stats) {
         *stats = BuildStats{};
         stats->triangles = triangles_.size();
-        stats->skipped_triangles = triangles_.size() - valid;
+        stats->skipped_triangles = skipped_;
         stats->references = tree.references.size();
-        stats->reference_capacity = reference_room(valid, params_.slack);
+        stats->reference_capacity = pool_.size();
         stats->slack_used = tree.references.size() - valid;
         for (uint32_t i = 0; i < next_node_; ++i) {
             stats->object_splits += kinds_[i] == NodeKind::ObjectSplit || kinds_[i] == NodeKind::SlackFallback;

@@ -4,8 +4,7 @@
 // chunks' results in chunk order: counts add, and boxes grow by min and max, which pick the
 // same float (signed zeros included) however a sequence is grouped, so the result is bit for
 // bit the one of a single chunk. The base searches every node as one chunk;
-// patches/future-parallel-top.patch runs the chunks of large nodes as tasks, and those of the
-// set-up and the compaction (one pass over every triangle or node) as parallel fors.
+// patches/future-parallel-top.patch runs the chunks of large nodes as tasks.
 #pragma once
 
 #include <cstdint>
@@ -26,15 +25,6 @@ void for_each_chunk(uint32_t chunks, const Body& body) {
         return;
     }
     // PATCHES: future-parallel-top makes each chunk a task.
-    for (uint32_t c = 0; c < chunks; ++c) body(c);
-}
-
-// Runs body(c) for every chunk c of the build's set-up and compaction, which run outside its
-// parallel region. The bodies of different chunks write disjoint data.
-template <typename Body>
-void for_each_outer_chunk(uint32_t chunks, int threads, const Body& body) {
-    (void)threads;
-    // PATCHES: future-parallel-top runs the chunks as a parallel for over the build's threads.
     for (uint32_t c = 0; c < chunks; ++c) body(c);
 }
 
