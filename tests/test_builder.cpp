@@ -330,3 +330,26 @@ TEST(Builder, IdenticalCopiesSplitByCount) {
     EXPECT_EQ(stats.references, soup.size());
     expect_valid(soup, tree, "copies");
 }
+
+// The chunked searches of a data-parallel top (chunks.h), run here serially: every node of at
+// least parallel_top references searched over chunks gives the one-chunk tree bit for bit,
+// node order and reference order included, non-finite triangles among the input.
+TEST(Builder, ChunkedTopEqualsOneChunk) {
+    TriangleSoup soup = scene::generate("interior", 7, 6000);
+    const Triangle broken = tri(Vec3(NAN, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0));
+    for (size_t i : {size_t(0), size_t(1), soup.size() / 3, soup.size() / 2 + 1, soup.size() - 1}) soup[i] = broken;
+    BuildStats one_stats;
+    const Tree reference = build(soup, BuildParams{}, &one_stats);
+    for (int threads : {2, 3, 7}) {
+        for (int64_t top : {int64_t(256), int64_t(2000)}) {
+            BuildParams chunked;
+            chunked.threads = threads;
+            chunked.parallel_top = top;
+            BuildStats stats;
+            EXPECT_TRUE(same_tree(reference, build(soup, chunked, &stats))) << threads << " threads, top " << top;
+            EXPECT_EQ(stats.skipped_triangles, 5u);
+            EXPECT_EQ(stats.references, one_stats.references);
+            EXPECT_EQ(stats.spatial_splits, one_stats.spatial_splits);
+        }
+    }
+}
