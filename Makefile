@@ -135,8 +135,9 @@ beyond: build scenes
 	$(PYTHON) scripts/figures.py
 	$(PYTHON) scripts/report.py
 
-# Issue 12's targets on dragon (1.9x over NoOpenMP at 2 threads; faster than Embree), sampled to
-# +/-2% with only the cells they compare (sweep preset `target`, about 25 minutes); report.
+# Issue 12's targets (1.9x over NoOpenMP at 2 threads; faster than Embree) on dragon, hairball-200k
+# and interior-100k, sampled to +/-2% with only the cells they compare (sweep preset `target`,
+# about 25 minutes); report.
 target: build scenes
 	$(SWEEP) --preset target $(SWEEP_ARGS)
 	$(PYTHON) scripts/report.py

@@ -42,8 +42,9 @@ Presets (--preset, or $SCALE; --scale is the same option):
   manycore        dragon at 1-16 threads in 9 minutes, for a 16-core machine (`make bundle`'s run.sh)
   beyond          the variants beyond the paper against the best paper ones, 1 and 2 threads, clang
   cutoff          FutureTaskCutoff's cut-off swept over 2^8 .. 2^16 references, 2 threads, clang
-  target          issue 12's targets on dragon to +/-2%: NoOpenMP at 1 thread against the best
-                  paper and future variants and Embree at 2 threads, clang (`make target`)
+  target          issue 12's targets to +/-2% on dragon, hairball-200k and interior-100k: NoOpenMP
+                  at 1 thread against the best paper and future variants and Embree at 2
+                  threads, clang (`make target`)
 
 The Embree row (--embree, or --variants ... Embree; bench-variants has it): where
 tools/embree/sbvh-embree is built, build cells of variant Embree (rtcBuildBVH, high quality,
@@ -262,11 +263,13 @@ PRESETS = {
     # 6-8 samples a cell left both "not resolved" (intervals of +/-5-10% around 1.78x against
     # 1.9x, and around 1.04 for Embree against ours). Only what the targets compare: NoOpenMP
     # at 1 thread, the best paper variant and the fastest future variants and Embree at 2
-    # threads, clang. A round of these 6 cells takes about 40 s on intel-xeon-2c, so the
-    # budget gives the 24 samples a cell needs for an interval of about +/-2%.
+    # threads, clang; and the same on hairball-200k and interior-100k, where the issue asks
+    # for the speedup "likewise reported". A round of the 6 dragon cells took 37 s on
+    # intel-xeon-2c, of all 18 about 60 s, so the budget gives the 24 samples a cell needs for
+    # an interval of about +/-2%.
     "target": Preset(
-        scenes=("dragon",), threads=(1, 2), warmup=1, reps=1, sampling=Sampling(12, 24, 0.02),
-        budget_s=25 * 60, compilers=("clang",),
+        scenes=("dragon", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
+        sampling=Sampling(12, 24, 0.02), budget_s=30 * 60, compilers=("clang",),
         variants=(BASE, "TaskingOnly", "FutureLeafFirst", "FutureTaskCutoff", "FutureLeafFirstParallelTop"),
         parallel_only_from=0, embree=True),
     # The task cut-off swept over 2^8 .. 2^16 references at 2 threads (the paper's section 7:
