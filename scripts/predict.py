@@ -89,7 +89,7 @@ def trace_tool(build: Path) -> Path:
 
 
 def model_dir(machine: str) -> Path:
-    return paths.RESULTS / machine / "model"
+    return paths.RESULTS / machine / modellib.FOLDER
 
 
 def build_sample(build: Path, compiler: str, variant: str, scene: Path, threads: int, trace: Path | None = None,

@@ -228,9 +228,8 @@ def _table(header, rows):
 
 def section(results_root) -> list[str]:
     """The whole section, or [] when neither preset has results."""
-    beyond = {k: v for k, v in resultslib.load(results_root, "beyond").items() if v.cells}
-    cutoff = {k: v for k, v in resultslib.load(results_root, "cutoff").items() if v.cells}
-    target = {k: v for k, v in resultslib.load(results_root, "target").items() if v.cells}
+    beyond, cutoff, target = ({k: v for k, v in resultslib.load(results_root, preset).items() if v.cells}
+                              for preset in ("beyond", "cutoff", "target"))
     if not beyond and not cutoff and not target:
         return []
     lines = ["These variants go beyond the paper (patches/series.Future*, Group: future; docs/variants.md) or are "

@@ -38,14 +38,16 @@ def scene_files(folder) -> list[str]:
             if f.endswith(".json") and f != "calibration.json" and not f.startswith(".")]
 
 
-def load(root, folder_name: str = "model") -> dict[str, Predictions]:
-    """Every machine's predictions under RESULTS/<machine>/<folder_name> (make predict's
-    "model", which predicts every OpenMP variant, the paper's and those beyond it)."""
+FOLDER = "model"  # results/<machine>/model: make predict's predictions of every OpenMP variant
+
+
+def load(root) -> dict[str, Predictions]:
+    """Every machine's predictions under RESULTS/<machine>/model (FOLDER)."""
     out = {}
     if not os.path.isdir(root):
         return out
     for name in sorted(os.listdir(root)):
-        folder = os.path.join(root, name, folder_name)
+        folder = os.path.join(root, name, FOLDER)
         if not os.path.isdir(folder):
             continue
         scenes = {}
