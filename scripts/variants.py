@@ -226,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
             out = []
             for v in chosen:
                 prepared = registry.prepare(v, args.out, patches_dir)
-                default = f"{v.tunable}={v.tunable_default}" if v.tunable_default else ""
+                default = " ".join(v.declared_defaults)
                 out.append(f"{v.name}|{prepared.source_dir}|{'openmp' if v.uses_openmp else 'serial'}|{default}")
             print(";".join(out))
             return 0

@@ -3,19 +3,23 @@
 #include "app/commands.h"
 
 #include <cstdlib>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
 namespace app {
 namespace {
 
-// The variable's text: the environment's, else the variant's declared default, else "".
+// The variable's text: the environment's, else the variant's declared default (one of the
+// space-separated VAR=VALUE items of variant_default_setting()), else "".
 std::string setting(const std::string& var) {
     const char* env = std::getenv(var.c_str());
     if (env && *env) return env;
-    const std::string declared = variant_default_setting();
+    std::istringstream declared(variant_default_setting());
     const std::string prefix = var + "=";
-    return declared.compare(0, prefix.size(), prefix) == 0 ? declared.substr(prefix.size()) : "";
+    for (std::string item; declared >> item;)
+        if (item.compare(0, prefix.size(), prefix) == 0) return item.substr(prefix.size());
+    return "";
 }
 
 uint32_t count(const std::string& var, const std::string& text) {
@@ -34,6 +38,7 @@ void apply_tuning(sbvh::BuildParams& p) {
         p.parallel_top = t == "auto" ? sbvh::kParallelTopAuto : int64_t(count("SBVH_PARALLEL_TOP", t));
     if (const std::string t = setting("SBVH_SPATIAL_FIRST"); !t.empty())
         p.spatial_first = count("SBVH_SPATIAL_FIRST", t) != 0;
+    if (const std::string t = setting("SBVH_SERIAL_BOTTOM"); !t.empty()) p.serial_bottom = count("SBVH_SERIAL_BOTTOM", t);
 }
 
 }  // namespace app

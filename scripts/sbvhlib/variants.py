@@ -9,6 +9,8 @@ base/sbvh itself. Each series file starts with comment lines that describe the v
     # Order: its position in the paper's list of section 4.2 (sorts tables and figures)
     # Tunable: ENV_VAR[=DEFAULT] (optional: the one parameter the variant reads from the
     #          environment, and the value its binary takes when the variable is unset)
+    # Setting: ENV_VAR=VALUE ... (optional: further parameters the variant fixes, compiled
+    #          into its binary like the Tunable's default but never swept)
 
 A tunable variant is run as the spec "V@VALUE" (V's binary with ENV_VAR=VALUE), which the
 sweep treats as a variant of its own (parse_spec, spec_env). The header is followed by
@@ -36,7 +38,7 @@ EMBREE = "Embree"
 BASELINES = (EMBREE,)
 GROUPS = ("serial", "tasking", "axis-only", "future", "test")
 FIELDS = ("Summary", "Group", "Paper", "Order")
-OPTIONAL_FIELDS = ("Tunable",)
+OPTIONAL_FIELDS = ("Tunable", "Setting")
 _FIELD_RE = re.compile(r"^#\s*([A-Z][A-Za-z-]*):\s*(.*?)\s*$")
 
 
@@ -55,6 +57,14 @@ class Variant:
     series: Path | None = None      # None for the base
     tunable: str | None = None      # the environment variable of its one parameter
     tunable_default: str | None = None  # the value its binary takes when that is unset
+    settings: tuple[str, ...] = ()  # "VAR=VALUE" parameters its series fixes (# Setting)
+
+    @property
+    def declared_defaults(self) -> tuple[str, ...]:
+        """Every "VAR=VALUE" its binary takes when VAR is unset: the Tunable's default and
+        the Settings (app/tuning.cpp reads them, compiled in as one space-separated string)."""
+        tunable = (f"{self.tunable}={self.tunable_default}",) if self.tunable_default else ()
+        return tunable + self.settings
 
     @property
     def is_base(self) -> bool:
@@ -116,8 +126,17 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
         if not m:
             raise RegistryError(f"{path}: Tunable '{tunable}' is not an environment variable name (VAR or VAR=VALUE)")
         tunable, default = m.group(1), m.group(2)
+    settings = tuple(meta.get("Setting", "").split())
+    seen = {tunable}
+    for item in settings:
+        var = item.partition("=")[0]
+        if not re.fullmatch(r"[A-Z][A-Z0-9_]*=[A-Za-z0-9]+", item):
+            raise RegistryError(f"{path}: Setting '{item}' is not VAR=VALUE")
+        if var in seen:
+            raise RegistryError(f"{path}: Setting '{item}' sets {var} a second time (or fixes the Tunable)")
+        seen.add(var)
     return Variant(name, meta.get("Summary", ""), group, meta.get("Paper", "no"), order, tuple(patches), path,
-                   tunable, default)
+                   tunable, default, settings)
 
 
 # load()'s parsed registries, by folder and the name, time and size of every series file, so
