@@ -38,6 +38,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from sbvhlib import beyond  # noqa: E402
 from sbvhlib import model as modellib  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import stats  # noqa: E402
@@ -689,29 +690,32 @@ def fig_beyond(mr, out_dir, written):
 
 
 def fig_cutoff(mr, out_dir, written):
-    """FutureTaskCutoff's build time at 2 threads against its cut-off, relative to the best
-    cut-off of each scene (medians and their 95% intervals)."""
-    specs = sorted((registry.parse_spec(v)[1], v) for v in mr.variants() if "@" in v)
-    if not specs:
+    """Each swept variant's build time at 2 threads against its cut-off (one panel per
+    variant: FutureTaskCutoff, FutureParallelTopSerialBottom), relative to the best cut-off
+    of each scene (medians and their 95% intervals)."""
+    swept = beyond.swept_specs(mr)
+    if not swept:
         return
     compiler = "clang" if "clang" in mr.compilers() else mr.compilers()[0]
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    for scene in mr.scenes():
-        pts = [(value, interval(mr.build_ms(scene, compiler, spec, 2))) for value, spec in specs
-               if mr.build_ms(scene, compiler, spec, 2)]
-        if not pts:
-            continue
-        best = min(m for _, (m, _, _, _) in pts)
-        xs = [v for v, _ in pts]
-        ax.errorbar(xs, [m / best for _, (m, _, _, _) in pts],
-                    yerr=[[(m - a) / best for _, (m, a, _, _) in pts], [(b - m) / best for _, (m, _, b, _) in pts]],
-                    marker="o", capsize=3, label=scene_title(mr, scene))
-    ax.set_xscale("log", base=2)
-    ax.set_xlabel("cut-off: references below which no task is deferred (SBVH_TASK_CUTOFF)")
-    ax.set_ylabel(f"build time at 2 threads / best cut-off's ({compiler})")
-    ax.legend(fontsize=8)
-    ax.set_title(f"FutureTaskCutoff: tuning task creation (paper section 7)\nmachine {mr.label()}; "
-                 f"medians with their 95% intervals", fontsize=9)
+    fig, axes = plt.subplots(1, len(swept), figsize=(6.4 * len(swept), 4.4), squeeze=False, sharey=True)
+    for ax, (name, specs) in zip(axes[0], swept.items()):
+        for scene in mr.scenes():
+            pts = [(value, interval(mr.build_ms(scene, compiler, spec, 2))) for value, spec in specs
+                   if mr.build_ms(scene, compiler, spec, 2)]
+            if not pts:
+                continue
+            best = min(m for _, (m, _, _, _) in pts)
+            xs = [v for v, _ in pts]
+            ax.errorbar(xs, [m / best for _, (m, _, _, _) in pts],
+                        yerr=[[(m - a) / best for _, (m, a, _, _) in pts], [(b - m) / best for _, (m, _, b, _) in pts]],
+                        marker="o", capsize=3, label=scene_title(mr, scene))
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel(f"cut-off: {beyond.cutoff_meaning(name)}", fontsize=8)
+        ax.set_title(name, fontsize=9)
+        ax.legend(fontsize=8)
+    axes[0][0].set_ylabel(f"build time at 2 threads / best cut-off's ({compiler})")
+    fig.suptitle(f"Tuning task creation (paper section 7); machine {mr.label()}; medians with their 95% intervals",
+                 fontsize=9)
     fig.tight_layout()
     save(fig, out_dir, f"cutoff_{mr.name}", written)
 

@@ -265,19 +265,23 @@ PRESETS = {
     # at 1 thread, the best paper variant and the fastest future variants and Embree at 2
     # threads, clang; and the same on hairball-200k and interior-100k, where the issue asks
     # for the speedup "likewise reported". A round of the 6 dragon cells took 37 s on
-    # intel-xeon-2c, of all 18 about 60 s, so the budget gives the 24 samples a cell needs for
-    # an interval of about +/-2%.
+    # intel-xeon-2c, of all 18 about 60 s; with FutureParallelTopSerialBottom's 3 cells about
+    # 70 s, so the budget gives the 24 samples a cell needs for an interval of about +/-2%.
     "target": Preset(
         scenes=("dragon", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
-        sampling=Sampling(12, 24, 0.02), budget_s=30 * 60, compilers=("clang",),
-        variants=(BASE, "TaskingOnly", "FutureLeafFirst", "FutureTaskCutoff", "FutureLeafFirstParallelTop"),
+        sampling=Sampling(12, 24, 0.02), budget_s=32 * 60, compilers=("clang",),
+        variants=(BASE, "TaskingOnly", "FutureLeafFirst", "FutureTaskCutoff", "FutureLeafFirstParallelTop",
+                  "FutureParallelTopSerialBottom"),
         parallel_only_from=0, embree=True),
-    # The task cut-off swept over 2^8 .. 2^16 references at 2 threads (the paper's section 7:
-    # "finding an appropriate metric that can be used for tuning the task creation").
+    # The two cut-offs swept over 2^8 .. 2^16 references at 2 threads (the paper's section 7:
+    # "finding an appropriate metric that can be used for tuning the task creation"):
+    # FutureTaskCutoff's if/final/mergeable and FutureParallelTopSerialBottom's plain recursion.
+    # 10 cells of the 3 scenes took 14 minutes for 6 samples a cell; 19 take about twice that.
     "cutoff": Preset(
         scenes=("dragon", "hairball-200k", "interior-100k"), threads=(2,), warmup=1, reps=1,
-        sampling=Sampling(6, 6), budget_s=14 * 60, compilers=("clang",),
-        variants=(BASE,) + tuple(f"FutureTaskCutoff@{2 ** k}" for k in range(8, 17))),
+        sampling=Sampling(6, 6), budget_s=28 * 60, compilers=("clang",),
+        variants=(BASE,) + tuple(f"{v}@{2 ** k}" for v in ("FutureTaskCutoff", "FutureParallelTopSerialBottom")
+                                 for k in range(8, 17))),
 }
 
 

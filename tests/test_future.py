@@ -95,6 +95,8 @@ def test_beyond_section_of_the_report(tmp_path):
     write_cells(str(tmp_path), "beyond", cells)
     cut = {("dragon", "NoOpenMP", 1): 4000.0}
     cut.update({("dragon", f"FutureTaskCutoff@{2 ** k}", 2): 2000.0 + 40.0 * abs(k - 11) ** 2 for k in range(8, 17)})
+    cut.update({("dragon", f"FutureParallelTopSerialBottom@{2 ** k}", 2): 1900.0 + 40.0 * abs(k - 13) ** 2
+                for k in range(8, 17)})
     write_cells(str(tmp_path), "cutoff", cut)
     text = "\n".join(beyond.section(str(tmp_path)))
     assert "best paper variant at 2 threads **TaskingOnly**" in text
@@ -104,7 +106,11 @@ def test_beyond_section_of_the_report(tmp_path):
     rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| FutureLeafFirst")]
     dragon = next(r for r in rows if r[1] != "-")                      # the one with a 1-thread cell
     assert dragon[5].startswith(("1.1", "1.2")), dragon               # gain at 2 threads: 2400 / 2000
-    assert "Lowest median: **2,048**" in text
+    # One table per swept variant, each with its own best cut-off and its own meaning.
+    assert "FutureTaskCutoff on dragon" in text and "FutureParallelTopSerialBottom on dragon" in text
+    task, serial = text.split("FutureParallelTopSerialBottom on dragon")
+    assert "Lowest median: **2,048**" in task and "(SBVH_TASK_CUTOFF)" in task
+    assert "Lowest median: **8,192**" in serial and "no tasking construct (SBVH_SERIAL_BOTTOM)" in serial
     assert "**no**" not in text
 
 

@@ -4,6 +4,7 @@ directive, a missing DEP-3 header, a file outside base/sbvh, a series without it
 series that does not apply) and pass the untouched patches/; refresh must re-anchor every
 patch after an edit of the base so that the check passes again with the same pragmas."""
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -170,3 +171,43 @@ def test_tunable_must_name_an_environment_variable(patches):
     mutate(series, "# Tunable: SBVH_TASK_CUTOFF", "# Tunable: not a variable")
     with pytest.raises(registry.RegistryError, match="Tunable"):
         registry.load(patches)
+
+
+def test_settings_are_fixed_defaults_beside_the_tunable(patches):
+    """"# Setting: VAR=VALUE ..." fixes parameters the Tunable does not sweep; both reach the
+    binary as one space-separated string (variants.py cmake). A malformed item, or one that
+    sets the Tunable or another Setting's variable again, is a registry error naming it."""
+    v = registry.by_name()["FutureParallelTopSerialBottom"]
+    assert v.tunable == "SBVH_SERIAL_BOTTOM" and v.settings == ("SBVH_PARALLEL_TOP=auto",)
+    assert v.declared_defaults == ("SBVH_SERIAL_BOTTOM=4096", "SBVH_PARALLEL_TOP=auto")
+    assert registry.by_name()["FutureTaskCutoff"].declared_defaults == ()
+    series = patches / "series.FutureParallelTopSerialBottom"
+    for bad, says in (("SBVH_PARALLEL_TOP", "is not VAR=VALUE"), ("sbvh_x=1", "is not VAR=VALUE"),
+                      ("SBVH_SERIAL_BOTTOM=8", "second time"), ("SBVH_PARALLEL_TOP=auto SBVH_PARALLEL_TOP=0",
+                                                                  "second time")):
+        shutil.copy(paths.PATCHES / series.name, series)
+        mutate(series, "# Setting: SBVH_PARALLEL_TOP=auto", f"# Setting: {bad}")
+        with pytest.raises(registry.RegistryError, match=says):
+            registry.load(patches)
+
+
+def test_cmake_table_carries_every_declared_default(tmp_path):
+    """The variant table CMake reads gives each binary its Tunable's default and its Settings."""
+    p = subprocess.run(VARIANTS_PY + ["cmake", "--out", str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    table = {e.split("|")[0]: e.split("|") for e in p.stdout.strip().split(";")}
+    assert table["FutureParallelTopSerialBottom"][3] == "SBVH_SERIAL_BOTTOM=4096 SBVH_PARALLEL_TOP=auto"
+    assert table["FutureParallelTop"][3] == "SBVH_PARALLEL_TOP=auto"
+    assert table["NoOpenMP"][3] == ""
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/variants.md"])
+def test_variant_tables_name_every_variant(doc):
+    """The README's and docs/variants.md's tables of variants follow the registry: a row for
+    every variant and none for a variant that does not exist."""
+    rows = {line.split("|")[1].strip() for line in (Path(ROOT) / doc).read_text().splitlines()
+            if line.startswith("| ") and line.count("|") >= 4}
+    known = set(registry.names())
+    listed = {r for r in rows if re.fullmatch(r"(Future|NoTasking)[A-Za-z]+", r)}
+    assert known <= rows, f"{doc} has no row for {sorted(known - rows)}"
+    assert listed <= known, f"{doc} lists unknown variants {sorted(listed - known)}"

@@ -34,13 +34,15 @@ struct BuildParams {
     int threads = 1;                 // thread count for the variants' num_threads() clauses;
                                      // unused by the serial base
     // For the variants beyond the paper (docs/variants.md); none changes the tree. The app
-    // sets them from SBVH_TASK_CUTOFF, SBVH_PARALLEL_TOP and SBVH_SPATIAL_FIRST, or from the
-    // default its variant's series declares (app/tuning.cpp).
+    // sets them from SBVH_TASK_CUTOFF, SBVH_PARALLEL_TOP, SBVH_SPATIAL_FIRST and
+    // SBVH_SERIAL_BOTTOM, or from the defaults its variant's series declares (app/tuning.cpp).
     uint32_t task_cutoff = 4096;     // FutureTaskCutoff: no deferred task below this many references
     int64_t parallel_top = 0;        // split searches in chunks: 0 never; N, nodes of at least N
                                      // references; kParallelTopAuto, the nodes the recursion
                                      // leaves threads idle for (Builder::search_chunks)
     bool spatial_first = false;      // search spatial splits before the overlap criterion asks
+    uint32_t serial_bottom = 0;      // nodes below this many references recurse without any
+                                     // tasking construct (Builder::build; 0: none)
 };
 
 constexpr int64_t kParallelTopAuto = -1;

@@ -284,6 +284,15 @@ void Builder::build(NodeTask task) {
     node.count = 0;
     kinds_[task.node] = kind;
 
+    // Below params_.serial_bottom references (none by default) the subtree is plain
+    // recursion: no patch touches these two calls, so a variant that sets it runs the many
+    // small nodes at the bottom of the tree with no tasking construct at all.
+    if (n < params_.serial_bottom) {
+        build(left);
+        build(right);
+        return;
+    }
+
     // PATCHES: lines (1) and (2) of Algorithm 1. recursive-tasks makes each call a task;
     // the children share nothing but read-only input.
     build(left);

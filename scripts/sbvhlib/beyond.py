@@ -153,33 +153,58 @@ def ceiling_lines(mr, scene, fastest, speedup) -> list[str]:
             f"{fastest} reaches {speedup / res['ceiling']:.0%} of it (ratio of the two point estimates)."]
 
 
+# What each swept parameter's value means, for the cut-off tables and figure.
+CUTOFF_MEANING = {
+    "SBVH_TASK_CUTOFF": "references below which no task is deferred",
+    "SBVH_SERIAL_BOTTOM": "references below which the recursion has no tasking construct",
+}
+
+
+def swept_specs(mr) -> dict[str, list[tuple[int, str]]]:
+    """The tuned specs of a result set ("V@VALUE"), by variant in registry order, each
+    sorted by value."""
+    out: dict[str, list[tuple[int, str]]] = {}
+    for spec in mr.variants():
+        name, value = registry.parse_spec(spec)
+        if value is not None:
+            out.setdefault(name, []).append((value, spec))
+    order = {n: i for i, n in enumerate(registry.names())}
+    return {name: sorted(out[name]) for name in sorted(out, key=lambda n: (order.get(n, len(order)), n))}
+
+
+def cutoff_meaning(name: str) -> str:
+    v = registry.by_name().get(name)
+    tunable = v.tunable if v else None
+    return f"{CUTOFF_MEANING.get(tunable, 'the value of ' + str(tunable))} ({tunable})"
+
+
 def cutoff_table(mr) -> list[str]:
     lines = []
-    for scene in mr.scenes():
-        for compiler in mr.compilers():
-            specs = sorted((registry.parse_spec(v)[1], v) for v in mr.variants() if "@" in v)
-            rows, timed = [], []
-            for value, spec in specs:
-                t = _ms(mr, scene, compiler, spec, 2)
-                if t:
-                    timed.append((stats.median(t), value, spec))
-                rows.append([f"{value:,}", _fmt_ms(t)])
-            if not timed:
-                continue
-            _, best_value, best_spec = min(timed)
-            best = _ms(mr, scene, compiler, best_spec, 2)
-            for row, (value, spec) in zip(rows, specs):
-                row.append("best" if spec == best_spec else _fmt_ratio(_ms(mr, scene, compiler, spec, 2), best))
-            worse = [value for value, spec in specs if spec != best_spec and mr.build_ms(scene, compiler, spec, 2)
-                     and stats.ratio(mr.build_ms(scene, compiler, spec, 2), best)[1][0] > 1.0]
-            tied = [value for value, spec in specs if spec != best_spec and value not in worse
-                    and mr.build_ms(scene, compiler, spec, 2)]
-            lines += [f"{scene}, {compiler}, 2 threads: build ms by cut-off (references below which no task is "
-                      f"deferred); ratio = time / the best cut-off's, Hodges-Lehmann with its 95% interval. "
-                      f"Lowest median: **{best_value:,}**; slower beyond doubt (interval above 1): "
-                      f"{', '.join(f'{x:,}' for x in worse) or 'none'}; not told apart from it: "
-                      f"{', '.join(f'{x:,}' for x in tied) or 'none'}.", ""]
-            lines += _table(["cut-off", "2 threads", "time / best"], rows) + [""]
+    for name, specs in swept_specs(mr).items():
+        for scene in mr.scenes():
+            for compiler in mr.compilers():
+                rows, timed = [], []
+                for value, spec in specs:
+                    t = _ms(mr, scene, compiler, spec, 2)
+                    if t:
+                        timed.append((stats.median(t), value, spec))
+                    rows.append([f"{value:,}", _fmt_ms(t)])
+                if not timed:
+                    continue
+                _, best_value, best_spec = min(timed)
+                best = _ms(mr, scene, compiler, best_spec, 2)
+                for row, (value, spec) in zip(rows, specs):
+                    row.append("best" if spec == best_spec else _fmt_ratio(_ms(mr, scene, compiler, spec, 2), best))
+                worse = [value for value, spec in specs if spec != best_spec and mr.build_ms(scene, compiler, spec, 2)
+                         and stats.ratio(mr.build_ms(scene, compiler, spec, 2), best)[1][0] > 1.0]
+                tied = [value for value, spec in specs if spec != best_spec and value not in worse
+                        and mr.build_ms(scene, compiler, spec, 2)]
+                lines += [f"{name} on {scene}, {compiler}, 2 threads: build ms by cut-off ({cutoff_meaning(name)}); "
+                          f"ratio = time / the best cut-off's, Hodges-Lehmann with its 95% interval. "
+                          f"Lowest median: **{best_value:,}**; slower beyond doubt (interval above 1): "
+                          f"{', '.join(f'{x:,}' for x in worse) or 'none'}; not told apart from it: "
+                          f"{', '.join(f'{x:,}' for x in tied) or 'none'}.", ""]
+                lines += _table(["cut-off", "2 threads", "time / best"], rows) + [""]
     return lines
 
 
@@ -212,7 +237,7 @@ def predicted_table(predictions) -> list[str]:
                 lines += _table(["variant", "W", "S", "W/S", "2 thr.: predicted / measured beside ms", "T1/T2",
                                  "T1/T16", "T1/T64"], rows) + [""]
                 chunked = [v for v in pred.get("variants", {}) if v in reg and
-                           reg[v].tunable == "SBVH_PARALLEL_TOP"]
+                           any(d.startswith("SBVH_PARALLEL_TOP=") for d in reg[v].declared_defaults)]
                 if chunked:
                     lines += [f"{' and '.join(chunked)} search in chunks only at 2 threads or more, so a 1-thread "
                               "trace has no chunk tasks: the graph is that of the same recursion without chunks, "
@@ -241,7 +266,7 @@ def section(results_root) -> list[str]:
     for name, mr in beyond.items():
         lines += [f"### Future variants on {mr.label()}", ""] + variants_table(mr)
     for name, mr in cutoff.items():
-        lines += [f"### Task cut-off (FutureTaskCutoff) on {mr.label()}", ""] + cutoff_table(mr)
+        lines += [f"### Task cut-offs ({', '.join(swept_specs(mr))}) on {mr.label()}", ""] + cutoff_table(mr)
     predicted = predicted_table(modellib.load(results_root))
     if predicted:
         lines += ["### Predicted many-core speedups", ""] + predicted
