@@ -710,7 +710,7 @@ def fig_cutoff(mr, out_dir, written):
                         yerr=[[(m - a) / best for _, (m, a, _, _) in pts], [(b - m) / best for _, (m, _, b, _) in pts]],
                         marker="o", capsize=3, label=scene_title(mr, scene))
         ax.set_xscale("log", base=2)
-        ax.set_xlabel(f"cut-off: {beyond.cutoff_meaning(name)}", fontsize=8)
+        ax.set_xlabel(f"cut-off ({beyond.cutoff_meaning(name)})", fontsize=8)
         ax.set_title(name, fontsize=9)
         ax.legend(fontsize=8)
     axes[0][0].set_ylabel(f"build time at 2 threads / best cut-off's ({compiler})")

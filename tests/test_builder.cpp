@@ -353,3 +353,16 @@ TEST(Builder, ChunkedTopEqualsOneChunk) {
         }
     }
 }
+
+// The serial bottom's plain calls (Builder::build, BuildParams::serial_bottom) build what the
+// patched pair builds: with every node, some or none below the cut-off, the serial base
+// gives one tree, node order and reference order included.
+TEST(Builder, SerialBottomEqualsThePatchedRecursion) {
+    const TriangleSoup soup = scene::generate("interior", 3, 6000);
+    const Tree reference = build(soup, BuildParams{});
+    for (uint32_t bottom : {1u, 64u, 1000u, 0xffffffffu}) {
+        BuildParams p;
+        p.serial_bottom = bottom;
+        EXPECT_TRUE(same_tree(reference, build(soup, p))) << "serial_bottom " << bottom;
+    }
+}

@@ -109,8 +109,8 @@ def test_beyond_section_of_the_report(tmp_path):
     # One table per swept variant, each with its own best cut-off and its own meaning.
     assert "FutureTaskCutoff on dragon" in text and "FutureParallelTopSerialBottom on dragon" in text
     task, serial = text.split("FutureParallelTopSerialBottom on dragon")
-    assert "Lowest median: **2,048**" in task and "(SBVH_TASK_CUTOFF)" in task
-    assert "Lowest median: **8,192**" in serial and "no tasking construct (SBVH_SERIAL_BOTTOM)" in serial
+    assert "Lowest median: **2,048**" in task and "(SBVH_TASK_CUTOFF: references below which no task" in task
+    assert "Lowest median: **8,192**" in serial and "(SBVH_SERIAL_BOTTOM: references below which the recursion" in serial
     assert "**no**" not in text
 
 

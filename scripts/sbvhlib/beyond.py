@@ -175,7 +175,7 @@ def swept_specs(mr) -> dict[str, list[tuple[int, str]]]:
 def cutoff_meaning(name: str) -> str:
     v = registry.by_name().get(name)
     tunable = v.tunable if v else None
-    return f"{CUTOFF_MEANING.get(tunable, 'the value of ' + str(tunable))} ({tunable})"
+    return f"{tunable}: {CUTOFF_MEANING.get(tunable, 'its value')}"
 
 
 def cutoff_table(mr) -> list[str]:
