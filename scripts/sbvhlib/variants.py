@@ -40,6 +40,8 @@ GROUPS = ("serial", "tasking", "axis-only", "future", "test")
 FIELDS = ("Summary", "Group", "Paper", "Order")
 OPTIONAL_FIELDS = ("Tunable", "Setting")
 _FIELD_RE = re.compile(r"^#\s*([A-Z][A-Za-z-]*):\s*(.*?)\s*$")
+# A Tunable is VAR or VAR=VALUE, a Setting item VAR=VALUE (what app/tuning.cpp reads).
+_VAR, _VALUE = r"[A-Z][A-Z0-9_]*", r"[A-Za-z0-9]+"
 
 
 class RegistryError(Exception):
@@ -122,7 +124,7 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
         raise RegistryError(f"{path}: names no patch")
     tunable, default = meta.get("Tunable"), None
     if tunable is not None:
-        m = re.fullmatch(r"([A-Z][A-Z0-9_]*)(?:=([A-Za-z0-9]+))?", tunable)
+        m = re.fullmatch(rf"({_VAR})(?:=({_VALUE}))?", tunable)
         if not m:
             raise RegistryError(f"{path}: Tunable '{tunable}' is not an environment variable name (VAR or VAR=VALUE)")
         tunable, default = m.group(1), m.group(2)
@@ -130,7 +132,7 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
     seen = {tunable}
     for item in settings:
         var = item.partition("=")[0]
-        if not re.fullmatch(r"[A-Z][A-Z0-9_]*=[A-Za-z0-9]+", item):
+        if not re.fullmatch(rf"{_VAR}={_VALUE}", item):
             raise RegistryError(f"{path}: Setting '{item}' is not VAR=VALUE")
         if var in seen:
             raise RegistryError(f"{path}: Setting '{item}' sets {var} a second time (or fixes the Tunable)")
