@@ -14,6 +14,9 @@ scene and the predictions judged on the others.
       Traces every variant once on FILE and writes, per variant, work_ms, span_ms, parallelism,
       burdened span, span by depth, predicted_ms (threads -> ms) and measured_ms (threads -> the
       median of the sweep's samples on this machine, where it has them), for clang and gcc.
+      A variant whose chunks follow the thread count (SBVH_PARALLEL_TOP) is also traced as one
+      worker told each P >= 2 of LIST (OMP_THREAD_LIMIT=1), and its time at P replays that
+      graph (graph_by_threads: each one's span and parallelism).
   predict.py --all        (make predict) the calibration, then every default scene present.
   predict.py --remeasure [JSON...]
       The sweep's current medians put beside stored predictions (after `make reproduce`), which
@@ -93,13 +96,13 @@ def model_dir(machine: str) -> Path:
 
 
 def build_sample(build: Path, compiler: str, variant: str, scene: Path, threads: int, trace: Path | None = None,
-                 timeout: float = TIMEOUT_S) -> dict | None:
+                 timeout: float = TIMEOUT_S, one_worker: bool = False) -> dict | None:
     """One sample as the sweep takes it, measured once more if the machine disturbed it (steal,
     other processes' CPU; the sweep's rule): the clean one is kept, or the second. None when it
     timed out."""
-    s = build_once(build, compiler, variant, scene, threads, trace, timeout)
+    s = build_once(build, compiler, variant, scene, threads, trace, timeout, one_worker)
     if s is not None and s["disturbed"]:
-        again = build_once(build, compiler, variant, scene, threads, trace, timeout)
+        again = build_once(build, compiler, variant, scene, threads, trace, timeout, one_worker)
         if again is not None:
             again["retry_of"] = s["disturbed"]
             s = again
@@ -107,12 +110,16 @@ def build_sample(build: Path, compiler: str, variant: str, scene: Path, threads:
 
 
 def build_once(build: Path, compiler: str, variant: str, scene: Path, threads: int, trace: Path | None = None,
-               timeout: float = TIMEOUT_S) -> dict | None:
-    """A process with a warm-up build and one timed build. None when it timed out."""
+               timeout: float = TIMEOUT_S, one_worker: bool = False) -> dict | None:
+    """A process with a warm-up build and one timed build. None when it timed out. With
+    one_worker, the build is told `threads` (its chunk plan, Builder::search_chunks) but every
+    team has one thread (OMP_THREAD_LIMIT=1): the graph of `threads`, run serially."""
     exe = paths.sbvh_binary(build, compiler, variant)
     env = dict(os.environ)
     if trace is not None:
         env.update(OMP_TOOL_LIBRARIES=str(trace_tool(build)), SBVH_TASK_TRACE=str(trace))
+    if one_worker:
+        env.update(OMP_THREAD_LIMIT="1", KMP_WARNINGS="0")  # libomp warns of every team it cuts
     rep = runner.run_sbvh(exe, ["build", str(scene), "--threads", str(threads), "--warmup", "1", "--reps", "1"],
                           timeout=timeout, env=env)
     if rep.finished.timed_out:
@@ -123,7 +130,7 @@ def build_once(build: Path, compiler: str, variant: str, scene: Path, threads: i
     return {"ms": rep.report["build_ms_median"], "steal_ms": usage.get("steal_ms"),
             "foreign_cpu_ms": usage.get("foreign_cpu_ms"), "tree_hash": rep.report.get("tree_hash"),
             "triangles": rep.report.get("triangles"),
-            "disturbed": rep_disturbance(usage, threads)}
+            "disturbed": rep_disturbance(usage, 1 if one_worker else threads)}
 
 
 # How a team's fork/join cost grows with its threads: libomp's tree barrier (log2 P), libgomp's
@@ -345,13 +352,29 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
         jobs = [("traced", "clang", v, 1) for v in variants]
         jobs += [("plain", c, v, t) for v in variants for c, t in COMPANIONS if (c, v, t) not in SLOW]
         jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]  # the base of the speedups
+        # A variant whose chunks follow the thread count has a graph per thread count P >= 2:
+        # one worker told P (build_once's one_worker), traced once for each P, spread over the
+        # rounds. Its 1-thread graph stays the one of its untraced 1-thread build.
+        reg = registry.by_name()
+        graph_jobs = [("graph", "clang", v, t) for v in variants if reg[v].graph_depends_on_threads
+                      for t in threads if t >= 2]
+        graphs: dict[tuple, dict] = {}
         for r in range(trace_samples):
-            rng.shuffle(jobs)
-            for n, (kind, c, v, t) in enumerate(jobs):
-                progress(f"  {scene.stem} round {r + 1}/{trace_samples}: {kind} {c} {v} {t} thr. ({n + 1}/{len(jobs)})")
+            order = jobs + graph_jobs[r::trace_samples]
+            rng.shuffle(order)
+            for n, (kind, c, v, t) in enumerate(order):
+                progress(f"  {scene.stem} round {r + 1}/{trace_samples}: {kind} {c} {v} {t} thr. ({n + 1}/{len(order)})")
                 if kind == "plain":
                     s = build_sample(build, c, v, scene, t)
                     companion.setdefault((c, v, t), []).append(s["ms"] if s else None)
+                    continue
+                if kind == "graph":
+                    f = Path(tmp) / f"{v}-graph{t}.csv"
+                    s = build_sample(build, "clang", v, scene, t, f, one_worker=True)
+                    if s is None:
+                        raise SystemExit(f"predict.py: the traced {v} build of {scene} as one worker told {t} threads timed out")
+                    s["trace"] = f
+                    graphs[(v, t)] = s
                     continue
                 s = build_sample(build, "clang", v, scene, 1, Path(tmp) / f"{v}-{r}.csv")
                 if s is None:
@@ -379,12 +402,15 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
             lambda vc: run_model(build, sample[vc[0]]["trace"], delta, threads, costs=cal["costs"][vc[1]],
                                  work_scale=cal["work_scale"][vc[1]].get(vc[0], 1.0) * match[vc[0]],
                                  compiler=vc[1]), pairs)))
+        graph_entries = per_threads_graphs(build, graphs, sample, counted, match, delta, cal, runs, progress)
         for v in variants:
             s = sample[v]
             entry = {"traced_ms": s["ms"], "traced_samples_ms": [x["ms"] for x in traced[v]],
                      "match_scale": match[v], "matched_to_ms": untraced1[v] if match[v] != 1.0 else None,
                      "tree_hash": s["tree_hash"], "disturbed": s["disturbed"], "retry_of": s.get("retry_of"),
                      "by_compiler": {}}
+            if graph_entries.get(v):
+                entry["graph_by_threads"] = graph_entries[v]
             for c in ("clang", "gcc"):
                 scale = cal["work_scale"][c].get(v, 1.0)
                 m = runs[(v, c)]
@@ -410,6 +436,42 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                            "span_by_depth_ms", "setup_ms", "predicted_ms")})
             out["variants"][v] = entry
     return attach_sweep(out, mr)
+
+
+def per_threads_graphs(build: Path, graphs: dict, sample: dict, counted: dict, match: dict, delta: float,
+                       cal: dict, runs: dict, progress=print) -> dict:
+    """The graphs of P threads (predict_scene's "graph" builds) replayed at P: their times
+    replace the 1-thread graph's in `runs` at those P. Each is one traced build, which varies
+    by more than its chunks cost at one worker, so its work is scaled to equal the variant's
+    matched 1-thread graph's (the chunks' own cost is taken as nil). Returns variant -> P ->
+    what its graph is (clang's work and span, set-up included; its tasks; its traced time)."""
+    keys = sorted(graphs)
+    if not keys:
+        return {}
+    for (v, t), s in graphs.items():
+        if s["tree_hash"] != sample[v]["tree_hash"]:
+            raise SystemExit(f"predict.py: {v} told {t} threads built tree {s['tree_hash']}, "
+                             f"not its 1-thread tree {sample[v]['tree_hash']}")
+    alone = dict(zip(keys, analyses(lambda k: run_model(build, graphs[k]["trace"], delta, [1]), keys)))
+    scale = {k: match[k[0]] * counted[k[0]]["region_ms"]["1"] / alone[k]["region_ms"]["1"] for k in keys}
+    todo = [(v, t, c) for v, t in keys for c in ("clang", "gcc")]
+    progress(f"  simulating {len(todo)} graphs of P threads, each at its P")
+    replayed = dict(zip(todo, analyses(
+        lambda k: run_model(build, graphs[k[:2]]["trace"], delta, [k[1]], costs=cal["costs"][k[2]],
+                            work_scale=cal["work_scale"][k[2]].get(k[0], 1.0) * scale[k[:2]], compiler=k[2]), todo)))
+    out: dict[str, dict] = {}
+    for (v, t, c), m in replayed.items():
+        runs[(v, c)]["region_ms"][str(t)] = m["region_ms"][str(t)]
+        runs[(v, c)]["steals"][str(t)] = m["steals"][str(t)]
+        if c == "clang":
+            setup = (sample[v]["ms"] - counted[v]["window_ms"]) * cal["work_scale"]["clang"].get(v, 1.0)
+            s = graphs[(v, t)]
+            out.setdefault(v, {})[str(t)] = {
+                "traced_ms": s["ms"], "disturbed": s["disturbed"], "retry_of": s.get("retry_of"),
+                "work_scale": scale[(v, t)], "raw_work_ratio": alone[(v, t)]["region_ms"]["1"] / counted[v]["region_ms"]["1"],
+                "tasks": m["tasks"], "work_ms": m["work_ms"] + setup, "span_ms": m["span_ms"] + setup,
+                "parallelism": (m["work_ms"] + setup) / (m["span_ms"] + setup)}
+    return out
 
 
 def attach_sweep(pred: dict, mr) -> dict:

@@ -1114,6 +1114,7 @@ def model_section(predictions):
                              f"{e['setup_ms']:.0f}", deep or "serial recursion"])
         lines += table(["scene", "variant", "tasks", "W ms", "S ms", "W/S", "burdened S ms", "burdened W/S",
                         "serial set-up ms", "depth with most of the path"], rows)
+        lines += graphs_by_threads(p)
         lines += ["", "Predicted speedup over the measured NoOpenMP 1-thread median (PREDICTIONS):", ""]
         rows = []
         for s in p.scene_order():
@@ -1157,6 +1158,33 @@ def model_section(predictions):
                   "growth past 2 threads (log2 P for libomp, P - 1 for libgomp) is assumed, not fitted. Its error past "
                   "2 threads is unknown until a many-core result set exists.", ""]
     return lines
+
+
+def graphs_by_threads(p) -> list[str]:
+    """The graphs of P threads of the variants whose chunks follow the thread count."""
+    shown = ("1", "2", "16", "64")
+    rows = []
+    for s in p.scene_order():
+        for v, e in p.scenes[s]["variants"].items():
+            g = e.get("graph_by_threads")
+            if not g:
+                continue
+            at = {"1": e, **g}
+            ratios = [x["raw_work_ratio"] for x in g.values()]
+            rows.append([s, v, " / ".join(f"{at[t]['tasks']:,}" if t in at else "-" for t in shown),
+                         " / ".join(f"{at[t]['span_ms']:.0f}" if t in at else "-" for t in shown),
+                         " / ".join(f"{at[t]['parallelism']:.1f}" if t in at else "-" for t in shown),
+                         f"{min(ratios):.3f} .. {max(ratios):.3f}"])
+    if not rows:
+        return []
+    return ["", "A variant whose chunks follow the thread count (SBVH_PARALLEL_TOP, Builder::search_chunks) has a "
+            "graph per thread count: at P threads the model replays the graph traced as one worker told P "
+            "(`OMP_THREAD_LIMIT=1 --threads P`), one traced build for each P. A single traced build varies by more "
+            "than the chunks cost at one worker, so each such graph's work is scaled to equal the 1-thread graph's "
+            "(the chunks' own cost is taken as nil); the raw ratio, before that scaling, is given. W is the same "
+            "for every P; the span and W/S are each graph's:", ""] + table(
+        ["scene", "variant", "tasks at 1 / 2 / 16 / 64 thr.", "S ms at 1 / 2 / 16 / 64", "W/S at 1 / 2 / 16 / 64",
+         "raw work / 1-thread graph's"], rows)
 
 
 def judge(machines) -> list[Judged]:

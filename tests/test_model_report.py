@@ -122,3 +122,24 @@ def test_the_target_is_met_only_when_all_its_cells_are_judged(tmp_path):
                for x in lines), lines
     assert all(x.endswith("**met**.") for x in target_lines(tmp_path / "b", 0.05))
     assert all(x.endswith("**not met**.") for x in target_lines(tmp_path / "c", 0.15))
+
+
+def test_graphs_of_p_threads_get_their_own_table_and_the_beyond_note(tmp_path):
+    """A chunked variant's graphs of P threads (predict.py's graph_by_threads): the report lists
+    each one's tasks and span, and the beyond section says the time at P replays them; a stored
+    chunked prediction without them is said to be blind to the data-parallel top."""
+    from sbvhlib import beyond
+    p = write(str(tmp_path), 4.0, 0.05)
+    d = p.scenes["dragon"]
+    d["variants"]["FutureParallelTop"] = dict(variant(tasking_curve(5.0), 0.0), graph_by_threads={
+        t: {"tasks": 1000 + 500 * int(t), "span_ms": 400.0 / int(t), "parallelism": 2.5 * int(t),
+            "work_ms": BASE_MS, "raw_work_ratio": r, "traced_ms": 990.0}
+        for t, r in (("2", 1.04), ("16", 0.98), ("64", 1.01))})
+    d["variants"]["FutureLeafFirstParallelTop"] = variant(tasking_curve(5.0), 0.0)
+    text = "\n".join(report.graphs_by_threads(p))
+    row = next(x for x in text.splitlines() if "FutureParallelTop" in x)
+    assert "1,000 / 2,000 / 9,000 / 33,000" in row and "50 / 200 / 25 / 6" in row and "0.980 .. 1.040" in row
+    assert "FutureLeafFirstParallelTop" not in text, "no graphs of P threads: no row"
+    note = "\n".join(beyond.predicted_table({"m-16c": p}))
+    assert "FutureParallelTop search in chunks whose number follows the thread count" in note
+    assert "FutureLeafFirstParallelTop search in chunks only at 2 threads or more" in note

@@ -92,6 +92,36 @@ def test_prediction_has_the_interface(calibration, tmp_path):
     assert p["variants"]["Tasks"]["tasks"] > tasks_only["tasks"]
 
 
+def test_a_chunked_variant_is_replayed_at_p_on_its_graph_of_p(calibration, tmp_path):
+    """FutureParallelTop's chunks follow the thread count (Builder::search_chunks): at P threads
+    its time replays a graph traced as one worker told P, with more chunk tasks at 16 than at 2
+    and none at 1; each such graph's work is scaled to the 1-thread graph's. A variant whose
+    graph does not follow the thread count gets no such graphs."""
+    scene = paths.GENERATED_SCENES / "interior-100k.glb"
+    if not scene.exists():
+        pytest.skip(f"needs {scene} (make scenes)")
+    out = tmp_path / "p.json"
+    done = predict("--scene", scene, "--variants", "FutureParallelTop", "TaskingOnly", "--threads", "1,2,16",
+                   "--trace-samples", "1", "--calibration", calibration, "--results", tmp_path / "no-results",
+                   "--json", out)
+    assert done.returncode == 0, done.stderr[-3000:]
+    p = json.loads(out.read_text())
+    assert "graph_by_threads" not in p["variants"]["TaskingOnly"]
+    e = p["variants"]["FutureParallelTop"]
+    g = e["graph_by_threads"]
+    assert set(g) == {"2", "16"}, "a graph for every P >= 2 asked for, none for 1"
+    # interior-100k's root has more than 65536 references: 8 chunks an axis search at 2 threads
+    # (4 per thread), up to 12 at 16, where its large children are chunked too.
+    assert e["tasks"] < g["2"]["tasks"] < g["16"]["tasks"]
+    for t, x in g.items():
+        assert x["work_ms"] == pytest.approx(e["work_ms"], rel=1e-6), "scaled to the 1-thread graph's work"
+        assert 0 < x["span_ms"] <= x["work_ms"] and x["span_ms"] <= e["span_ms"] * (1 + 1e-9)
+        assert x["raw_work_ratio"] > 0 and x["traced_ms"] > 0
+        # Its own graph bounds the prediction at P below: no faster than its span or its work / P.
+        assert e["predicted_ms"][t] >= max(x["span_ms"], x["work_ms"] / int(t)) * (1 - 1e-9)
+    assert g["16"]["span_ms"] < e["span_ms"], "the chunked root is off the critical path's serial part"
+
+
 def test_bad_arguments_are_clear_errors(calibration, tmp_path):
     done = predict("--scene", SCENE, "--variants", "NoOpenMP", "--calibration", calibration, "--json", tmp_path / "x.json")
     assert done.returncode != 0 and "NoOpenMP" in done.stderr and not (tmp_path / "x.json").exists()

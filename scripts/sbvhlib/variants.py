@@ -69,6 +69,13 @@ class Variant:
         return tunable + self.settings
 
     @property
+    def graph_depends_on_threads(self) -> bool:
+        """Its split searches run in chunks whose number and reach follow the thread count
+        (SBVH_PARALLEL_TOP among its declared defaults; Builder::search_chunks), so its task
+        graph at P threads is not that of one thread."""
+        return any(d.startswith("SBVH_PARALLEL_TOP=") for d in self.declared_defaults)
+
+    @property
     def is_base(self) -> bool:
         return self.series is None
 
