@@ -164,6 +164,13 @@ def analyses(fn, items):
         return list(pool.map(fn, items))
 
 
+def with_setup(m: dict, setup_ms: float) -> dict[str, float]:
+    """A graph's work, span and parallelism with the serial set-up outside its parallel
+    regions (not traced, so as measured) in both."""
+    work, span = m["work_ms"] + setup_ms, m["span_ms"] + setup_ms
+    return {"work_ms": work, "span_ms": span, "parallelism": work / span}
+
+
 def predicted_ms(m: dict, setup_ms: float) -> dict[str, float]:
     """The build's time at each thread count: its serial set-up outside the parallel regions
     (not traced, so as measured) plus the simulated regions."""
@@ -409,8 +416,6 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                      "match_scale": match[v], "matched_to_ms": untraced1[v] if match[v] != 1.0 else None,
                      "tree_hash": s["tree_hash"], "disturbed": s["disturbed"], "retry_of": s.get("retry_of"),
                      "by_compiler": {}}
-            if graph_entries.get(v):
-                entry["graph_by_threads"] = graph_entries[v]
             for c in ("clang", "gcc"):
                 scale = cal["work_scale"][c].get(v, 1.0)
                 m = runs[(v, c)]
@@ -418,8 +423,7 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                 pred = predicted_ms(m, setup)
                 entry["by_compiler"][c] = {
                     "work_scale": scale, "setup_ms": setup,
-                    "work_ms": m["work_ms"] + setup, "span_ms": m["span_ms"] + setup,
-                    "parallelism": (m["work_ms"] + setup) / (m["span_ms"] + setup),
+                    **with_setup(m, setup),
                     "burdened_span_ms": m["burdened_span_ms"] + setup,
                     "burdened_parallelism": (m["work_ms"] + setup) / (m["burdened_span_ms"] + setup),
                     "span_by_depth_ms": m["span_by_depth_ms"], "predicted_ms": pred,
@@ -431,6 +435,9 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                 if c == "clang":
                     entry.update({k: m[k] for k in ("tasks", "forks", "events", "window_ms", "task_sites",
                                                     "critical_tasks")})
+                    if v in graph_entries:
+                        entry["graph_by_threads"] = {t: dict(g, **with_setup(g, setup))
+                                                     for t, g in graph_entries[v].items()}
             entry.update({k: entry["by_compiler"]["clang"][k] for k in
                           ("work_ms", "span_ms", "parallelism", "burdened_span_ms", "burdened_parallelism",
                            "span_by_depth_ms", "setup_ms", "predicted_ms")})
@@ -444,7 +451,7 @@ def per_threads_graphs(build: Path, graphs: dict, sample: dict, counted: dict, m
     replace the 1-thread graph's in `runs` at those P. Each is one traced build, which varies
     by more than its chunks cost at one worker, so its work is scaled to equal the variant's
     matched 1-thread graph's (the chunks' own cost is taken as nil). Returns variant -> P ->
-    what its graph is (clang's work and span, set-up included; its tasks; its traced time)."""
+    what its clang graph is (its tasks, its region's work and span, its traced build)."""
     keys = sorted(graphs)
     if not keys:
         return {}
@@ -464,13 +471,11 @@ def per_threads_graphs(build: Path, graphs: dict, sample: dict, counted: dict, m
         runs[(v, c)]["region_ms"][str(t)] = m["region_ms"][str(t)]
         runs[(v, c)]["steals"][str(t)] = m["steals"][str(t)]
         if c == "clang":
-            setup = (sample[v]["ms"] - counted[v]["window_ms"]) * cal["work_scale"]["clang"].get(v, 1.0)
             s = graphs[(v, t)]
             out.setdefault(v, {})[str(t)] = {
                 "traced_ms": s["ms"], "disturbed": s["disturbed"], "retry_of": s.get("retry_of"),
                 "work_scale": scale[(v, t)], "raw_work_ratio": alone[(v, t)]["region_ms"]["1"] / counted[v]["region_ms"]["1"],
-                "tasks": m["tasks"], "work_ms": m["work_ms"] + setup, "span_ms": m["span_ms"] + setup,
-                "parallelism": (m["work_ms"] + setup) / (m["span_ms"] + setup)}
+                "tasks": m["tasks"], "work_ms": m["work_ms"], "span_ms": m["span_ms"]}
     return out
 
 

@@ -236,15 +236,16 @@ def predicted_table(predictions) -> list[str]:
                           f"(REPORT's \"Scaling model\").", ""]
                 lines += _table(["variant", "W", "S", "W/S", "2 thr.: predicted / measured beside ms", "T1/T2",
                                  "T1/T16", "T1/T64"], rows) + [""]
-                chunked = [v for v, d in pred.get("variants", {}).items() if v in reg and reg[v].graph_depends_on_threads]
+                chunked = [v for v in pred.get("variants", {}) if v in reg and reg[v].graph_depends_on_threads]
                 seen = [v for v in chunked if pred["variants"][v].get("graph_by_threads")]
+                unseen = [v for v in chunked if v not in seen]
                 if seen:
                     lines += [f"{', '.join(seen)} search in chunks whose number follows the thread count: W, S and "
                               "W/S above are of the 1-thread graph (no chunks), and the time at P threads replays "
                               "the graph traced as one worker told P (REPORT's \"Scaling model\" gives each "
                               "graph's span).", ""]
-                if set(chunked) - set(seen):
-                    lines += [f"{', '.join(v for v in chunked if v not in seen)} search in chunks only at 2 threads "
+                if unseen:
+                    lines += [f"{', '.join(unseen)} search in chunks only at 2 threads "
                               "or more, and this prediction has only their 1-thread graph (no chunk tasks), so the "
                               "model does not see the data-parallel top (a prediction older than predict.py's graphs of "
                               "P threads: run `make predict` again).", ""]
