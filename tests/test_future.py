@@ -131,6 +131,29 @@ def test_beyond_section_sets_the_target_against_the_ceiling(tmp_path):
     assert "about **2.00x**" in text
 
 
+def test_the_fastest_is_the_variant_of_the_highest_printed_speedup(tmp_path):
+    """On skewed samples the lowest median and the highest Hodges-Lehmann speedup can name
+    different variants. Here FutureLeafFirst has the lower median (2240 against 2250 ms) but
+    FutureTaskCutoff the higher speedup (2.01x against 1.996x): the report names the one whose
+    row shows the higher speedup, the statistic its verdict is read from."""
+    from sbvhlib import beyond, files
+    write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4500.0, ("dragon", "TaskingOnly", 2): 2600.0,
+                                          ("dragon", "FutureLeafFirst", 2): 2240.0,
+                                          ("dragon", "FutureTaskCutoff", 2): 2250.0})
+    exact = {"NoOpenMP/t001": [4000.0] * 3 + [5000.0] * 3, "FutureLeafFirst/t002": [2240.0] * 6,
+             "FutureTaskCutoff/t002": [1900.0] * 3 + [2600.0] * 3}
+    for key, values in exact.items():
+        path = tmp_path / "synth-2c" / "target" / "cells" / "build" / "dragon" / "clang" / f"{key}.json"
+        cell = json.loads(path.read_text())
+        for sample, value in zip(cell["samples"], values):
+            sample["value"] = value
+        files.write_json_atomic(str(path), cell)
+    text = "\n".join(beyond.section(str(tmp_path)))
+    rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ") for line in text.splitlines() if line.startswith("| Future")}
+    assert rows["FutureTaskCutoff"][3].startswith("2.01") and rows["FutureLeafFirst"][3].startswith("1.99"), rows
+    assert "Fastest at 2 threads: FutureTaskCutoff, 2.01x" in text, text
+
+
 def test_target_preset_results_come_first_in_the_section(tmp_path):
     """The `target` preset's tables (only the cells issue 12's targets compare, 2-thread
     variants against the 1-thread base) head the section, apart from the beyond preset's,

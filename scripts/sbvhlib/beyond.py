@@ -70,9 +70,18 @@ def _future_variants(mr):
 
 
 def _best(mr, scene, compiler, variants, threads):
-    timed = [(stats.median(_ms(mr, scene, compiler, v, threads)), v) for v in variants
-             if _ms(mr, scene, compiler, v, threads)]
-    return min(timed)[1] if timed else None
+    """The variant of the highest speedup over the base at 1 thread (the Hodges-Lehmann
+    estimate that the tables and the target's verdict print), or of the lowest median where
+    the base has no samples. The two can disagree on skewed samples, and the report must not
+    name one variant the fastest while another's row shows the higher speedup."""
+    base = _ms(mr, scene, compiler, BASE, 1)
+    timed = [(v, _ms(mr, scene, compiler, v, threads)) for v in variants]
+    timed = [(v, ms) for v, ms in timed if ms]
+    if not timed:
+        return None
+    if base:
+        return max(timed, key=lambda t: stats.ratio(base, t[1])[0])[0]
+    return min(timed, key=lambda t: stats.median(t[1]))[0]
 
 
 def variants_table(mr) -> list[str]:
