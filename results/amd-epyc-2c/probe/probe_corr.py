@@ -1,0 +1,25 @@
+"""Scratch: does a fixed probe before and after a build track the build's time on this host?"""
+import json, subprocess, sys
+import numpy as np
+from scipy.stats import spearmanr
+n = int(sys.argv[1]) if len(sys.argv) > 1 else 30
+exe = "/work/main/build/clang/base/sbvh-NoOpenMP"
+rows = []
+def probe():
+    a, b, *_ = subprocess.run(["/work/exp/probe"], capture_output=True, text=True).stdout.split()
+    return float(a), float(b)
+for i in range(n):
+    p0 = probe()
+    subprocess.run([exe, "build", "/work/shared/scenes/dragon.glb", "--threads", "1", "--quiet", "--json", "/tmp/pc.json"], check=True)
+    p1 = probe()
+    j = json.load(open("/tmp/pc.json")); u = j["rep_usage"][-1]
+    rows.append({"ms": j["build_ms"][-1], "steal": u["steal_ms"], "cpu": u["cpu_ms"], "compute": (p0[0] + p1[0]) / 2,
+                 "memory": (p0[1] + p1[1]) / 2, "p0": p0, "p1": p1})
+    print(i, round(rows[-1]["ms"]), rows[-1]["steal"], [round(v, 1) for v in p0 + p1], flush=True)
+json.dump(rows, open("/work/exp/probe_corr.json", "w"), indent=1)
+ms = np.array([r["ms"] for r in rows]); st = np.array([r["steal"] for r in rows])
+for k in ("compute", "memory"):
+    v = np.array([r[k] for r in rows])
+    print(k, "spearman with build ms", spearmanr(v, ms), "with steal", spearmanr(v, st))
+print("steal vs ms", spearmanr(st, ms))
+print("build ms range", ms.min(), ms.max(), "cv", ms.std() / ms.mean())
