@@ -29,15 +29,17 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paired, paths, runner, stats  # noqa: E402
+from sbvhlib import paired, paths, probe, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 
 def one_sample(exe, scene, threads, warmup, reps, timeout):
     with tempfile.TemporaryDirectory(prefix="ab-") as tmp:
         out = os.path.join(tmp, "r.json")
+        probe_before = probe.host_probe_ms()
         done = runner.run([exe, "build", scene, "--threads", str(threads), "--warmup", str(warmup), "--reps",
                            str(reps), "--json", out], timeout=timeout)
+        probe_ms = [round(probe_before, 2), round(probe.host_probe_ms(), 2)]
         report = read_json(out) if done.returncode == 0 else None
         if report is None:
             raise SystemExit(f"ab_compare.py: {exe} build {scene} failed ({done.returncode}): {done.output[-1500:]}")
@@ -46,7 +48,7 @@ def one_sample(exe, scene, threads, warmup, reps, timeout):
     return {"value": report["build_ms_median"], "disturbed": bool(why), "disturbance": why[:4],
             "tree_hash": report.get("tree_hash"), "tree_order_hash": report.get("tree_order_hash"),
             "cpu_ms": sum(r.get("cpu_ms") or 0 for r in timed), "steal_ms": sum(r.get("steal_ms") or 0 for r in timed),
-            "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
+            "probe_ms": probe_ms, "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
 
 
 def verdict(a, b, margin):

@@ -35,7 +35,7 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paired, paths, runner, stats  # noqa: E402
+from sbvhlib import paired, paths, probe, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 
@@ -66,7 +66,9 @@ def one_sample(exe, scene, copies, warmup, reps):
         cmds = [[exe, "build", scene, "--threads", "1", "--warmup", str(warmup), "--reps", str(reps), "--quiet",
                  "--json", out] for out in outs]
         started = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
+        probe_before = probe.host_probe_ms()
         done = runner.run_together(cmds, timeout=TIMEOUT_S)
+        probe_ms = [round(probe_before, 2), round(probe.host_probe_ms(), 2)]
         reports = []
         for out, f in zip(outs, done):
             report = read_json(out) if f.returncode == 0 else None
@@ -83,7 +85,8 @@ def one_sample(exe, scene, copies, warmup, reps):
     return {"value": sum(values) / len(values), "copies_ms": values, "disturbed": bool(why), "disturbance": why[:4],
             "trees": sorted({(r.get("tree_hash"), r.get("tree_order_hash")) for r in reports}),
             "cpu_ms": sum(r.get("cpu_ms") or 0 for r in timed), "steal_ms": sum(r.get("steal_ms") or 0 for r in timed),
-            "foreign_cpu_ms": sum(r.get("foreign_cpu_ms") or 0 for r in timed), "started": started}
+            "foreign_cpu_ms": sum(r.get("foreign_cpu_ms") or 0 for r in timed), "probe_ms": probe_ms,
+            "started": started}
 
 
 def ceiling(alone, together, copies):

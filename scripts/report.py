@@ -800,6 +800,32 @@ def plausibility(mr, floor):
     return rows
 
 
+def probe_lines(cells) -> list[str]:
+    """The host-speed probe (sbvhlib/probe.py) over a result set: its spread, and how closely
+    the samples' times follow it (Spearman's rho of each valid sample's mean probe against its
+    value divided by its cell's median, pooled over the cells). Nothing when no sample has one."""
+    pairs, probes = [], []
+    for c in cells:
+        valid = [s for s in resultslib.valid_samples(c) if s.get("probe_ms")]
+        probes += [p for s in valid for p in s["probe_ms"]]
+        if len(valid) < 3:
+            continue
+        mid = stats.median([s["value"] for s in valid])
+        pairs += [(sum(s["probe_ms"]) / len(s["probe_ms"]), s["value"] / mid) for s in valid]
+    if not probes:
+        return []
+    import numpy as np
+    p5, p50, p95 = (float(np.percentile(probes, q)) for q in (5, 50, 95))
+    line = (f"- host probe (`sbvhlib/probe.py`, a fixed loop timed before and after every sample): median "
+            f"{p50:.1f} ms, 5-95% {p5:.1f}-{p95:.1f} ms ({100 * (p95 / p50 - 1):+.0f}% at the 95th percentile)")
+    if len(pairs) >= 10:
+        from scipy.stats import spearmanr
+        rho, p = spearmanr([a for a, _ in pairs], [b for _, b in pairs])
+        line += (f"; the samples' times follow it with Spearman's rho {rho:.2f} (p = {p:.2g}, {len(pairs)} samples, "
+                 f"each over its cell's median)")
+    return [line + ". It is recorded, not used to leave samples out."]
+
+
 def machine_section(mr, ctx):
     m = mr.meta
     cpu = m.get("cpu", {})
@@ -841,6 +867,7 @@ def machine_section(mr, ctx):
                  f"{100 * th.get('steal', 0):g}% or other processes' CPU above {100 * th.get('foreign', 0):g}% of its wall "
                  f"time, or off the CPU above {100 * th.get('off_cpu', 0):g}% at 1 thread), {retries} of them measured "
                  f"again; statistics use the undisturbed samples")
+    lines += probe_lines(mr.cells)
     to = [c["key"] for c in mr.cells if c.get("status") == "timed_out"]
     if to:
         lines.append(f"- timed out (lower bounds only): {', '.join('`' + k + '`' for k in to)}")

@@ -212,6 +212,7 @@ def test_ab_compare_two_binaries(tmp_path):
     d = json.loads(out.read_text())
     assert d["same_tree"] and len(d["rounds"]) == 2 and all(set(r["samples"]) == {"a", "b"} for r in d["rounds"])
     assert d["same_order"], "the serial base numbers its nodes the same every time"
+    assert all(len(smp["probe_ms"]) == 2 for r in d["rounds"] for arm in r["samples"].values() for smp in arm)
     p = subprocess.run(cmd + ["--rounds", "3"], capture_output=True, text=True, timeout=300)
     d = json.loads(out.read_text())
     assert p.returncode == 0 and len(d["rounds"]) == 3, "resumed: one more round"
@@ -285,6 +286,7 @@ def test_ceiling_runs_copies_together_and_resumes(tmp_path):
         assert set(r["samples"]) == {"alone", "together"}
         assert all(len(s["copies_ms"]) == 2 for s in r["samples"]["together"])
         assert all(len(s["copies_ms"]) == 1 for s in r["samples"]["alone"])
+        assert all(len(s["probe_ms"]) == 2 and min(s["probe_ms"]) > 0 for arm in r["samples"].values() for s in arm)
     p = subprocess.run(cmd + ["--rounds", "3"], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0 and len(json.loads(out.read_text())["rounds"]) == 3, "resumed: one more round"
     p = subprocess.run(cmd + ["--rounds", "3", "--copies", "3"], capture_output=True, text=True, timeout=300)

@@ -362,3 +362,21 @@ def test_real_binaries_two_cells():
         assert c["report"]["tree_hash"] == mr.build_cell("spanning", "gcc", "NoOpenMP", 1)["report"]["tree_hash"]
     finally:
         shutil.rmtree(d)
+
+
+def test_every_sample_records_the_host_probe(fake_env):
+    """Each sample carries the host-speed probe (sbvhlib/probe.py) timed before and after its
+    process, and the report summarises it: its spread, and Spearman's rho of the samples'
+    times (over their cells' medians) against it."""
+    import report
+    fx = fake_env
+    fx.scenes = fx.scenes[:1]
+    argv = fx.args("--variants", "NoOpenMP", "--compilers", "gcc", "--threads", "1", "--no-render", "--no-noise")
+    assert run_sweep(argv) == 0
+    samples = [s for r in records(fx).values() for s in r["samples"]]
+    assert samples and all(len(s["probe_ms"]) == 2 and min(s["probe_ms"]) > 0 for s in samples), samples
+    # A result set whose times follow the probe exactly: rho 1; one without probes: no line.
+    cell = {"samples": [{"status": "ok", "value": 100.0 + k, "probe_ms": [30.0 + k, 30.0 + k]} for k in range(12)]}
+    text = "\n".join(report.probe_lines([cell]))
+    assert "median 35.5 ms" in text and "Spearman's rho 1.00" in text and "12 samples" in text, text
+    assert report.probe_lines([{"samples": [{"status": "ok", "value": 1.0}]}]) == []

@@ -1,0 +1,23 @@
+"""The host-speed probe: a fixed piece of arithmetic, timed before and after every sample.
+
+The disturbance rule (sweep.rep_disturbance) sees time taken away from this VM: steal, and
+other processes' CPU. A host that runs the VM's CPUs slower takes nothing away, so it shows
+in neither, yet it slows everything the VM runs, this loop too. On amd-epyc-2c 27 NoOpenMP
+dragon builds without any steal took 3521 to 4611 ms, and a fixed C++ loop beside each
+tracked them (Spearman 0.66; results/amd-epyc-2c/probe). The probe is recorded beside each
+sample and summarised in the report; it does not decide which samples count."""
+from __future__ import annotations
+
+import time
+
+# About 30 ms in CPython on the 2-core VMs: short beside a sample, long beside the clock.
+ITERATIONS = 200_000
+
+
+def host_probe_ms(iterations: int = ITERATIONS) -> float:
+    """Wall ms of a fixed integer recurrence (a 64-bit LCG): the same work on every call."""
+    start = time.perf_counter()
+    x = 88172645463325252
+    for _ in range(iterations):
+        x = (x * 6364136223846793005 + 1442695040888963407) & 0xFFFFFFFFFFFFFFFF
+    return (time.perf_counter() - start) * 1e3
