@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 
-# About 30 ms in CPython on the 2-core VMs: short beside a sample, long beside the clock.
+# 14-30 ms in CPython on amd-epyc-2c (median 17): short beside a sample, long beside the clock.
 ITERATIONS = 200_000
 
 
