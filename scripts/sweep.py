@@ -16,6 +16,9 @@ Samples are independent and comparable:
     hypervisor stole, or other programs used, more than a set share of it, or, at 1 thread,
     the process was off the CPU for a tenth of it. A disturbed sample is measured again
     (at most RETRIES times in a round) and kept, marked; statistics use the undisturbed ones;
+  - before and after each sample's process a fixed loop is timed (sbvhlib/probe.py, stored as
+    probe_ms): a host that runs the VM slower shows there and nowhere above; it is recorded,
+    not used to leave samples out;
   - a base build without a sample yet goes first in its round, since its time sets the
     time-outs of its scene x compiler (a cell that has none would get timeout_max);
   - rounds continue until every cell's 95% interval of the median (order statistics, needs
