@@ -36,10 +36,9 @@ from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 def one_sample(exe, scene, threads, warmup, reps, timeout):
     with tempfile.TemporaryDirectory(prefix="ab-") as tmp:
         out = os.path.join(tmp, "r.json")
-        probe_before = probe.host_probe_ms()
-        done = runner.run([exe, "build", scene, "--threads", str(threads), "--warmup", str(warmup), "--reps",
-                           str(reps), "--json", out], timeout=timeout)
-        probe_ms = [round(probe_before, 2), round(probe.host_probe_ms(), 2)]
+        with probe.around() as probe_ms:
+            done = runner.run([exe, "build", scene, "--threads", str(threads), "--warmup", str(warmup), "--reps",
+                               str(reps), "--json", out], timeout=timeout)
         report = read_json(out) if done.returncode == 0 else None
         if report is None:
             raise SystemExit(f"ab_compare.py: {exe} build {scene} failed ({done.returncode}): {done.output[-1500:]}")

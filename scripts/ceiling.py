@@ -66,9 +66,8 @@ def one_sample(exe, scene, copies, warmup, reps):
         cmds = [[exe, "build", scene, "--threads", "1", "--warmup", str(warmup), "--reps", str(reps), "--quiet",
                  "--json", out] for out in outs]
         started = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
-        probe_before = probe.host_probe_ms()
-        done = runner.run_together(cmds, timeout=TIMEOUT_S)
-        probe_ms = [round(probe_before, 2), round(probe.host_probe_ms(), 2)]
+        with probe.around() as probe_ms:
+            done = runner.run_together(cmds, timeout=TIMEOUT_S)
         reports = []
         for out, f in zip(outs, done):
             report = read_json(out) if f.returncode == 0 else None

@@ -619,9 +619,8 @@ def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir, round_index: in
         extra_env = {} if cell.variant == EMBREE else registry.spec_env(cell.variant, registry.by_name())
         if extra_env:
             sample["env"] = extra_env
-        probe_before = probe.host_probe_ms()
-        done = runner.run(cmd, timeout=timeout, cwd=ROOT, env=dict(os.environ, **extra_env) if extra_env else None)
-        sample["probe_ms"] = [round(probe_before, 2), round(probe.host_probe_ms(), 2)]
+        with probe.around() as sample["probe_ms"]:
+            done = runner.run(cmd, timeout=timeout, cwd=ROOT, env=dict(os.environ, **extra_env) if extra_env else None)
         sample["wall_s"] = round(done.seconds, 3)
         if done.timed_out:
             progress = [(m.group(1), float(m.group(4))) for m in PROGRESS_RE.finditer(done.output)]

@@ -69,19 +69,12 @@ def _future_variants(mr):
     return [v for v in mr.variants() if v in reg and reg[v].group == "future"]
 
 
-def _best(mr, scene, compiler, variants, threads):
-    """The variant of the highest speedup over the base at 1 thread (the Hodges-Lehmann
-    estimate that the tables and the target's verdict print), or of the lowest median where
-    the base has no samples. The two can disagree on skewed samples, and the report must not
-    name one variant the fastest while another's row shows the higher speedup."""
-    base = _ms(mr, scene, compiler, BASE, 1)
-    timed = [(v, _ms(mr, scene, compiler, v, threads)) for v in variants]
-    timed = [(v, ms) for v, ms in timed if ms]
-    if not timed:
-        return None
-    if base:
-        return max(timed, key=lambda t: stats.ratio(base, t[1])[0])[0]
-    return min(timed, key=lambda t: stats.median(t[1]))[0]
+def _best(mr, scene, compiler, variants, threads, base):
+    """The variant of the highest speedup over the base's 1-thread samples `base`: the
+    Hodges-Lehmann estimate that the tables and the target's verdict print. The lowest median
+    can name another on skewed samples, while that one's row shows the higher speedup."""
+    timed = [(v, ms) for v in variants if (ms := _ms(mr, scene, compiler, v, threads))]
+    return max(timed, key=lambda t: stats.ratio(base, t[1])[0])[0] if timed else None
 
 
 def variants_table(mr) -> list[str]:
@@ -91,11 +84,13 @@ def variants_table(mr) -> list[str]:
             paper = _paper_variants(mr)
             future = _future_variants(mr)
             external = [v for v in EXTERNAL if _ms(mr, scene, compiler, v, 2) or _ms(mr, scene, compiler, v, 1)]
-            best2 = _best(mr, scene, compiler, paper, 2)
-            best1 = _best(mr, scene, compiler, paper, 1)
             base = _ms(mr, scene, compiler, BASE, 1)
+            if not base:
+                continue
+            best2 = _best(mr, scene, compiler, paper, 2, base)
+            best1 = _best(mr, scene, compiler, paper, 1, base)
             base_hash = _tree_hashes(mr, scene, compiler, BASE, 1)
-            if not base or best2 is None:
+            if best2 is None:
                 continue
             tri = mr.triangles(scene)
             at1 = f", at 1 thread {best1}" if best1 else " (no 1-thread cells but the base's)"
@@ -118,7 +113,7 @@ def variants_table(mr) -> list[str]:
                              f"{sah:.2f}" if sah is not None else "-", same])
             lines += _table(["variant", "1 thread", "2 threads", "speedup at 2", "gain at 1", "gain at 2",
                              "SAH", "tree = NoOpenMP's"], rows) + [""]
-            overall = _best(mr, scene, compiler, paper + future, 2)
+            overall = _best(mr, scene, compiler, paper + future, 2, base)
             if overall:
                 r, (lo, hi) = stats.ratio(base, _ms(mr, scene, compiler, overall, 2))
                 verdict = "met" if lo >= TARGET_SPEEDUP else ("not met" if hi < TARGET_SPEEDUP else "not resolved")

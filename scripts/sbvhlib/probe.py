@@ -8,6 +8,7 @@ tracked them (Spearman 0.66; results/amd-epyc-2c/probe). The probe is recorded b
 sample and summarised in the report; it does not decide which samples count."""
 from __future__ import annotations
 
+import contextlib
 import time
 
 # 14-30 ms in CPython on amd-epyc-2c (median 17): short beside a sample, long beside the clock.
@@ -21,3 +22,12 @@ def host_probe_ms(iterations: int = ITERATIONS) -> float:
     for _ in range(iterations):
         x = (x * 6364136223846793005 + 1442695040888963407) & 0xFFFFFFFFFFFFFFFF
     return (time.perf_counter() - start) * 1e3
+
+
+@contextlib.contextmanager
+def around():
+    """`with around() as probe_ms:` times the probe before and after the block into the list
+    probe_ms ([before, after], ms), as every sample stores it."""
+    probe_ms = [round(host_probe_ms(), 2)]
+    yield probe_ms
+    probe_ms.append(round(host_probe_ms(), 2))
