@@ -354,8 +354,14 @@ def test_real_binaries_two_cells():
                 "--no-noise", "--no-progress"]
         assert run_sweep(argv) == 0, "real sweep"
         mr = resultslib.load(d)["real"]
-        assert len(mr.build_ms("spanning", "gcc", "Tasks", 2)) == 2, "two samples"
         c = mr.build_cell("spanning", "gcc", "Tasks", 2)
+        # The smoke preset wants two undisturbed samples; a disturbed one is measured again and
+        # kept, and with fewer than 3 undisturbed the statistics use every finished sample.
+        ok = [s for s in c["samples"] if s["status"] == "ok"]
+        clean = [s for s in ok if not s.get("disturbed")]
+        why = [s.get("disturbance") for s in ok if s.get("disturbed")]
+        assert len(clean) == 2, f"two undisturbed samples, got {len(clean)} (disturbed: {why})"
+        assert len(mr.build_ms("spanning", "gcc", "Tasks", 2)) == len(ok), why
         assert c["openmp_runtime"]["name"] == "libgomp"
         usage = c["samples"][0]["report"]["rep_usage"]
         assert len(usage) == 3 and all("cpu_ms" in u and "steal_ms" in u for u in usage)
