@@ -1,4 +1,4 @@
-// Scratch host-speed probe (not committed): a fixed arithmetic loop and a fixed memory stream.
+// The scratch host-speed probe that probe_corr.py runs: a fixed arithmetic loop and a fixed memory stream.
 #include <chrono>
 #include <cstdio>
 #include <cstdint>
