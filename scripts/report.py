@@ -9,9 +9,10 @@ into its parts where they need different data) a verdict that says what the data
 
 How (see "Method" in the report): every sample is one process; two cells are compared by the
 Hodges-Lehmann ratio of their samples with its distribution-free 95% interval; a comparison is
-decided by one-sided Mann-Whitney tests against the claim's threshold, Holm-corrected over all
-the tests that decide one claim; equality claims need an equivalence test (TOST) against a
-stated margin. No effect smaller than the machine's noise floor (two identical arms of one
+decided by one-sided Mann-Whitney tests against the claim's threshold: a claim holds when every
+comparison's test supports it at 5% (an intersection-union test: no correction is needed) and
+fails when one comparison's test against it is significant after Holm's correction over the
+claim's comparisons; equality claims need an equivalence test (TOST) against a stated margin. No effect smaller than the machine's noise floor (two identical arms of one
 binary, interleaved) is called a difference. Null controls (the base split in halves; renders
 of trees identical to the base's) must pass, or the verdicts resting on them are inconclusive.
 
@@ -62,6 +63,10 @@ def fmt_ratio(r, ci):
         return "n/a"
     hi = "inf" if math.isinf(ci[1]) else f"{ci[1]:.3f}"
     return f"{r:.3f} [{ci[0]:.3f}, {hi}]"
+
+
+def fmt_interval(ci):
+    return "n/a" if ci[0] != ci[0] else f"[{ci[0]:.3f}, {'inf' if math.isinf(ci[1]) else f'{ci[1]:.3f}'}]"
 
 
 def fmt_p(p):
@@ -119,18 +124,20 @@ def between(num, den, lo, hi, lo_contra, hi_contra, label, group, what="") -> Ca
 
 
 def decide(cases: list[Case], failed_controls: set) -> None:
-    """Holm over every test of the claim, then each case: supports when all its support
-    tests are significant, contradicts when one of its contra tests is."""
+    """Each case supports the claim when all its support tests are significant at ALPHA, and
+    contradicts it when one of its contra tests is after Holm's correction over every contra
+    test of the claim. The two sides differ because the verdicts do: a claim holds only when
+    every comparison supports it (an intersection-union test, whose error stays at ALPHA with
+    no correction, Berger 1982; correcting would make a claim harder to show the more scenes
+    test it), while one comparison is enough to contradict it, so those tests share one
+    family-wise ALPHA."""
     tested = [c for c in cases if c.fixed is None]
-    flat = [p for c in tested for p in c.support + c.contra]
-    adj = stats.holm(flat)
+    against = stats.holm([p for c in tested for p in c.contra])
     i = 0
     for c in tested:
-        s = adj[i:i + len(c.support)]
-        i += len(c.support)
-        k = adj[i:i + len(c.contra)]
+        k = against[i:i + len(c.contra)]
         i += len(c.contra)
-        if s and all(p == p and p < ALPHA for p in s):
+        if c.support and all(p == p and p < ALPHA for p in c.support):
             c.result = SUPPORT
         elif any(p == p and p < ALPHA for p in k):
             c.result = CONTRA
@@ -449,17 +456,20 @@ def claim5(ctx):
         parts.append(Part(UNTESTABLE, "no render results (no OpenCL device, or renders not run)"))
         parts.append(Part(UNTESTABLE, "no render results"))
         return parts
-    level = 1 - ALPHA / len(comps)  # Bonferroni over the comparisons: intervals, not p values
+    # As decide() does with p values: a 95% interval supports, a family-wise one (Bonferroni
+    # over the comparisons: the bootstrap gives intervals, not p values) contradicts.
+    levels = (1 - ALPHA, 1 - ALPHA / len(comps))
     slow_cases, var_cases = [], []
     for scene, c, v, ref in comps:
         g, gref = mr.render_groups(scene, c, v), mr.render_groups(scene, c, ref)
         label = f"{scene}, trees by {c}: {v} / {ref}"
-        r, ci = stats.hierarchical_ratio(g, gref, level)
-        slow = Case(label, (scene, c), r, ci, threshold=f"time ratio > {1 + RENDER_MARGIN:.3f}")
-        slow.fixed = SUPPORT if ci[0] > 1 + m else (CONTRA if ci[1] < 1 + RENDER_MARGIN else UNDECIDED)
-        rv, civ = stats.hierarchical_ratio(g, gref, level, stat="cv")
-        var = Case(label, (scene, c), rv, civ, threshold="CV ratio > 1")
-        var.fixed = SUPPORT if civ[0] > 1 else (CONTRA if civ[1] < 1 else UNDECIDED)
+        r, (ci, wide) = stats.hierarchical_intervals(g, gref, levels)
+        slow = Case(label, (scene, c), r, ci, threshold=f"time ratio > {1 + RENDER_MARGIN:.3f}",
+                    note=f"family-wise {fmt_interval(wide)}")
+        slow.fixed = SUPPORT if ci[0] > 1 + m else (CONTRA if wide[1] < 1 + RENDER_MARGIN else UNDECIDED)
+        rv, (civ, widev) = stats.hierarchical_intervals(g, gref, levels, stat="cv")
+        var = Case(label, (scene, c), rv, civ, threshold="CV ratio > 1", note=f"family-wise {fmt_interval(widev)}")
+        var.fixed = SUPPORT if civ[0] > 1 else (CONTRA if widev[1] < 1 else UNDECIDED)
         if len(g) < 2 or len(gref) < 2:
             slow.fixed = var.fixed = UNDECIDED
             slow.note = var.note = "fewer than 2 fresh builds"
@@ -472,13 +482,14 @@ def claim5(ctx):
              if dev and "gpu" not in str(dev.get("device_type", "")).lower() else "")
     v, why = verdict_of(slow_cases, f"slower by more than {100 * m:.1f}%")
     parts.append(Part(v, why + "." + where, [f"Render kernel time, ratio of medians over all reps of all fresh builds "
-                                             f"({100 * level:.2f}% hierarchical-bootstrap intervals):", ""] +
+                                             f"(95% hierarchical-bootstrap intervals; the family-wise ones, at "
+                                             f"{100 * levels[1]:.2f}%, decide a contradiction):", ""] +
                       table(["comparison", "claim", "ratio [interval]", "result"], case_rows(slow_cases))))
     v, why = verdict_of(var_cases, "more variable")
     parts.append(Part(v, why, ["Coefficient of variation of the render time, ratio:", ""] +
                       table(["comparison", "claim", "CV ratio [interval]", "result"], case_rows(var_cases))))
     parts.append(locality_part(mr))
-    parts.append(relayout_part(ctx, m, level))
+    parts.append(relayout_part(ctx, m, levels))
     return parts
 
 
@@ -544,7 +555,7 @@ def locality_part(mr):
     return Part(v, why + " (deterministic: exact counts of a cache model, not a timing)", lines)
 
 
-def relayout_part(ctx, m, level):
+def relayout_part(ctx, m, levels):
     """Claim 5e, the causal test: the same comparisons as 5b with every tree renumbered
     depth-first before rendering. If node order is what costs render time, the Tasks/
     Taskloop difference is there in the builder's order and gone after the relayout."""
@@ -558,8 +569,9 @@ def relayout_part(ctx, m, level):
                               mr.render_groups(scene, c, BASE, relayout=True))
                 if not (own and own_b and dfs and dfs_b):
                     continue
-                r_own, ci_own = stats.hierarchical_ratio(own, own_b, level)
-                r, ci = stats.hierarchical_ratio(dfs, dfs_b, level)
+                # levels: a 95% interval supports, a family-wise one contradicts (claim 5b's)
+                r_own, (ci_own, _) = stats.hierarchical_intervals(own, own_b, levels)
+                r, (ci, wide) = stats.hierarchical_intervals(dfs, dfs_b, levels)
                 # Two thresholds, as everywhere: calling the own-order slowdown, or one that
                 # survives the relayout, needs it beyond the render noise (m); calling the
                 # relaid-out renders the same needs them within the stated margin.
@@ -567,8 +579,8 @@ def relayout_part(ctx, m, level):
                 case = Case(f"{scene}, trees by {c}: {v} / {BASE}, relaid out", (scene, c), r, ci,
                             threshold=f"own order > {1 + m:.3f}, relaid out within +/-{100 * same:.0f}%")
                 slower_own = ci_own[0] > 1 + m
-                case.note = f"own order {fmt_ratio(r_own, ci_own)}"
-                if ci[0] > 1 + m:
+                case.note = f"own order {fmt_ratio(r_own, ci_own)}; relaid out, family-wise {fmt_interval(wide)}"
+                if wide[0] > 1 + m:
                     case.fixed = CONTRA  # the difference survives the relayout: not the node order
                 elif slower_own and 1 - same <= ci[0] and ci[1] <= 1 + same:
                     case.fixed = SUPPORT
@@ -586,7 +598,8 @@ def relayout_part(ctx, m, level):
     decide(cases, ctx.failed_render_controls)
     v, why = verdict_of(cases, "slower in the builder's order and not after a depth-first relayout")
     return Part(v, why, [f"Render kernel time with every tree renumbered depth-first before rendering (`sbvh render "
-                         f"--relayout dfs`), ratio of medians ({100 * level:.2f}% hierarchical-bootstrap intervals); "
+                         f"--relayout dfs`), ratio of medians (95% hierarchical-bootstrap intervals; the family-wise ones, at "
+                         f"{100 * levels[1]:.2f}%, decide a contradiction); "
                          f"the note gives the same comparison in the builder's own order (5b):", ""] +
                 table(["comparison", "claim", "ratio [interval]", "result"], case_rows(cases)))
 
@@ -1302,10 +1315,11 @@ def make_report(results_root, out_path, preset="auto"):
     lines += ["## Verdicts", ""]
     lines += table(["#", "claim of the paper", "verdict", "why"],
                    [[j.key, j.title, f"**{j.overall()[0]}**", j.overall()[1]] for j in judged])
-    lines += ["", "*holds*: every comparison that decides it lies on the claimed side (Holm-corrected one-sided tests "
-              "at 5%, or an equivalence test for an equality); *does not hold*: a comparison lies on the other side or "
-              "inside the equivalence margin; *inconclusive*: neither, at the precision reached; *cannot be tested on "
-              "this machine*: it needs more threads (or a device) than the data have.", ""]
+    lines += ["", "*holds*: every comparison that decides it lies on the claimed side (one-sided tests at 5%, or an "
+              "equivalence test for an equality; since every one must pass, none is corrected for the others); *does "
+              "not hold*: a comparison lies on the other side or inside the equivalence margin (Holm-corrected over the "
+              "claim's comparisons, since one is enough); *inconclusive*: neither, at the precision reached; *cannot be "
+              "tested on this machine*: it needs more threads (or a device) than the data have.", ""]
     predictions = modellib.load(results_root)
     if predictions:
         lines += ["## Predicted by the scaling model (not measurements)", "",
@@ -1355,15 +1369,18 @@ def make_report(results_root, out_path, preset="auto"):
               "two cells are compared by the Hodges-Lehmann ratio of their samples with the distribution-free 95% "
               "interval that inverts the Mann-Whitney test.",
               "- A comparison supports a claim when one-sided Mann-Whitney tests of the log times, shifted by the claim's "
-              "threshold, are significant at 5% after Holm's correction over every test of that claim; it contradicts "
-              "when a test the other way is. An equality (claims 3, 7b) needs both one-sided tests of an equivalence "
-              f"test (TOST) against +/-{100 * TIME_MARGIN:g}% (7b: +/-{100 * IN_LINE:g}%); claim 8's \"small but "
+              "threshold, are significant at 5%; it contradicts when a test the other way is significant after Holm's "
+              "correction over every such test of the claim. A claim holds only when all its comparisons support it, an "
+              "intersection-union test whose error stays at 5% uncorrected (Berger 1982); one contradiction is enough "
+              "to fail it, hence the correction on that side alone. An equality (claims 3, 7b) needs both one-sided "
+              f"tests of an equivalence test (TOST) against +/-{100 * TIME_MARGIN:g}% (7b: +/-{100 * IN_LINE:g}%); claim 8's \"small but "
               f"noteworthy\" cost lies between +{100 * NOTEWORTHY:g}% and +{100 * SMALL_COST:g}%; a \"gain\" (claims 2, "
               f"6a) exceeds {100 * GAIN_MARGIN:g}%. Calling a difference needs it beyond the noise floor too; calling no "
               "difference (or the other side) uses the stated margin alone, so an effect the machine cannot resolve is "
               "inconclusive, not contradicted.",
-              f"- Renders are compared with a two-level bootstrap (fresh builds, then reps; {stats.B} resamples, fixed seed) "
-              "and Bonferroni-adjusted intervals, Tasks and Taskloop against NoOpenMP and against TaskingOnly; "
+              f"- Renders are compared with a two-level bootstrap (fresh builds, then reps; {stats.B} resamples, fixed seed): "
+              "95% intervals support, Bonferroni-adjusted ones contradict; Tasks and Taskloop against NoOpenMP and "
+              "against TaskingOnly; "
               f"\"slightly\" slower means beyond {100 * RENDER_MARGIN:g}% or the render noise.",
               "- The noise floor is the widest distance from 1 of the 95% interval of two identical arms of one "
               "binary, interleaved with the rest. Null controls: the base split by round parity (must not differ) "

@@ -91,3 +91,43 @@ def test_a_machine_with_only_the_beyond_presets_gives_no_paper_verdict(tmp_path)
         (tmp_path / machine / preset / "cells").mkdir(parents=True)
     assert sorted(resultslib.load(str(tmp_path))) == ["study-2c"]
     assert sorted(resultslib.load(str(tmp_path), "beyond")) == ["beyond-2c"]
+
+
+# ---------------------------------------------------------------- how one claim is decided
+
+def _claim(ratios, samples=8, seed=0):
+    """One greater-than claim (num/den > 1.05) over len(ratios) comparisons, each of
+    lognormal samples with 3% noise whose true ratio is given, decided as the report does."""
+    import numpy as np
+    rng = np.random.default_rng(seed)
+    cases = []
+    for i, r in enumerate(ratios):
+        den = np.exp(rng.normal(0.0, 0.03, samples))
+        num = r * np.exp(rng.normal(0.0, 0.03, samples))
+        cases.append(report.greater_than(num, den, 1.05, 1.05, f"case {i}", ("s", "c")))
+    report.decide(cases, set())
+    return report.verdict_of(cases, "")[0]
+
+
+def test_a_claim_true_in_many_comparisons_holds():
+    # 24 comparisons each far beyond the threshold, 5 samples a side (what a short sweep
+    # gives): each one alone shows it (p = 1/252 when the samples separate), so the claim must
+    # hold, however many scenes test it. Holm over the 24 would ask p < 0.05/24 of one of
+    # them, which 5 against 5 can never give.
+    assert _claim([1.30] * 24, samples=5) == report.HOLDS
+
+
+def test_holds_keeps_its_error_at_five_percent_when_one_comparison_sits_on_the_threshold():
+    # The least favourable truth for "holds": one comparison exactly at the threshold, the
+    # others far beyond it. The claim is then false, and "holds" must come at most 5% of the
+    # time (the intersection-union test's level), here within binomial noise of 400 trials.
+    wrong = sum(_claim([1.05] + [1.30] * 5, seed=s) == report.HOLDS for s in range(400))
+    assert wrong <= 0.05 * 400 + 3 * (0.05 * 0.95 * 400) ** 0.5, wrong
+
+
+def test_one_contradiction_among_many_is_corrected_for_the_others():
+    # True ratio exactly at the threshold in all 12 comparisons: the claim is not contradicted
+    # (nothing lies below 1.05), so "does not hold" must stay rare: Holm over the 12 keeps the
+    # family-wise error at 5%. Uncorrected, about 1 - 0.95^12 = 46% of the trials would fail it.
+    wrong = sum(_claim([1.05] * 12, seed=s) == report.FAILS for s in range(300))
+    assert wrong <= 0.05 * 300 + 3 * (0.05 * 0.95 * 300) ** 0.5, wrong

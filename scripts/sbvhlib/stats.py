@@ -6,8 +6,9 @@ Hodges-Lehmann estimate of the ratio (the median of all pairwise ratios x_i / y_
 pairwise differences of log times) with the distribution-free interval that inverts the
 Mann-Whitney test; tests of a stated effect shift the logs by it. The median of one cell
 gets the distribution-free order-statistic interval (binomial), which needs at least 6
-samples for 95%. Equivalence is two one-sided tests (TOST) against a margin; several tests
-that decide one claim are Holm-corrected. Render times are resampled hierarchically (fresh
+samples for 95%. Equivalence is two one-sided tests (TOST) against a margin; the tests
+that could contradict one claim are Holm-corrected (report.decide says why those that support
+it are not). Render times are resampled hierarchically (fresh
 builds, then reps within a build)."""
 from __future__ import annotations
 
@@ -160,18 +161,27 @@ def hierarchical_ratio(x_groups: Sequence[Sequence[float]], y_groups: Sequence[S
     """stat(x) / stat(y) for samples in groups (a render cell's fresh builds, each with its
     reps), with a two-level percentile bootstrap: groups resampled with replacement, then
     the values within each chosen group. stat: 'median' or 'cv'."""
+    point, (ci,) = hierarchical_intervals(x_groups, y_groups, (level,), b, seed, stat)
+    return point, ci
+
+
+def hierarchical_intervals(x_groups: Sequence[Sequence[float]], y_groups: Sequence[Sequence[float]],
+                           levels: Sequence[float], b: int = B, seed: int = SEED,
+                           stat: str = "median") -> tuple[float, list[tuple[float, float]]]:
+    """hierarchical_ratio's estimate with an interval at each of several levels, all from the
+    same resamples."""
     xg = [np.asarray(g, dtype=float) for g in x_groups if len(g)]
     yg = [np.asarray(g, dtype=float) for g in y_groups if len(g)]
     if not xg or not yg:
-        return (NAN, (NAN, NAN))
+        return (NAN, [(NAN, NAN) for _ in levels])
     f = np.median if stat == "median" else cv
     point = float(f(np.concatenate(xg)) / f(np.concatenate(yg)))
     rng = np.random.default_rng(seed)
     with np.errstate(divide="ignore", invalid="ignore"):  # a resample of one value has no CV
         rs = _group_stat(_two_level_resamples(xg, b, rng), stat) / _group_stat(_two_level_resamples(yg, b, rng), stat)
     rs = rs[np.isfinite(rs)]
-    a = (1 - level) / 2
-    return (point, (float(np.quantile(rs, a)), float(np.quantile(rs, 1 - a))))
+    return (point, [(float(np.quantile(rs, (1 - lv) / 2)), float(np.quantile(rs, 1 - (1 - lv) / 2)))
+                    for lv in levels])
 
 
 def _two_level_resamples(groups: list[np.ndarray], b: int, rng: np.random.Generator) -> np.ndarray:
