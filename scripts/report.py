@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import beyond as beyondlib  # noqa: E402
+from sbvhlib import host_speed  # noqa: E402
 from sbvhlib import model as modellib  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import stats  # noqa: E402
@@ -881,6 +882,7 @@ def machine_section(mr, ctx):
                  f"time, or off the CPU above {100 * th.get('off_cpu', 0):g}% at 1 thread), {retries} of them measured "
                  f"again; statistics use the undisturbed samples")
     lines += probe_lines(mr.cells)
+    lines += host_speed.report_lines(mr)
     to = [c["key"] for c in mr.cells if c.get("status") == "timed_out"]
     if to:
         lines.append(f"- timed out (lower bounds only): {', '.join('`' + k + '`' for k in to)}")

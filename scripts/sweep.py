@@ -18,7 +18,8 @@ Samples are independent and comparable:
     (at most RETRIES times in a round) and kept, marked; statistics use the undisturbed ones;
   - before and after each sample's process a fixed loop is timed (sbvhlib/probe.py, stored as
     probe_ms): a host that runs the VM slower shows there and nowhere above; it is recorded,
-    not used to leave samples out;
+    not used to leave samples out; and a base sample at 1 thread more than 1.5x off its
+    median in the machine's other result sets gets a warning (sbvhlib/host_speed.py);
   - a base build without a sample yet goes first in its round, since its time sets the
     time-outs of its scene x compiler (a cell that has none would get timeout_max);
   - rounds continue until every cell's 95% interval of the median (order statistics, needs
@@ -77,7 +78,7 @@ from dataclasses import dataclass, field
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paired, paths, probe, runner  # noqa: E402
+from sbvhlib import host_speed, paired, paths, probe, runner  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
@@ -771,6 +772,10 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
     if not state or state.get("seed") != cfg.seed:
         state = {"seed": cfg.seed, "rounds": []}
     progress = Progress(not args.no_progress)
+    # The base against this machine's other result sets: a slowed host shows there, not in steal.
+    speed_refs = host_speed.references(os.path.dirname(os.path.dirname(pdir)), os.path.basename(os.path.dirname(pdir)),
+                                       os.path.basename(pdir))
+    speed_warned = set()
     start = time.monotonic()
     samples_run = failed = timed_out = retried = 0
     stopped = None
@@ -820,6 +825,12 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                     elif sample["status"] == "failed":
                         failed += 1
                         progress.write(f"FAILED {cell.key}: {(sample.get('error') or sample.get('stderr_tail', ''))[-400:]}")
+                    if sample["status"] == "ok" and cell.kind == "build" and cell.variant == BASE and cell.threads == 1:
+                        key = (cell.scene.name, cell.compiler, sample["report"].get("triangles"))
+                        warning = host_speed.sample_warning(speed_refs.get(key), sample["value"])
+                        if warning and key not in speed_warned:
+                            speed_warned.add(key)
+                            progress.write(warning)
                     if not sample.get("disturbed") or sample["status"] != "ok":
                         break
                     if time.monotonic() - start > cfg.budget_s:  # a retry is a sample too

@@ -386,3 +386,44 @@ def test_every_sample_records_the_host_probe(fake_env):
     text = "\n".join(report.probe_lines([cell]))
     assert "median 35.5 ms" in text and "Spearman's rho 1.00" in text and "12 samples" in text, text
     assert report.probe_lines([{"samples": [{"status": "ok", "value": 1.0}]}]) == []
+
+
+def _scale_base(pdir, factor):
+    """Multiply every base sample of a stored result set by factor (a faster or slower day)."""
+    for dirpath, _, names in os.walk(os.path.join(pdir, "cells", "build")):
+        for n in names:
+            path = os.path.join(dirpath, n)
+            rec = files.read_json(path)
+            if rec["variant"] == "NoOpenMP":
+                for s in rec["samples"]:
+                    s["value"] *= factor
+                files.write_json_atomic(path, rec)
+
+
+def test_a_base_far_off_the_machines_other_result_sets_is_warned_of_and_reported(fake_env):
+    fx = fake_env
+    fx.scenes = fx.scenes[:1]
+    argv = fx.args("--variants", "NoOpenMP", "Tasks", "--compilers", "gcc", "--threads", "2", "--no-render",
+                   "--no-noise")
+    assert run_sweep(argv) == 0
+    smoke = os.path.join(fx.results, "fake-box", "smoke")
+    other = os.path.join(fx.results, "fake-box", "bench")
+    shutil.copytree(smoke, other)
+    _scale_base(other, 1 / 3)  # the machine's other set: its base 3x faster than this one's
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        assert sweep.main(argv + ["--force"]) == 0
+    warned = [line for line in err.getvalue().splitlines() if "host speed" in line]
+    assert len(warned) == 1 and "NoOpenMP alpha gcc" in warned[0], err.getvalue()[-2000:]  # once, not per sample
+    from sbvhlib import host_speed
+    mr = resultslib.load(fx.results, "smoke")["fake-box"]
+    (line,) = host_speed.report_lines(mr)
+    assert "More than 1.5x off in 1 of 1" in line and "bench" in line, line
+    # Against a set 1.2x off, nothing is flagged or warned of.
+    _scale_base(other, 3 * 1.2)
+    (line,) = host_speed.report_lines(mr)
+    assert "Within 1.5x" in line, line
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        assert sweep.main(argv + ["--force"]) == 0
+    assert "host speed" not in err.getvalue()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 
+from . import host_speed
 from . import model as modellib
 from . import results as resultslib
 from . import stats
@@ -261,6 +262,11 @@ def _table(header, rows):
     return out + ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
 
 
+def _host_speed(mr) -> list[str]:
+    got = host_speed.report_lines(mr)
+    return got + [""] if got else []
+
+
 def section(results_root) -> list[str]:
     """The whole section, or [] when neither preset has results."""
     beyond, cutoff, target = ({k: v for k, v in resultslib.load(results_root, preset).items() if v.cells}
@@ -272,11 +278,12 @@ def section(results_root) -> list[str]:
              "`make target` (preset `target`), and are kept out of the paper's verdicts above.", ""]
     for name, mr in target.items():
         lines += [f"### Issue 12's targets on {mr.label()} (preset `target`: only the cells they compare, "
-                  f"sampled to +/-2%)", ""] + variants_table(mr)
+                  f"sampled to +/-2%)", ""] + _host_speed(mr) + variants_table(mr)
     for name, mr in beyond.items():
-        lines += [f"### Future variants on {mr.label()}", ""] + variants_table(mr)
+        lines += [f"### Future variants on {mr.label()}", ""] + _host_speed(mr) + variants_table(mr)
     for name, mr in cutoff.items():
-        lines += [f"### Task cut-offs ({', '.join(swept_specs(mr))}) on {mr.label()}", ""] + cutoff_table(mr)
+        lines += [f"### Task cut-offs ({', '.join(swept_specs(mr))}) on {mr.label()}", ""] + _host_speed(mr) + \
+            cutoff_table(mr)
     predicted = predicted_table(modellib.load(results_root))
     if predicted:
         lines += ["### Predicted many-core speedups", ""] + predicted

@@ -9,7 +9,7 @@ import sys
 here = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(here, "..", "..", "..", "scripts"))
 import report  # noqa: E402
-from sbvhlib import results as resultslib, stats  # noqa: E402
+from sbvhlib import host_speed, results as resultslib, stats  # noqa: E402
 from sbvhlib.files import read_json  # noqa: E402
 
 cells, ratios, steal, cpu_wall = [], [], [], []
@@ -32,3 +32,12 @@ for path in sorted(glob.glob(os.path.join(here, "cells", "build", "*", "*", "*",
 print(f"slower by {min(ratios):.2f}-{max(ratios):.2f}x; steal a rep: median {stats.median(steal):.0f} ms, "
       f"max {max(steal):.0f} ms; 1-thread CPU / wall at least {min(cpu_wall):.3f}")
 print("\n".join(report.probe_lines(cells)))
+# The host-speed line the report would print had this run stayed in ../target: its base against
+# the machine's preset folders other than target (sbvhlib/host_speed.py).
+refs = host_speed.references(os.path.join(here, "..", ".."), "intel-xeon-2c", "target")
+for c in cells:
+    if c["variant"] == "NoOpenMP":
+        ref = refs.get((c["scene"], c["compiler"], c["report"].get("triangles")))
+        m = stats.median([s["value"] for s in resultslib.valid_samples(c)])
+        print(f"host speed: {c['scene']} {c['compiler']} base {m:.0f} ms, {ref.ratio(m):.2f}x the other sets' "
+              f"median ({ref.describe()} ms)")
