@@ -129,6 +129,10 @@ def test_beyond_section_sets_the_target_against_the_ceiling(tmp_path):
         text = "\n".join(beyond.section(str(tmp_path)))
         assert "Throughput ceiling" in text and where in text, text
     assert "about **2.00x**" in text
+    # Its share: 4000 / 2400 = 1.667x of 2.00x is 83%, with an interval that holds both runs' noise.
+    assert "reaches **83%** of it" in text, text
+    share, (lo, hi) = beyond.ceiling_share([4000.0] * 8, [2400.0] * 8, alone, both, 2)
+    assert share == pytest.approx(4000 / 2400 / 2) and lo < share < hi and hi - lo < 0.2, (share, lo, hi)
 
 
 def test_the_fastest_is_the_variant_of_the_highest_printed_speedup(tmp_path):

@@ -120,7 +120,7 @@ def variants_table(mr) -> list[str]:
                 verdict = "met" if lo >= TARGET_SPEEDUP else ("not met" if hi < TARGET_SPEEDUP else "not resolved")
                 lines += [f"Fastest at 2 threads: {overall}, {r:.2f}x over NoOpenMP [{lo:.2f}, {hi:.2f}]; the "
                           f"issue's target of {TARGET_SPEEDUP}x is {verdict} (met: the interval lies above it)."]
-                lines += ceiling_lines(mr, scene, overall, r)
+                lines += ceiling_lines(mr, scene, overall, base, _ms(mr, scene, compiler, overall, 2))
                 for ext in external:
                     e2 = _ms(mr, scene, compiler, ext, 2)
                     if e2:
@@ -136,11 +136,21 @@ def load_ceiling(mr, scene):
     return d if d and d.get("result") else None
 
 
-def ceiling_lines(mr, scene, fastest, speedup) -> list[str]:
+def ceiling_share(base, fastest, alone, together, copies) -> tuple[float, tuple[float, float]]:
+    """The fastest variant's speedup (base / fastest) as a share of the ceiling (copies x alone
+    / together), with an interval of at least 95%: the two come from independent runs, so each
+    ratio's 97.5% interval is taken and their ends combined (Bonferroni)."""
+    s, (s_lo, s_hi) = stats.ratio(base, fastest, 0.975)
+    c, (c_lo, c_hi) = stats.ratio(alone, together, 0.975)
+    return s / (copies * c), (s_lo / (copies * c_hi), s_hi / (copies * c_lo) if c_lo > 0 else math.inf)
+
+
+def ceiling_lines(mr, scene, fastest, base, fastest_ms) -> list[str]:
     """The machine's throughput ceiling beside the fastest variant's speedup (scripts/ceiling.py)."""
     d = load_ceiling(mr, scene)
     if d is None:
         return []
+    share, (share_lo, share_hi) = ceiling_share(base, fastest_ms, d["alone_ms"], d["together_ms"], d["copies"])
     res, p = d["result"], d["copies"]
     lo, hi = res["ci95"]
     n = min(len(d["alone_ms"]), len(d["together_ms"]))
@@ -155,7 +165,8 @@ def ceiling_lines(mr, scene, fastest, speedup) -> list[str]:
             f"one-thread NoOpenMP builds run at once each took {res['slowdown']:.3f}x as long as one alone, so a "
             f"perfectly parallel {p}-thread build could expect about **{res['ceiling']:.2f}x** [{lo:.2f}, {hi:.2f}] "
             f"here (an estimate, not a bound: the copies hold {p} working sets, a build one); {where}. "
-            f"{fastest} reaches {speedup / res['ceiling']:.0%} of it (ratio of the two point estimates)."]
+            f"{fastest} reaches **{share:.0%}** of it [{share_lo:.0%}, {share_hi:.0%}] (Hodges-Lehmann ratios; the "
+            f"interval joins the two ratios' 97.5% intervals, so it holds at least 95%)."]
 
 
 # What each swept parameter's value means, for the cut-off tables and figure.
