@@ -12,8 +12,9 @@ Hodges-Lehmann ratio of their samples with its distribution-free 95% interval; a
 decided by one-sided Mann-Whitney tests against the claim's threshold: a claim holds when every
 comparison's test supports it at 5% (an intersection-union test: no correction is needed) and
 fails when one comparison's test against it is significant after Holm's correction over the
-claim's comparisons; equality claims need an equivalence test (TOST) against a stated margin. No effect smaller than the machine's noise floor (two identical arms of one
-binary, interleaved) is called a difference. Null controls (the base split in halves; renders
+claim's comparisons; equality claims need an equivalence test (TOST) against a stated margin.
+No effect smaller than the machine's noise floor (two identical arms of one binary,
+interleaved) is called a difference. Null controls (the base split in halves; renders
 of trees identical to the base's) must pass, or the verdicts resting on them are inconclusive.
 
 Usage: report.py [--results results] [--out results/REPORT.md] [--preset auto|NAME]"""
@@ -599,8 +600,8 @@ def relayout_part(ctx, m, levels):
     decide(cases, ctx.failed_render_controls)
     v, why = verdict_of(cases, "slower in the builder's order and not after a depth-first relayout")
     return Part(v, why, [f"Render kernel time with every tree renumbered depth-first before rendering (`sbvh render "
-                         f"--relayout dfs`), ratio of medians (95% hierarchical-bootstrap intervals; the family-wise ones, at "
-                         f"{100 * levels[1]:.2f}%, decide a contradiction); "
+                         f"--relayout dfs`), ratio of medians (95% hierarchical-bootstrap intervals; the family-wise "
+                         f"ones, at {100 * levels[1]:.2f}%, decide a contradiction); "
                          f"the note gives the same comparison in the builder's own order (5b):", ""] +
                 table(["comparison", "claim", "ratio [interval]", "result"], case_rows(cases)))
 

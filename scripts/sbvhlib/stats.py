@@ -8,8 +8,8 @@ Mann-Whitney test; tests of a stated effect shift the logs by it. The median of 
 gets the distribution-free order-statistic interval (binomial), which needs at least 6
 samples for 95%. Equivalence is two one-sided tests (TOST) against a margin; the tests
 that could contradict one claim are Holm-corrected (report.decide says why those that support
-it are not). Render times are resampled hierarchically (fresh
-builds, then reps within a build)."""
+it are not). Render times are resampled hierarchically (fresh builds, then reps within a
+build)."""
 from __future__ import annotations
 
 import math
