@@ -60,15 +60,16 @@ HOLDS, FAILS, INCONCLUSIVE, UNTESTABLE = "holds", "does not hold", "inconclusive
 SUPPORT, CONTRA, UNDECIDED = "supports", "contradicts", "undecided"
 
 
+def _bracket(ci):
+    return f"[{ci[0]:.3f}, {'inf' if math.isinf(ci[1]) else f'{ci[1]:.3f}'}]"
+
+
 def fmt_ratio(r, ci):
-    if r != r:
-        return "n/a"
-    hi = "inf" if math.isinf(ci[1]) else f"{ci[1]:.3f}"
-    return f"{r:.3f} [{ci[0]:.3f}, {hi}]"
+    return "n/a" if r != r else f"{r:.3f} {_bracket(ci)}"
 
 
 def fmt_interval(ci):
-    return "n/a" if ci[0] != ci[0] else f"[{ci[0]:.3f}, {'inf' if math.isinf(ci[1]) else f'{ci[1]:.3f}'}]"
+    return "n/a" if ci[0] != ci[0] else _bracket(ci)
 
 
 def fmt_p(p):

@@ -773,8 +773,7 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
         state = {"seed": cfg.seed, "rounds": []}
     progress = Progress(not args.no_progress)
     # The base against this machine's other result sets: a slowed host shows there, not in steal.
-    speed_refs = host_speed.references(os.path.dirname(os.path.dirname(pdir)), os.path.basename(os.path.dirname(pdir)),
-                                       os.path.basename(pdir))
+    speed_refs = host_speed.references(os.path.abspath(args.results), machine_meta["name"], cfg.preset)
     speed_warned = set()
     start = time.monotonic()
     samples_run = failed = timed_out = retried = 0

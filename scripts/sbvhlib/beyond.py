@@ -116,15 +116,16 @@ def variants_table(mr) -> list[str]:
                              "SAH", "tree = NoOpenMP's"], rows) + [""]
             overall = _best(mr, scene, compiler, paper + future, 2, base)
             if overall:
-                r, (lo, hi) = stats.ratio(base, _ms(mr, scene, compiler, overall, 2))
+                fastest = _ms(mr, scene, compiler, overall, 2)
+                r, (lo, hi) = stats.ratio(base, fastest)
                 verdict = "met" if lo >= TARGET_SPEEDUP else ("not met" if hi < TARGET_SPEEDUP else "not resolved")
                 lines += [f"Fastest at 2 threads: {overall}, {r:.2f}x over NoOpenMP [{lo:.2f}, {hi:.2f}]; the "
                           f"issue's target of {TARGET_SPEEDUP}x is {verdict} (met: the interval lies above it)."]
-                lines += ceiling_lines(mr, scene, overall, base, _ms(mr, scene, compiler, overall, 2))
+                lines += ceiling_lines(mr, scene, overall, base, fastest)
                 for ext in external:
                     e2 = _ms(mr, scene, compiler, ext, 2)
                     if e2:
-                        r, (lo, hi) = stats.ratio(e2, _ms(mr, scene, compiler, overall, 2))
+                        r, (lo, hi) = stats.ratio(e2, fastest)
                         lines += [f"{ext} / {overall} at 2 threads: {r:.3f} [{lo:.3f}, {hi:.3f}] (> 1: ours is faster)."]
                 lines += [""]
     return lines

@@ -34,10 +34,4 @@ print(f"slower by {min(ratios):.2f}-{max(ratios):.2f}x; steal a rep: median {sta
 print("\n".join(report.probe_lines(cells)))
 # The host-speed line the report would print had this run stayed in ../target: its base against
 # the machine's preset folders other than target (sbvhlib/host_speed.py).
-refs = host_speed.references(os.path.join(here, "..", ".."), "intel-xeon-2c", "target")
-for c in cells:
-    if c["variant"] == "NoOpenMP":
-        ref = refs.get((c["scene"], c["compiler"], c["report"].get("triangles")))
-        m = stats.median([s["value"] for s in resultslib.valid_samples(c)])
-        print(f"host speed: {c['scene']} {c['compiler']} base {m:.0f} ms, {ref.ratio(m):.2f}x the other sets' "
-              f"median ({ref.describe()} ms)")
+print("\n".join(host_speed.report_lines(resultslib.MachineResults("intel-xeon-2c", here, "target", None, cells))))
