@@ -19,14 +19,15 @@ DEBIAN_PACKAGES := build-essential cmake pkg-config git clang libomp-dev libomp-
 	libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev googletest \
 	libopenimageio-dev openimageio-tools pocl-opencl-icd ocl-icd-opencl-dev opencl-headers \
 	opencl-clhpp-headers clinfo libembree-dev python3 python3-pip python3-matplotlib python3-numpy python3-scipy \
-	python3-tqdm python3-pytest
+	python3-tqdm python3-pytest valgrind
 
 SCALE ?= default
 MACHINE ?=
 SWEEP_ARGS ?=
 BUNDLE ?= $(BUILD)/bundle
 .PHONY: all deps variants configure build scenes beyond target test test-python check-variants check-patches race-check \
-	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict ceiling
+	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict ceiling \
+	instructions
 
 all: build
 
@@ -147,6 +148,15 @@ target: build scenes
 # measures it on dragon first, since its 1.9x target is read against it.
 ceiling: build scenes
 	$(PYTHON) scripts/ceiling.py $(if $(MACHINE),--machine $(MACHINE)) $(CEILING_ARGS)
+
+# Instructions per build under callgrind (scripts/instructions.py), beside the CPU time of the
+# same cells in the target set: more work, or the same work slower? Counts ignore the host's
+# load, so this runs on a busy host too.
+INSTRUCTIONS_SCENE ?= interior-100k
+instructions: build scenes
+	$(PYTHON) scripts/instructions.py --scene $(INSTRUCTIONS_SCENE) --build $(BUILD) \
+	  $(if $(MACHINE),--machine $(MACHINE)) $(INSTRUCTIONS_ARGS)
+	$(PYTHON) scripts/report.py
 
 # The machine's noise floor: one binary as two identical arms, interleaved.
 noise: build scenes

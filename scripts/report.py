@@ -34,7 +34,9 @@ from sbvhlib import model as modellib  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import stats  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib import work_counts  # noqa: E402
 from sbvhlib.files import read_json, write_text_atomic  # noqa: E402
+from sbvhlib.markdown import table  # noqa: E402
 from sbvhlib.paths import ROOT  # noqa: E402
 
 BASE = registry.BASE_VARIANT
@@ -76,12 +78,6 @@ def fmt_p(p):
     if p != p:
         return "n/a"
     return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
-
-
-def table(header, rows):
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
-    return out
 
 
 # ---------------------------------------------------------------- comparisons
@@ -1360,6 +1356,9 @@ def make_report(results_root, out_path, preset="auto"):
     used = utilisation_section(results_root)
     if used:
         lines += ["## Where the threads' time went (traced multi-thread builds)", ""] + used
+    counted = work_counts.section(results_root)
+    if counted:
+        lines += ["## Work in instructions (callgrind)", ""] + counted
     beyond = beyondlib.section(results_root)
     if beyond:
         lines += ["## Beyond the paper (not the paper's verdicts)", ""] + beyond

@@ -15,6 +15,7 @@ from . import results as resultslib
 from . import stats
 from . import variants as registry
 from .files import read_json
+from .markdown import table
 
 BASE = registry.BASE_VARIANT
 EXTERNAL = ("Embree",)          # baselines that are not builds of base/sbvh
@@ -112,8 +113,8 @@ def variants_table(mr) -> list[str]:
                              _fmt_ratio(_ms(mr, scene, compiler, best1, 1), t1) if t1 and v != BASE else "-",
                              _fmt_ratio(_ms(mr, scene, compiler, best2, 2), t2) if t2 else "-",
                              f"{sah:.2f}" if sah is not None else "-", same])
-            lines += _table(["variant", "1 thread", "2 threads", "speedup at 2", "gain at 1", "gain at 2",
-                             "SAH", "tree = NoOpenMP's"], rows) + [""]
+            lines += table(["variant", "1 thread", "2 threads", "speedup at 2", "gain at 1", "gain at 2",
+                            "SAH", "tree = NoOpenMP's"], rows) + [""]
             overall = _best(mr, scene, compiler, paper + future, 2, base)
             if overall:
                 fastest = _ms(mr, scene, compiler, overall, 2)
@@ -221,7 +222,7 @@ def cutoff_table(mr) -> list[str]:
                           f"Lowest median: **{best_value:,}**; slower beyond doubt (interval above 1): "
                           f"{', '.join(f'{x:,}' for x in worse) or 'none'}; not told apart from it: "
                           f"{', '.join(f'{x:,}' for x in tied) or 'none'}.", ""]
-                lines += _table(["cut-off", "2 threads", "time / best"], rows) + [""]
+                lines += table(["cut-off", "2 threads", "time / best"], rows) + [""]
     return lines
 
 
@@ -251,8 +252,8 @@ def predicted_table(predictions) -> list[str]:
                           f"costs of `{cal}`: W, S in ms (with the serial set-up), speedup over the variant's own "
                           f"1-thread time (matched to its untraced build). Its error is validated at 2 threads only "
                           f"(REPORT's \"Scaling model\").", ""]
-                lines += _table(["variant", "W", "S", "W/S", "2 thr.: predicted / measured beside ms", "T1/T2",
-                                 "T1/T16", "T1/T64"], rows) + [""]
+                lines += table(["variant", "W", "S", "W/S", "2 thr.: predicted / measured beside ms", "T1/T2",
+                                "T1/T16", "T1/T64"], rows) + [""]
                 chunked = [v for v in pred.get("variants", {}) if v in reg and reg[v].graph_depends_on_threads]
                 seen = [v for v in chunked if pred["variants"][v].get("graph_by_threads")]
                 unseen = [v for v in chunked if v not in seen]
@@ -267,11 +268,6 @@ def predicted_table(predictions) -> list[str]:
                               "model does not see the data-parallel top (a prediction older than predict.py's graphs of "
                               "P threads: run `make predict` again).", ""]
     return lines
-
-
-def _table(header, rows):
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return out + ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
 
 
 def _host_speed(mr) -> list[str]:

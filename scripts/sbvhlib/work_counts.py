@@ -1,0 +1,114 @@
+"""REPORT.md's "Work in instructions" section: the callgrind counts of scripts/instructions.py
+(results/<machine>/instructions/) beside the CPU time of the same cells in one of the
+machine's timing sets, so that a variant's extra CPU time reads as more instructions or as the
+same instructions run slower."""
+from __future__ import annotations
+
+import os
+
+from . import results as resultslib
+from . import stats
+from .files import read_json
+from .markdown import table
+
+# The timing sets a cell's CPU time is taken from, in this order; the cell and the base must
+# both be in the set, since sets differ in host speed (host_speed.py) and a ratio across two
+# would measure the days, not the variants.
+TIMING_PRESETS = ("target", "beyond", "default")
+BASE = "NoOpenMP"
+
+
+def load(results_root) -> dict[str, list[dict]]:
+    """machine -> its counted cells."""
+    out: dict[str, list[dict]] = {}
+    if not os.path.isdir(results_root):
+        return out
+    for name in sorted(os.listdir(results_root)):
+        folder = os.path.join(results_root, name, "instructions")
+        if not os.path.isdir(folder):
+            continue
+        for f in sorted(os.listdir(folder)):
+            d = read_json(os.path.join(folder, f)) if f.endswith(".json") and not f.startswith(".") else None
+            if d and d.get("schema") == 1 and d.get("build"):
+                out.setdefault(name, []).append(d)
+    return out
+
+
+def sample_cpu_ms(record: dict) -> list[float]:
+    """Per valid sample, the median CPU time of its timed builds (rep_usage, warm-ups left out)."""
+    out = []
+    for s in resultslib.valid_samples(record):
+        reps = [u["cpu_ms"] for u in (s.get("report") or {}).get("rep_usage", []) if not u.get("warmup")]
+        if reps:
+            out.append(stats.median(reps))
+    return out
+
+
+def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads):
+    """(preset, commit, CPU ms median of the cell, Hodges-Lehmann ratio to the base at 1 thread
+    with its 95% interval) from the first timing set holding both cells, else None."""
+    for preset in TIMING_PRESETS:
+        mr = timing_sets.get(preset)
+        if mr is None:
+            continue
+        cell, base = mr.build_cell(scene, compiler, variant, threads), mr.build_cell(scene, compiler, BASE, 1)
+        x, y = (sample_cpu_ms(c) if c else [] for c in (cell, base))
+        if x and y:
+            commit = ((cell.get("git") or {}).get("commit") or "?")[:7]
+            return preset, commit, stats.median(x), stats.ratio(x, y)
+    return None
+
+
+def work(d: dict) -> int:
+    """A cell's instructions but the OpenMP runtime's: the builder's own code and the C
+    library it calls. Under valgrind the runtime's count is not the real run's (its waits
+    spin there for up to KMP_BLOCKTIME, here they sleep at once), and it varies by run."""
+    return d["build"] - d.get("by_role", {}).get("OpenMP runtime", 0)
+
+
+def section(results_root) -> list[str]:
+    counted = load(results_root)
+    if not counted:
+        return []
+    lines = ["Instructions one build executes, counted by callgrind (`python3 scripts/instructions.py --scene S "
+             "--variants V ... --threads 1 2`; results/<machine>/instructions/): the difference between a process "
+             "that builds once and one that builds twice, summed over its threads, so the scene loading, the report "
+             "and the runtime's start-up drop out. A count does not depend on the host's load, so it is usable on a "
+             "noisy host where a time is not. *Work*: every instruction but the OpenMP runtime's (the builder's own "
+             "code and the C library it calls); it repeats to within 0.01% (the build's own usage readings and "
+             "clock differ by run). *OpenMP runtime*: its instructions with waiting threads put to sleep at once "
+             "(OMP_WAIT_POLICY=passive, KMP_BLOCKTIME=0) while valgrind runs one thread at a time, so it counts the "
+             "runtime's bookkeeping and the spin in its locks, which depends on valgrind's scheduling and varies by "
+             "run; the timed runs instead spin in every wait for up to 200 ms (libomp's default) and count that as "
+             "CPU time. *CPU per instruction*: the cell's CPU time over the base's (Hodges-Lehmann, 95% interval, "
+             "from one timing set that holds both, named in the row) divided by their work ratio. Above 1 it is the "
+             "same work run slower (memory, caches, the other thread) or CPU spent waiting; a work ratio above 1 is "
+             "more work. The counts and the times come from different commits, both named; they compare only where "
+             "base/ and patches/ are the same at both.", ""]
+    for machine, cells in counted.items():
+        timing_sets = {p: mr for p in TIMING_PRESETS for mr in [resultslib.load(results_root, p).get(machine)]
+                       if mr is not None and mr.cells}
+        groups: dict[tuple, list[dict]] = {}
+        for d in cells:
+            groups.setdefault((d["scene"], d["compiler"]), []).append(d)
+        for (scene, compiler), group in sorted(groups.items()):
+            base = next((d for d in group if d["variant"] == BASE), None)
+            group.sort(key=lambda d: (d["variant"] != BASE, d["variant"], d["threads"]))
+            rows = []
+            for d in group:
+                rel = work(d) / work(base) if base else None
+                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"])
+                if timed and rel:
+                    preset, commit, cpu_ms, (est, (lo, hi)) = timed
+                    cpu, per = f"{cpu_ms:.0f} ({preset}, {commit})", f"{est / rel:.3f} [{lo / rel:.3f}, {hi / rel:.3f}]"
+                else:
+                    cpu, per = "-", "-"
+                git = d.get("git") or {}
+                rows.append([d["variant"], d["threads"], f"{work(d) / 1e9:.4f}", f"{rel:.4f}" if rel else "-",
+                             f"{d.get('by_role', {}).get('OpenMP runtime', 0) / 1e6:.1f}", cpu, per,
+                             (git.get("commit") or "?")[:7] + ("+dirty" if git.get("dirty") else "")])
+            lines += [f"{machine}, {scene}, {compiler}:", ""]
+            lines += table(["variant", "threads", "work, G instructions", "work vs base", "OpenMP runtime, M",
+                            "CPU ms per build (set, commit)", "CPU per instruction vs base", "counted at"], rows)
+            lines += [""]
+    return lines

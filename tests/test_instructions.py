@@ -1,0 +1,139 @@
+"""scripts/instructions.py and its reader sbvhlib/callgrind.py: a hand-written callgrind file of
+known exclusive costs (compressed names, calls, subpositions, two threads), files it must refuse,
+and the real tool on a small scene (skipped without valgrind or the clang build)."""
+import json
+import shutil
+
+import pytest
+
+from sbvhlib import callgrind, paths, work_counts
+
+import instructions  # scripts/ is on the path (conftest)
+
+# main (in prog) costs 5 + 7 of its own and calls memset (in libc) once, whose inclusive cost
+# 100 on the line after `calls=` is not main's; memset's own cost is 100; a second visit to
+# main through its compressed name adds 3.
+THREAD_1 = """\
+# callgrind format
+version: 1
+creator: hand
+positions: line
+events: Ir
+summary: 115
+
+ob=(1) /bin/prog
+fl=(1) prog.c
+fn=(1) main
+10 5
++2 7
+cob=(2) /lib/libc.so.6
+cfl=(2) memset.S
+cfn=(2) memset
+calls=1 0
+* 100
+
+ob=(2)
+fl=(2)
+fn=(2)
+0 100
+
+ob=(1)
+fl=(1)
+fn=(1)
+-1 3
+"""
+# A second thread of the same run: its own name table, a worker in the runtime.
+THREAD_2 = """\
+events: Ir
+totals: 40
+
+ob=(1) /lib/libomp.so.5
+fn=(1) __kmp_launch_thread
+0 40
+"""
+
+
+def test_exclusive_costs_of_a_known_file(tmp_path):
+    (tmp_path / "run-01").write_text(THREAD_1)
+    costs = callgrind.exclusive_costs(tmp_path / "run-01")
+    assert costs == {("/bin/prog", "main"): 15, ("/lib/libc.so.6", "memset"): 100}
+
+
+def test_a_run_sums_its_thread_files(tmp_path):
+    (tmp_path / "run-01").write_text(THREAD_1)
+    (tmp_path / "run-02").write_text(THREAD_2)
+    (tmp_path / "run").write_text("")      # callgrind leaves the bare name empty
+    costs = callgrind.process_costs(tmp_path / "run")
+    assert sum(costs.values()) == 155
+    assert costs[("/lib/libomp.so.5", "__kmp_launch_thread")] == 40
+
+
+@pytest.mark.parametrize("text, message", [
+    ("fn=(1) f\n0 5\n", "before the 'events:' line"),
+    ("events: Ir\nfn=(3)\n0 5\n", "used before it is defined"),
+    ("events: Ir\nsummary: 9\nfn=(1) f\n0 5\n", "add up to 5 Ir, its total says 9"),
+    ("events: Dr\nsummary: 1\n", "no Ir among the events"),
+    ("not a callgrind file\n", "no 'events:' line"),
+])
+def test_files_it_refuses_name_the_file_and_line(tmp_path, text, message):
+    f = tmp_path / "bad-01"
+    f.write_text(text)
+    with pytest.raises(callgrind.CallgrindError, match=message) as e:
+        callgrind.exclusive_costs(f)
+    assert str(f) in str(e.value)
+
+
+def test_a_run_that_wrote_nothing(tmp_path):
+    with pytest.raises(callgrind.CallgrindError, match="wrote no output file"):
+        callgrind.process_costs(tmp_path / "run")
+
+
+def test_roles_of_objects(tmp_path):
+    exe = tmp_path / "sbvh-TaskingOnly"
+    assert instructions.role(str(exe), exe) == "builder"
+    assert instructions.role("/usr/lib/llvm-14/lib/libomp.so.5", exe) == "OpenMP runtime"
+    assert instructions.role("/usr/lib/x86_64-linux-gnu/libgomp.so.1.0.0", exe) == "OpenMP runtime"
+    assert instructions.role("/usr/lib/x86_64-linux-gnu/libc.so.6", exe) == "C library"
+    assert instructions.role("/usr/lib/x86_64-linux-gnu/ld-linux-x86-64.so.2", exe) == "other"
+
+
+needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+
+
+@needs_valgrind
+def test_counts_of_a_real_build(tmp_path):
+    """The base and a tasking variant at 2 threads on a small scene: the same tree, the same
+    work to within 1% (the tasks add bookkeeping, not builder work), the runtime's count only
+    in the OpenMP build, a build's count the difference of the two processes, and the report
+    section reading the cells back."""
+    for v in ("NoOpenMP", "TaskingOnly"):
+        if not paths.sbvh_binary(paths.BUILD, "clang", v).is_file():
+            pytest.skip(f"no clang build of {v} (run `make build`)")
+    if not (paths.GENERATED_SCENES / "hairball-10k.glb").is_file():
+        pytest.skip("no generated scenes (run `make scenes`)")
+    assert instructions.main(["--scene", "hairball-10k", "--variants", "NoOpenMP", "TaskingOnly", "--threads", "2",
+                              "--results", str(tmp_path), "--machine", "m"]) == 0
+    folder = tmp_path / "m" / "instructions"
+    base = json.loads((folder / "hairball-10k-clang-NoOpenMP-t1.json").read_text())
+    tasks = json.loads((folder / "hairball-10k-clang-TaskingOnly-t2.json").read_text())
+    assert base["report"]["tree_hash"] == tasks["report"]["tree_hash"]
+    for d in (base, tasks):
+        assert d["build"] == d["processes"]["warmup_and_build"] - d["processes"]["one_build"]
+        assert d["build"] == sum(d["by_role"].values())
+        assert d["by_role"]["builder"] > 0.9 * d["build"]
+    assert base["by_role"]["OpenMP runtime"] == 0 < tasks["by_role"]["OpenMP runtime"]
+    assert abs(work_counts.work(tasks) / work_counts.work(base) - 1) < 0.01
+
+    # A second run keeps what is there (resume); the section lists both cells.
+    before = (folder / "hairball-10k-clang-NoOpenMP-t1.json").stat().st_mtime_ns
+    assert instructions.main(["--scene", "hairball-10k", "--variants", "NoOpenMP", "--results", str(tmp_path),
+                              "--machine", "m"]) == 0
+    assert (folder / "hairball-10k-clang-NoOpenMP-t1.json").stat().st_mtime_ns == before
+    text = "\n".join(work_counts.section(tmp_path))
+    assert "m, hairball-10k, clang:" in text
+    assert "| TaskingOnly | 2 |" in text and "| NoOpenMP | 1 | " in text
+
+
+def test_an_unknown_scene_is_refused(tmp_path):
+    with pytest.raises(SystemExit, match="no-such-scene"):
+        instructions.main(["--scene", "no-such-scene", "--results", str(tmp_path)])
