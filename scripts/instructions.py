@@ -100,7 +100,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", required=True, metavar="NAME|FILE")
     ap.add_argument("--compiler", default="clang", choices=paths.COMPILERS)
-    ap.add_argument("--variants", nargs="+", default=[registry.BASE_VARIANT, "TaskingOnly", "FutureParallelTopSerialBottom"])
+    ap.add_argument("--variants", nargs="+",
+                    default=[registry.BASE_VARIANT, "TaskingOnly", "FutureParallelTopSerialBottom"])
     ap.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     ap.add_argument("--build", type=Path, default=paths.BUILD)
     ap.add_argument("--results", type=Path, default=paths.RESULTS)
@@ -140,9 +141,10 @@ def main(argv=None) -> int:
                 counted = count_build(exe, scene.path, t, args.timeout)
             except (RuntimeError, callgrind.CallgrindError) as e:
                 sys.exit(f"instructions.py: {scene.name} {args.compiler}/{v}/{t}t: {e}")
-            write_json_atomic(out, {"schema": SCHEMA, "scene": scene.name, "scene_path": paths.relative_to_root(scene.path),
-                                    "triangles": scene.triangles, "compiler": args.compiler, "variant": v, "threads": t,
-                                    "env": ENV, "valgrind": version, "machine": machine, "git": git, **counted})
+            write_json_atomic(out, {"schema": SCHEMA, "scene": scene.name,
+                                    "scene_path": paths.relative_to_root(scene.path), "triangles": scene.triangles,
+                                    "compiler": args.compiler, "variant": v, "threads": t, "env": ENV,
+                                    "valgrind": version, "machine": machine, "git": git, **counted})
             print(f"{scene.name} {args.compiler}/{v}/{t}t: {counted['build'] / 1e9:.3f} G instructions "
                   f"(builder {counted['by_role']['builder'] / 1e9:.3f} G, runtime "
                   f"{counted['by_role']['OpenMP runtime'] / 1e9:.4f} G) -> {paths.relative_to_root(out)}")

@@ -70,24 +70,27 @@ def section(results_root) -> list[str]:
     counted = load(results_root)
     if not counted:
         return []
-    lines = ["Instructions one build executes, counted by callgrind (`python3 scripts/instructions.py --scene S "
-             "--variants V ... --threads 1 2`; results/<machine>/instructions/): the difference between a process "
-             "that builds once and one that builds twice, summed over its threads, so the scene loading, the report "
-             "and the runtime's start-up drop out. A count does not depend on the host's load, so it is usable on a "
-             "noisy host where a time is not. *Work*: every instruction but the OpenMP runtime's (the builder's own "
-             "code and the C library it calls); it repeats to within 0.01% (the build's own usage readings and "
-             "clock differ by run). *OpenMP runtime*: its instructions with waiting threads put to sleep at once "
-             "(OMP_WAIT_POLICY=passive, KMP_BLOCKTIME=0) while valgrind runs one thread at a time, so it counts the "
-             "runtime's bookkeeping and the spin in its locks, which depends on valgrind's scheduling and varies by "
-             "run; the timed runs instead spin in every wait for up to 200 ms (libomp's default) and count that as "
-             "CPU time. *CPU per instruction*: the cell's CPU time over the base's (Hodges-Lehmann, 95% interval, "
-             "from one timing set that holds both, named in the row) divided by their work ratio. Above 1 it is the "
-             "same work run slower (memory, caches, the other thread) or CPU spent waiting; a work ratio above 1 is "
-             "more work. The counts and the times come from different commits, both named; they compare only where "
-             "base/ and patches/ are the same at both.", ""]
+    intro = [
+        "Instructions one build executes, counted by callgrind (`python3 scripts/instructions.py --scene S "
+        "--variants V ... --threads 1 2`, or `make instructions`; results/<machine>/instructions/): a process that "
+        "builds once subtracted from one that builds twice, summed over their threads, so the scene loading, the "
+        "report and the runtime's start-up drop out. A count does not depend on the host's load, so it is usable "
+        "on a noisy host where a time is not.",
+        "*Work*: every instruction but the OpenMP runtime's (the builder's own code and the C library it calls). "
+        "It repeats to within 0.01% (the build's own usage readings differ by run).",
+        "*OpenMP runtime*: its instructions with waiting threads put to sleep at once (OMP_WAIT_POLICY=passive, "
+        "KMP_BLOCKTIME=0) while valgrind runs one thread at a time: its bookkeeping, and the spin in its locks, "
+        "which follows valgrind's scheduling and varies by run. The timed runs instead spin in a wait for a while "
+        "(up to 200 ms, libomp's default KMP_BLOCKTIME) and count that as CPU time.",
+        "*CPU per instruction*: the cell's CPU time over the base's (Hodges-Lehmann, 95% interval, from one timing "
+        "set that holds both, named in the row), divided by their work ratio. Above 1: the same work ran slower "
+        "(memory, caches, the other thread), or CPU went to waiting. A work ratio above 1 is more work.",
+        "The counts and the times come from different commits, both named: they compare only where base/ and "
+        "patches/ are the same at both."]
+    lines = [" ".join(intro), ""]
+    loaded = {p: resultslib.load(results_root, p) for p in TIMING_PRESETS}
     for machine, cells in counted.items():
-        timing_sets = {p: mr for p in TIMING_PRESETS for mr in [resultslib.load(results_root, p).get(machine)]
-                       if mr is not None and mr.cells}
+        timing_sets = {p: sets[machine] for p, sets in loaded.items() if machine in sets and sets[machine].cells}
         groups: dict[tuple, list[dict]] = {}
         for d in cells:
             groups.setdefault((d["scene"], d["compiler"]), []).append(d)
