@@ -104,8 +104,8 @@ needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None, reason="va
 def test_counts_of_a_real_build(tmp_path):
     """The base and a tasking variant at 2 threads on a small scene: the same tree, the same
     work to within 1% (the tasks add bookkeeping, not builder work), the runtime's count only
-    in the OpenMP build, a build's count the difference of the two processes, and the report
-    section reading the cells back."""
+    in the OpenMP build, a build's count the difference of the two processes, the base's work
+    repeating, and the report section reading the cells back."""
     for v in ("NoOpenMP", "TaskingOnly"):
         if not paths.sbvh_binary(paths.BUILD, "clang", v).is_file():
             pytest.skip(f"no clang build of {v} (run `make build`)")
@@ -124,11 +124,17 @@ def test_counts_of_a_real_build(tmp_path):
     assert base["by_role"]["OpenMP runtime"] == 0 < tasks["by_role"]["OpenMP runtime"]
     assert abs(work_counts.work(tasks) / work_counts.work(base) - 1) < 0.01
 
-    # A second run keeps what is there (resume); the section lists both cells.
-    before = (folder / "hairball-10k-clang-NoOpenMP-t1.json").stat().st_mtime_ns
-    assert instructions.main(["--scene", "hairball-10k", "--variants", "NoOpenMP", "--results", str(tmp_path),
-                              "--machine", "m"]) == 0
-    assert (folder / "hairball-10k-clang-NoOpenMP-t1.json").stat().st_mtime_ns == before
+    # A second run keeps what is there (resume); --force counts again, and the work repeats
+    # to within 0.01% (the section's legend says so).
+    cell = folder / "hairball-10k-clang-NoOpenMP-t1.json"
+    before = cell.stat().st_mtime_ns
+    run_base = ["--scene", "hairball-10k", "--variants", "NoOpenMP", "--results", str(tmp_path), "--machine", "m"]
+    assert instructions.main(run_base) == 0
+    assert cell.stat().st_mtime_ns == before
+    assert instructions.main(run_base + ["--force"]) == 0
+    again = json.loads(cell.read_text())
+    assert cell.stat().st_mtime_ns != before
+    assert abs(work_counts.work(again) / work_counts.work(base) - 1) < 1e-4
     text = "\n".join(work_counts.section(tmp_path))
     assert "m, hairball-10k, clang:" in text
     assert "| TaskingOnly | 2 |" in text and "| NoOpenMP | 1 | " in text

@@ -80,8 +80,10 @@ def section(results_root) -> list[str]:
         "It repeats to within 0.01% (the build's own usage readings differ by run).",
         "*OpenMP runtime*: its instructions with waiting threads put to sleep at once (OMP_WAIT_POLICY=passive, "
         "KMP_BLOCKTIME=0) while valgrind runs one thread at a time: its bookkeeping, and the spin in its locks, "
-        "which follows valgrind's scheduling and varies by run. The timed runs instead spin in a wait for a while "
-        "(up to 200 ms, libomp's default KMP_BLOCKTIME) and count that as CPU time.",
+        "which follows valgrind's scheduling and varies by run, and a thread waiting at the end of a taskgroup, "
+        "which keeps looking for a task to run instead of sleeping for as long as valgrind lets it run: so the "
+        "column is not the real run's runtime cost and can be larger than it. The timed runs spin in a wait too, "
+        "for a while (up to 200 ms, libomp's default KMP_BLOCKTIME), and count that as CPU time.",
         "*CPU per instruction*: the cell's CPU time over the base's (Hodges-Lehmann, 95% interval, from one timing "
         "set that holds both, named in the row), divided by their work ratio. Above 1: the same work ran slower "
         "(memory, caches, the other thread), or CPU went to waiting. A work ratio above 1 is more work.",
@@ -111,7 +113,8 @@ def section(results_root) -> list[str]:
                              f"{d.get('by_role', {}).get('OpenMP runtime', 0) / 1e6:.1f}", cpu, per,
                              (git.get("commit") or "?")[:7] + ("+dirty" if git.get("dirty") else "")])
             lines += [f"{machine}, {scene}, {compiler}:", ""]
-            lines += table(["variant", "threads", "work, G instructions", "work vs base", "OpenMP runtime, M",
-                            "CPU ms per build (set, commit)", "CPU per instruction vs base", "counted at"], rows)
+            lines += table(["variant", "threads", "work, G instructions", "work vs base",
+                            "OpenMP runtime under valgrind, M", "CPU ms per build (set, commit)",
+                            "CPU per instruction vs base", "counted at"], rows)
             lines += [""]
     return lines
