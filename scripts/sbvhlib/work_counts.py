@@ -103,7 +103,9 @@ def section(results_root) -> list[str]:
             for d in group:
                 rel = work(d) / work(base) if base else None
                 timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"])
-                if timed and rel:
+                if timed and d is base:
+                    cpu, per = f"{timed[2]:.0f} ({timed[0]}, {timed[1]})", "1 (the base)"
+                elif timed and rel:
                     preset, commit, cpu_ms, (est, (lo, hi)) = timed
                     cpu, per = f"{cpu_ms:.0f} ({preset}, {commit})", f"{est / rel:.3f} [{lo / rel:.3f}, {hi / rel:.3f}]"
                 else:
