@@ -49,6 +49,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from sbvhlib import paths, runner, scenes  # noqa: E402
+from sbvhlib.progress import bar as progressbar  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
 from sbvhlib.tally import Tally  # noqa: E402
 
@@ -71,15 +72,6 @@ class Cell:
         return f"{self.scene.name} {self.compiler}/{self.variant}/{self.threads}t"
 
 
-def progress(total: int, what: str):
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None
-    return tqdm(total=total, desc=what, unit="run", file=sys.stderr, dynamic_ncols=True,
-                mininterval=1.0 if sys.stderr.isatty() else 30.0)
-
-
 def run_cell(cell: Cell, build: Path, tmp: str) -> runner.Report:
     exe = paths.sbvh_binary(build, cell.compiler, cell.variant)
     if cell.kind == "build":
@@ -92,7 +84,7 @@ def run_cell(cell: Cell, build: Path, tmp: str) -> runner.Report:
 
 def run_all(cells: list[Cell], build: Path, jobs: int, what: str) -> dict[Cell, runner.Report]:
     results = {}
-    bar = progress(len(cells), what)
+    bar = progressbar(len(cells), what)
     with tempfile.TemporaryDirectory() as tmp, concurrent.futures.ThreadPoolExecutor(jobs) as pool:
         futures = {pool.submit(run_cell, c, build, tmp): c for c in cells}
         for fut in concurrent.futures.as_completed(futures):

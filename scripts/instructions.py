@@ -30,7 +30,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib import callgrind, paths, runner  # noqa: E402
+from sbvhlib import callgrind, paths, progress, runner  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
 from sbvhlib import scenes as sceneslib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
@@ -127,11 +127,7 @@ def main(argv=None) -> int:
     folder = args.results / machine / "instructions"
     git = machinelib.git_info()
     version = valgrind_version()
-    try:
-        from tqdm import tqdm
-        bar = tqdm(total=len(cells), desc="cells", unit="cell", file=sys.stderr, dynamic_ncols=True)
-    except ImportError:
-        bar = None
+    bar = progress.bar(len(cells), "cells", unit="cell")
     for v, exe, t in cells:
         out = folder / f"{scene.name}-{args.compiler}-{v}-t{t}.json"
         if out.exists() and not args.force:

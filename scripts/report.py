@@ -1254,19 +1254,15 @@ def utilisation_section(results_root) -> list[str]:
     per machine, scene, variant and thread count, the range over runs of how busy the threads
     were, what they waited in, and the time outside the build's parallel region."""
     groups: dict[tuple, list[dict]] = {}
-    if os.path.isdir(results_root):
-        for name in sorted(os.listdir(results_root)):
-            folder = os.path.join(results_root, name, "utilisation")
-            if not os.path.isdir(folder):
+    for name, folder in resultslib.machine_folders(results_root, "utilisation"):
+        for f in sorted(os.listdir(folder)):
+            d = read_json(os.path.join(folder, f)) if f.endswith(".json") else None
+            run = (d or {}).get("run")
+            if not run or not d.get("threads"):
                 continue
-            for f in sorted(os.listdir(folder)):
-                d = read_json(os.path.join(folder, f)) if f.endswith(".json") else None
-                run = (d or {}).get("run")
-                if not run or not d.get("threads"):
-                    continue
-                scene = os.path.splitext(os.path.basename(run.get("scene", "?")))[0]
-                groups.setdefault((name, scene, run.get("compiler", "?"), run.get("variant", "?"),
-                                   int(run.get("threads", 0))), []).append(d)
+            scene = os.path.splitext(os.path.basename(run.get("scene", "?")))[0]
+            groups.setdefault((name, scene, run.get("compiler", "?"), run.get("variant", "?"),
+                               int(run.get("threads", 0))), []).append(d)
     if not groups:
         return []
 

@@ -74,7 +74,7 @@ def exclusive_costs(path: Path | str, event: str = "Ir") -> collections.Counter:
                 fn = _resolve(functions, value, path, n)
             elif key == "cob":
                 _resolve(objects, value, path, n)
-            elif key == "cfn" or key == "cfni":
+            elif key == "cfn":
                 _resolve(functions, value, path, n)
             elif key == "calls":
                 after_calls = True

@@ -8,6 +8,7 @@ import os
 from dataclasses import dataclass
 
 from .files import read_json
+from .results import machine_folders
 
 # The target of issue 10: within 10% at 2 threads for these, on the scenes not calibrated on.
 TARGET_VARIANTS = ("TaskingOnly", "Tasks", "Taskloop")
@@ -44,12 +45,7 @@ FOLDER = "model"  # results/<machine>/model: make predict's predictions of every
 def load(root) -> dict[str, Predictions]:
     """Every machine's predictions under RESULTS/<machine>/model (FOLDER)."""
     out = {}
-    if not os.path.isdir(root):
-        return out
-    for name in sorted(os.listdir(root)):
-        folder = os.path.join(root, name, FOLDER)
-        if not os.path.isdir(folder):
-            continue
+    for name, folder in machine_folders(root, FOLDER):
         scenes = {}
         for f in scene_files(folder):
             d = read_json(f)

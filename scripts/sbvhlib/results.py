@@ -186,6 +186,16 @@ class MachineResults:
                 yield c, s
 
 
+def machine_folders(root, sub):
+    """(machine, RESULTS/<machine>/<sub>) for every machine folder of `root` that has `sub`,
+    by name: where the analyses beside the sweep (model/, utilisation/, instructions/) keep
+    their files."""
+    if not os.path.isdir(root):
+        return []
+    return [(name, os.path.join(root, name, sub)) for name in sorted(os.listdir(root))
+            if os.path.isdir(os.path.join(root, name, sub))]
+
+
 def load(root, preset="auto", skipped=None):
     """{machine name: MachineResults} for every machine folder of `root` with a preset folder
     holding cells/. preset 'auto': the first of PRESET_ORDER that the machine has (the study

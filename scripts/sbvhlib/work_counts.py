@@ -8,6 +8,8 @@ import os
 
 from . import results as resultslib
 from . import stats
+from . import variants as registry
+from .paired import timed_reps
 from .files import read_json
 from .markdown import table
 
@@ -15,18 +17,13 @@ from .markdown import table
 # both be in the set, since sets differ in host speed (host_speed.py) and a ratio across two
 # would measure the days, not the variants.
 TIMING_PRESETS = ("target", "beyond", "default")
-BASE = "NoOpenMP"
+BASE = registry.BASE_VARIANT
 
 
 def load(results_root) -> dict[str, list[dict]]:
     """machine -> its counted cells."""
     out: dict[str, list[dict]] = {}
-    if not os.path.isdir(results_root):
-        return out
-    for name in sorted(os.listdir(results_root)):
-        folder = os.path.join(results_root, name, "instructions")
-        if not os.path.isdir(folder):
-            continue
+    for name, folder in resultslib.machine_folders(results_root, "instructions"):
         for f in sorted(os.listdir(folder)):
             d = read_json(os.path.join(folder, f)) if f.endswith(".json") and not f.startswith(".") else None
             if d and d.get("schema") == 1 and d.get("build"):
@@ -38,7 +35,7 @@ def sample_cpu_ms(record: dict) -> list[float]:
     """Per valid sample, the median CPU time of its timed builds (rep_usage, warm-ups left out)."""
     out = []
     for s in resultslib.valid_samples(record):
-        reps = [u["cpu_ms"] for u in (s.get("report") or {}).get("rep_usage", []) if not u.get("warmup")]
+        reps = [u["cpu_ms"] for u in timed_reps(s.get("report") or {})]
         if reps:
             out.append(stats.median(reps))
     return out
