@@ -24,7 +24,6 @@ import argparse
 import collections
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -55,13 +54,6 @@ def role(obj: str, binary: Path) -> str:
     return "other"
 
 
-def valgrind_version() -> str | None:
-    try:
-        return subprocess.run(["valgrind", "--version"], capture_output=True, text=True, timeout=30).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return None
-
-
 def count_build(exe: Path, scene: Path, threads: int, timeout: float | None) -> dict:
     """One cell: run the two processes side by side (valgrind is one core each) and take
     their difference."""
@@ -82,6 +74,11 @@ def count_build(exe: Path, scene: Path, threads: int, timeout: float | None) -> 
                 raise RuntimeError(f"{' '.join(map(str, cmd))}: {why}: {f.output.strip()[-1500:]}")
         one, two = (callgrind.process_costs(o) for o in outs)
         reports = [read_json(j) or {} for j in jsons]
+    # The difference is one build only if both processes built the same tree.
+    hashes = [r.get("tree_hash") for r in reports]
+    if None in hashes or hashes[0] != hashes[1]:
+        raise RuntimeError(f"{exe} on {scene} at {threads} thread(s): the two processes report tree hashes "
+                           f"{hashes[0]} and {hashes[1]}; their difference would not be one build")
     diff = collections.Counter(two)
     diff.subtract(one)
     by_role = {r: 0 for r in ROLES}
@@ -126,7 +123,7 @@ def main(argv=None) -> int:
     machine = machinelib.machine_name(args.machine)
     folder = args.results / machine / "instructions"
     git = machinelib.git_info()
-    version = valgrind_version()
+    version = machinelib.command_output(["valgrind", "--version"], timeout=30)
     bar = progress.bar(len(cells), "cells", unit="cell")
     for v, exe, t in cells:
         out = folder / f"{scene.name}-{args.compiler}-{v}-t{t}.json"

@@ -83,6 +83,7 @@ from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
 from sbvhlib.files import copy_file_atomic, read_json, write_json_atomic  # noqa: E402
+from sbvhlib.progress import bar as progress_bar  # noqa: E402
 from sbvhlib.stats import median, relative_half_width  # noqa: E402
 
 ROOT = str(paths.ROOT)
@@ -707,17 +708,13 @@ class Progress:
         self.close()
         if not self.enabled:
             return
-        try:
-            from tqdm import tqdm
-        except ImportError:
+        self.bar = progress_bar(max(total_s, 1e-3), f"round {index + 1}: 0/{n}", unit="s",
+                                bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]{postfix}")
+        if self.bar is None:
             self.enabled = False
             print("note: tqdm is not installed (pip install -r scripts/requirements.txt): no progress bar",
                   file=sys.stderr)
             return
-        self.bar = tqdm(total=max(total_s, 1e-3), unit="s", dynamic_ncols=True, file=sys.stderr,
-                        bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]{postfix}",
-                        mininterval=0.5 if sys.stderr.isatty() else 30)
-        self.bar.set_description_str(f"round {index + 1}: 0/{n}")
         self.n, self.done = n, 0
 
     def write(self, msg):

@@ -97,6 +97,23 @@ def test_roles_of_objects(tmp_path):
     assert instructions.role("/usr/lib/x86_64-linux-gnu/ld-linux-x86-64.so.2", exe) == "other"
 
 
+def test_processes_that_built_different_trees_are_refused(tmp_path, monkeypatch):
+    """A cell is the difference of two processes; if they report different trees (or one
+    reports none) the difference is not one build, so the cell is refused, naming both."""
+    from sbvhlib import runner
+    finished = runner.Finished(returncode=0, stdout="", stderr="", seconds=1.0)
+    monkeypatch.setattr(instructions.runner, "run_together", lambda cmds, **kw: [finished for _ in cmds])
+    monkeypatch.setattr(instructions.callgrind, "process_costs", lambda out: {("sbvh", "build"): 10})
+    for hashes, shown in ((["aaaa", "bbbb"], "aaaa and bbbb"), ([None, "bbbb"], "None and bbbb")):
+        reports = iter([{"tree_hash": h} for h in hashes])
+        monkeypatch.setattr(instructions, "read_json", lambda path: next(reports))
+        with pytest.raises(RuntimeError, match=f"tree hashes {shown}"):
+            instructions.count_build(tmp_path / "sbvh-X", tmp_path / "s.glb", 2, timeout=None)
+    reports = iter([{"tree_hash": "aaaa"}, {"tree_hash": "aaaa"}])
+    monkeypatch.setattr(instructions, "read_json", lambda path: next(reports))
+    assert instructions.count_build(tmp_path / "sbvh-X", tmp_path / "s.glb", 2, timeout=None)["build"] == 0
+
+
 needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 
 

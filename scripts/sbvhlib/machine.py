@@ -14,7 +14,8 @@ from .files import slug
 from .paths import ROOT, embree_binary, sbvh_binary
 
 
-def _run(cmd, cwd=None, timeout=10):
+def command_output(cmd, cwd=None, timeout=10):
+    """A command's stripped standard output, or None where it cannot run, fails or times out."""
     try:
         p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
     except (OSError, subprocess.SubprocessError):
@@ -38,14 +39,14 @@ def cpu_model():
                     return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    out = _run(["sysctl", "-n", "machdep.cpu.brand_string"])
+    out = command_output(["sysctl", "-n", "machdep.cpu.brand_string"])
     return out or platform.processor() or platform.machine() or "unknown-cpu"
 
 
 def cpu_topology():
     """physical cores, sockets and threads per core from lscpu where it exists."""
     info = {}
-    out = _run(["lscpu"])
+    out = command_output(["lscpu"])
     if out:
         for line in out.splitlines():
             if ":" not in line:
@@ -118,10 +119,10 @@ def git_info(root=ROOT):
                 "branch": None}
     # --no-optional-locks: reading the state must not even refresh the index.
     git = ["git", "--no-optional-locks"]
-    commit = _run(git + ["rev-parse", "HEAD"], cwd=root)
-    status = _run(git + ["status", "--porcelain", "--untracked-files=no"], cwd=root)
+    commit = command_output(git + ["rev-parse", "HEAD"], cwd=root)
+    status = command_output(git + ["status", "--porcelain", "--untracked-files=no"], cwd=root)
     return {"commit": commit, "dirty": bool(status) if status is not None else None,
-            "branch": _run(git + ["rev-parse", "--abbrev-ref", "HEAD"], cwd=root)}
+            "branch": command_output(git + ["rev-parse", "--abbrev-ref", "HEAD"], cwd=root)}
 
 
 def compiler_versions(build_dir, compilers):
@@ -134,10 +135,10 @@ def compiler_versions(build_dir, compilers):
         entry = {}
         exe = str(sbvh_binary(build_dir, c, "NoOpenMP"))
         if os.access(exe, os.X_OK):
-            entry["sbvh_version"] = _run([exe, "--version"])
+            entry["sbvh_version"] = command_output([exe, "--version"])
         embree = str(embree_binary(build_dir, c))
         if os.access(embree, os.X_OK):  # the Embree row's driver, where it is built
-            entry["embree_version"] = _run([embree, "--version"])
+            entry["embree_version"] = command_output([embree, "--version"])
         cxx = None
         cache = os.path.join(build_dir, c, "CMakeCache.txt")
         try:
@@ -151,7 +152,7 @@ def compiler_versions(build_dir, compilers):
         cxx = cxx or {"gcc": "g++", "clang": "clang++"}.get(c, c)
         entry["cxx"] = cxx
         if shutil.which(cxx):
-            v = _run([cxx, "--version"])
+            v = command_output([cxx, "--version"])
             entry["cxx_version"] = v.splitlines()[0] if v else None
         out[c] = entry
     return out
@@ -165,7 +166,7 @@ def load_average():
 
 
 def opencl_devices():
-    out = _run(["clinfo", "-l"])
+    out = command_output(["clinfo", "-l"])
     return out.splitlines() if out else None
 
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import sys
 
 
-def bar(total: int, what: str, unit: str = "run"):
+def bar(total: float, what: str, unit: str = "run", bar_format: str | None = None):
     try:
         from tqdm import tqdm
     except ImportError:
         return None
-    return tqdm(total=total, desc=what, unit=unit, file=sys.stderr, dynamic_ncols=True,
+    return tqdm(total=total, desc=what, unit=unit, file=sys.stderr, dynamic_ncols=True, bar_format=bar_format,
                 mininterval=1.0 if sys.stderr.isatty() else 30.0)
