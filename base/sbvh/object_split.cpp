@@ -34,6 +34,12 @@ void count_digits(const SortKey* keys, uint32_t begin, uint32_t end, uint32_t* h
     }
 }
 
+// Counts the digits of one pass of keys [begin, end) into that pass's row of counts.
+void count_pass_digits(const SortKey* keys, uint32_t begin, uint32_t end, int pass, uint32_t* row) {
+    std::fill(row, row + kBuckets, 0u);
+    for (uint32_t i = begin; i < end; ++i) ++row[digit(keys[i].key, pass)];
+}
+
 // Turns the counts of one pass into first destinations: bucket by bucket and, within a
 // bucket, chunk by chunk, so that keys with equal digits keep their order.
 void digit_offsets(uint32_t* histograms, uint32_t chunks, int pass) {
@@ -80,9 +86,13 @@ SortKey* radix_sort(SortKey* keys, SortKey* tmp, uint32_t n, uint32_t chunks) {
     SortKey* dst = tmp;
     for (int p = 0; p < kPasses; ++p) {
         // A pass's counts over the whole range do not change as earlier passes reorder the
-        // keys, so one chunk counts once for every pass; several chunks count their new keys.
-        if (p == 0 || chunks > 1)
-            for_each_chunk(chunks, [&](uint32_t c) { count_digits(src, begin(c), begin(c + 1), histograms + c * kHistogram); });
+        // keys, so one chunk counts once for every pass; several chunks count their new keys
+        // pass by pass.
+        if (chunks == 1 && p == 0) count_digits(src, 0, n, histograms);
+        if (chunks > 1)
+            for_each_chunk(chunks, [&](uint32_t c) {
+                count_pass_digits(src, begin(c), begin(c + 1), p, histograms + c * kHistogram + p * kBuckets);
+            });
         const uint32_t first = p * kBuckets + digit(src[0].key, p);
         uint32_t in_first = 0;
         for (uint32_t c = 0; c < chunks; ++c) in_first += histograms[c * kHistogram + first];
@@ -103,6 +113,27 @@ SortKey* sort_keys(SortKey* keys, SortKey* tmp, uint32_t n, uint32_t chunks) {
         return a.key != b.key ? a.key < b.key : a.index < b.index;
     });
     return keys;
+}
+
+// The sort keys of references [begin, end) along `axis`, each with its index.
+void compute_keys(const Reference* refs, uint32_t begin, uint32_t end, int axis, SortKey* keys) {
+    for (uint32_t i = begin; i < end; ++i) {
+        const Bounds& b = refs[i].box;
+        // Halve before adding so that coordinates near FLT_MAX cannot overflow.
+        keys[i] = {order_key(b.lo[axis] * 0.5f + b.hi[axis] * 0.5f), i};
+    }
+}
+
+// The box of the sorted references [begin, end), grown first to last (forward) and last to
+// first (backward): min and max keep the first of equal values, so the two may differ in the
+// sign of a zero, and each direction of the sweep needs its own.
+void chunk_boxes(const Reference* refs, const SortKey* order, uint32_t begin, uint32_t end, Bounds& forward,
+                 Bounds& backward) {
+    Bounds f, b;
+    for (uint32_t i = begin; i < end; ++i) f.grow(refs[order[i].index].box);
+    for (uint32_t i = end; i > begin; --i) b.grow(refs[order[i - 1].index].box);
+    forward = f;
+    backward = b;
 }
 
 uint32_t imbalance(uint32_t left, uint32_t n) { return left * 2 > n ? left * 2 - n : n - left * 2; }
@@ -154,14 +185,7 @@ ObjectSplit find_object_split(const Reference* refs, uint32_t n, int axis,
     ObjectSplit best;
     if (n < 2) return best;
     auto begin = [&](uint32_t c) { return chunk_begin(n, chunks, c); };
-    for_each_chunk(chunks, [&](uint32_t c) {
-        const uint32_t end = begin(c + 1);
-        for (uint32_t i = begin(c); i < end; ++i) {
-            const Bounds& b = refs[i].box;
-            // Halve before adding so that coordinates near FLT_MAX cannot overflow.
-            keys[i] = {order_key(b.lo[axis] * 0.5f + b.hi[axis] * 0.5f), i};
-        }
-    });
+    for_each_chunk(chunks, [&](uint32_t c) { compute_keys(refs, begin(c), begin(c + 1), axis, keys); });
     const SortKey* order = sort_keys(keys, keys_tmp, n, chunks);
 
     if (chunks == 1) {
@@ -171,12 +195,7 @@ ObjectSplit find_object_split(const Reference* refs, uint32_t n, int axis,
         // the direction of the sweep that continues from it.
         std::vector<Bounds> forward(chunks), backward(chunks), before(chunks), after(chunks);
         for_each_chunk(chunks, [&](uint32_t c) {
-            const uint32_t first = begin(c), end = begin(c + 1);
-            Bounds f, b;
-            for (uint32_t i = first; i < end; ++i) f.grow(refs[order[i].index].box);
-            for (uint32_t i = end; i > first; --i) b.grow(refs[order[i - 1].index].box);
-            forward[c] = f;
-            backward[c] = b;
+            chunk_boxes(refs, order, begin(c), begin(c + 1), forward[c], backward[c]);
         });
         for (uint32_t c = 1; c < chunks; ++c) before[c] = join(before[c - 1], forward[c - 1]);
         for (uint32_t c = chunks - 1; c > 0; --c) after[c - 1] = join(after[c], backward[c]);
