@@ -160,3 +160,50 @@ def test_counts_of_a_real_build(tmp_path):
 def test_an_unknown_scene_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="no-such-scene"):
         instructions.main(["--scene", "no-such-scene", "--results", str(tmp_path)])
+
+
+def test_same_sources_asks_git_about_the_builder_paths_only(tmp_path):
+    """Two commits that differ only outside the builder's sources have the same sources; one
+    that changes base/ does not; a commit git does not have cannot be judged."""
+    from sbvhlib import machine
+    import subprocess
+
+    def git(*args):
+        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                              capture_output=True, text=True).stdout.strip()
+    git("init", "-q")
+    (tmp_path / "base").mkdir()
+    (tmp_path / "base" / "a.cpp").write_text("1\n")
+    (tmp_path / "README.md").write_text("x\n")
+    git("add", "-A"), git("commit", "-qm", "one")
+    first = git("rev-parse", "HEAD")
+    (tmp_path / "README.md").write_text("y\n")
+    git("commit", "-qam", "docs")
+    docs = git("rev-parse", "HEAD")
+    (tmp_path / "base" / "a.cpp").write_text("2\n")
+    git("commit", "-qam", "code")
+    code = git("rev-parse", "HEAD")
+    assert machine.same_sources(first, docs, root=tmp_path) is True
+    assert machine.same_sources(docs, code, root=tmp_path) is False
+    assert machine.same_sources(first, "0" * 40, root=tmp_path) is None
+    assert machine.same_sources(first, None, root=tmp_path) is None
+
+
+def test_a_time_from_other_builder_sources_is_not_paired_with_a_count(monkeypatch):
+    """cpu_ratio skips a timing set whose cell or base was timed from other builder sources
+    than the count, and falls through to the next set that matches."""
+    class Set:
+        def __init__(self, commit):
+            self.commit = commit
+
+        def build_cell(self, scene, compiler, variant, threads):
+            return {"git": {"commit": self.commit}, "variant": variant}
+    monkeypatch.setattr(work_counts, "sample_cpu_ms",
+                        lambda cell: [200.0, 202.0, 204.0] if cell["variant"] != "NoOpenMP" else [100.0, 101.0, 102.0])
+    monkeypatch.setattr(work_counts.machinelib, "same_sources", lambda a, b: a[:3] == b[:3])
+    sets = {"target": Set("old1234"), "beyond": Set("new5678")}
+    found = work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted_at="new0000")
+    assert found is not None and found[0] == "beyond" and found[1] == "new5678"
+    assert 1.9 < found[3][0] < 2.1
+    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted_at="xyz0000") is None
+    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted_at="old0000")[0] == "target"

@@ -125,6 +125,23 @@ def git_info(root=ROOT):
             "branch": command_output(git + ["rev-parse", "--abbrev-ref", "HEAD"], cwd=root)}
 
 
+# What a build's instructions and times depend on: the builder, its patches, the OpenMP glue
+# and the compiler flags.
+BUILDER_SOURCES = ("base", "patches", "omp", "CMakeLists.txt")
+
+
+def same_sources(commit_a, commit_b, paths=BUILDER_SOURCES, root=ROOT):
+    """True when `paths` are the same at both commits, False when they differ, None when git
+    cannot tell (a commit it does not have, or no repository)."""
+    if not commit_a or not commit_b:
+        return None
+    if commit_a == commit_b:
+        return True
+    out = command_output(["git", "--no-optional-locks", "diff", "--name-only", commit_a, commit_b, "--", *paths],
+                         cwd=root)
+    return None if out is None else out == ""
+
+
 def compiler_versions(build_dir, compilers):
     """For each compiler: the sbvh binary's own --version line (variant, compiler, runtime)
     and the first line of `CXX --version` for the compiler CMake was configured with. A build

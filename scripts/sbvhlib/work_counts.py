@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 
+from . import machine as machinelib
 from . import results as resultslib
 from . import stats
 from . import variants as registry
@@ -41,18 +42,23 @@ def sample_cpu_ms(record: dict) -> list[float]:
     return out
 
 
-def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads):
+def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted_at=None):
     """(preset, commit, CPU ms median of the cell, Hodges-Lehmann ratio to the base at 1 thread
-    with its 95% interval) from the first timing set holding both cells, else None."""
+    with its 95% interval) from the first timing set holding both cells, timed from the same
+    builder sources (machine.BUILDER_SOURCES) as the count at commit `counted_at`, else None."""
     for preset in TIMING_PRESETS:
         mr = timing_sets.get(preset)
         if mr is None:
             continue
         cell, base = mr.build_cell(scene, compiler, variant, threads), mr.build_cell(scene, compiler, BASE, 1)
-        x, y = (sample_cpu_ms(c) if c else [] for c in (cell, base))
+        if not cell or not base:
+            continue
+        commits = [(c.get("git") or {}).get("commit") for c in (cell, base)]
+        if counted_at is not None and not all(machinelib.same_sources(counted_at, c) for c in commits):
+            continue
+        x, y = sample_cpu_ms(cell), sample_cpu_ms(base)
         if x and y:
-            commit = ((cell.get("git") or {}).get("commit") or "?")[:7]
-            return preset, commit, stats.median(x), stats.ratio(x, y)
+            return preset, (commits[0] or "?")[:7], stats.median(x), stats.ratio(x, y)
     return None
 
 
@@ -84,8 +90,9 @@ def section(results_root) -> list[str]:
         "*CPU per instruction*: the cell's CPU time over the base's (Hodges-Lehmann, 95% interval, from one timing "
         "set that holds both, named in the row), divided by their work ratio. Above 1: the same work ran slower "
         "(memory, caches, the other thread), or CPU went to waiting. A work ratio above 1 is more work.",
-        "The counts and the times come from different commits, both named: they compare only where base/ and "
-        "patches/ are the same at both."]
+        "The counts and the times may come from different commits, both named; a time is used only where the "
+        "builder's sources (base/, patches/, omp/, CMakeLists.txt) are the same at both (git), else the row has "
+        "none."]
     lines = [" ".join(intro), ""]
     loaded = {p: resultslib.load(results_root, p) for p in TIMING_PRESETS}
     for machine, cells in counted.items():
@@ -99,7 +106,8 @@ def section(results_root) -> list[str]:
             rows = []
             for d in group:
                 rel = work(d) / work(base) if base else None
-                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"])
+                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"],
+                                  (d.get("git") or {}).get("commit") or "")
                 if timed and d is base:
                     cpu, per = f"{timed[2]:.0f} ({timed[0]}, {timed[1]})", "1 (the base)"
                 elif timed and rel:
