@@ -207,3 +207,22 @@ def test_a_time_from_other_builder_sources_is_not_paired_with_a_count(monkeypatc
     assert 1.9 < found[3][0] < 2.1
     assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted_at="xyz0000") is None
     assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted_at="old0000")[0] == "target"
+
+
+def test_counts_of_other_builder_sources_are_not_compared(tmp_path, monkeypatch):
+    """A cell counted from other builder sources than the base's gets no work ratio (and so no
+    CPU per instruction); one from the same sources does."""
+    folder = tmp_path / "m" / "instructions"
+    folder.mkdir(parents=True)
+
+    def cell(variant, threads, commit, build):
+        d = {"schema": 1, "scene": "s", "compiler": "clang", "variant": variant, "threads": threads, "build": build,
+             "by_role": {"builder": build, "OpenMP runtime": 0}, "git": {"commit": commit, "dirty": False}}
+        (folder / f"s-clang-{variant}-t{threads}.json").write_text(json.dumps(d))
+    cell("NoOpenMP", 1, "aaa1111", 1000)
+    cell("TaskingOnly", 2, "aaa2222", 1010)
+    cell("Tasks", 2, "bbb3333", 990)
+    monkeypatch.setattr(work_counts.machinelib, "same_sources", lambda a, b: a[:3] == b[:3])
+    rows = {line.split("|")[1].strip(): line for line in work_counts.section(tmp_path) if line.startswith("| T")}
+    assert "| 1.0100 |" in rows["TaskingOnly"]
+    assert "| 0.9900 |" not in rows["Tasks"] and "| - |" in rows["Tasks"]

@@ -92,7 +92,7 @@ def section(results_root) -> list[str]:
         "(memory, caches, the other thread), or CPU went to waiting. A work ratio above 1 is more work.",
         "The counts and the times may come from different commits, both named; a time is used only where the "
         "builder's sources (base/, patches/, omp/, CMakeLists.txt) are the same at both (git), else the row has "
-        "none."]
+        "none; likewise a count is set against the base's only where both were counted from the same sources."]
     lines = [" ".join(intro), ""]
     loaded = {p: resultslib.load(results_root, p) for p in TIMING_PRESETS}
     for machine, cells in counted.items():
@@ -105,7 +105,9 @@ def section(results_root) -> list[str]:
             group.sort(key=lambda d: (d["variant"] != BASE, d["variant"], d["threads"]))
             rows = []
             for d in group:
-                rel = work(d) / work(base) if base else None
+                # Counts compare only when both builds came from the same builder sources.
+                commits = [(x.get("git") or {}).get("commit") for x in (d, base)] if base else []
+                rel = work(d) / work(base) if base and machinelib.same_sources(*commits) else None
                 timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"],
                                   (d.get("git") or {}).get("commit") or "")
                 if timed and d is base:
