@@ -4,6 +4,7 @@ machine_name() is the folder under results/: `--machine`/$SBVH_MACHINE when give
 slug of the CPU model and the number of CPUs this process may run on (`amd-epyc-2c`,
 `intel-xeon-w7-3465x-56c`), so result sets of different machines sit side by side."""
 import datetime
+import functools
 import os
 import platform
 import re
@@ -130,6 +131,7 @@ def git_info(root=ROOT):
 BUILDER_SOURCES = ("base", "patches", "omp", "CMakeLists.txt")
 
 
+@functools.lru_cache(maxsize=None)
 def same_sources(commit_a, commit_b, paths=BUILDER_SOURCES, root=ROOT):
     """True when `paths` are the same at both commits, False when they differ, None when git
     cannot tell (a commit it does not have, or no repository)."""

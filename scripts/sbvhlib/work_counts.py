@@ -42,7 +42,11 @@ def sample_cpu_ms(record: dict) -> list[float]:
     return out
 
 
-def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted_at=None):
+def commit_of(record: dict | None):
+    return ((record or {}).get("git") or {}).get("commit")
+
+
+def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted_at):
     """(preset, commit, CPU ms median of the cell, Hodges-Lehmann ratio to the base at 1 thread
     with its 95% interval) from the first timing set holding both cells, timed from the same
     builder sources (machine.BUILDER_SOURCES) as the count at commit `counted_at`, else None."""
@@ -53,12 +57,11 @@ def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted_at=N
         cell, base = mr.build_cell(scene, compiler, variant, threads), mr.build_cell(scene, compiler, BASE, 1)
         if not cell or not base:
             continue
-        commits = [(c.get("git") or {}).get("commit") for c in (cell, base)]
-        if counted_at is not None and not all(machinelib.same_sources(counted_at, c) for c in commits):
+        if not all(machinelib.same_sources(counted_at, commit_of(c)) for c in (cell, base)):
             continue
         x, y = sample_cpu_ms(cell), sample_cpu_ms(base)
         if x and y:
-            return preset, (commits[0] or "?")[:7], stats.median(x), stats.ratio(x, y)
+            return preset, (commit_of(cell) or "?")[:7], stats.median(x), stats.ratio(x, y)
     return None
 
 
@@ -106,10 +109,9 @@ def section(results_root) -> list[str]:
             rows = []
             for d in group:
                 # Counts compare only when both builds came from the same builder sources.
-                commits = [(x.get("git") or {}).get("commit") for x in (d, base)] if base else []
-                rel = work(d) / work(base) if base and machinelib.same_sources(*commits) else None
-                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"],
-                                  (d.get("git") or {}).get("commit") or "")
+                at = commit_of(d)
+                rel = work(d) / work(base) if base and machinelib.same_sources(at, commit_of(base)) else None
+                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"], at)
                 if timed and d is base:
                     cpu, per = f"{timed[2]:.0f} ({timed[0]}, {timed[1]})", "1 (the base)"
                 elif timed and rel:
