@@ -65,7 +65,7 @@ for exe in "$here"/bin/*/base/sbvh-*; do
     exit 2
   fi
 done
-export SBVH_GIT_COMMIT={commit} SBVH_GIT_DIRTY={dirty}
+export SBVH_GIT_COMMIT={commit} SBVH_GIT_DIRTY={dirty} SBVH_GIT_SOURCES={sources}
 cd "$here/repo"
 exec "$py" scripts/sweep.py --preset {preset} --build "$here/bin" --results "${{RESULTS:-$here/results}}" --no-images "$@"
 """
@@ -157,6 +157,7 @@ def main(argv=None):
     git = machine.git_info()
     run_sh = out / "run.sh"
     run_sh.write_text(RUN_SH.format(commit=git["commit"] or "unknown", dirty="1" if git["dirty"] else "0",
+                                    sources=git.get("sources") or "",
                                     dirty_note=", with uncommitted changes" if git["dirty"] else "",
                                     preset=args.preset), encoding="utf-8")
     run_sh.chmod(0o755)

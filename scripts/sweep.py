@@ -18,8 +18,9 @@ Samples are independent and comparable:
     (at most RETRIES times in a round) and kept, marked; statistics use the undisturbed ones;
   - before and after each sample's process a fixed loop is timed (sbvhlib/probe.py, stored as
     probe_ms): a host that runs the VM slower shows there and nowhere above; it is recorded,
-    not used to leave samples out; and a base sample at 1 thread more than 1.5x off its
-    median in the machine's other result sets gets a warning (sbvhlib/host_speed.py);
+    not used to leave samples out; but a base sample at 1 thread more than 1.5x off its
+    median in the machine's other result sets (sbvhlib/host_speed.py) stops the sweep before
+    it is stored, since nothing it measured then would compare (--slow-host-ok: warn, go on);
   - a base build without a sample yet goes first in its round, since its time sets the
     time-outs of its scene x compiler (a cell that has none would get timeout_max);
   - rounds continue until every cell's 95% interval of the median (order statistics, needs
@@ -30,7 +31,9 @@ Cell files: RESULTS/<machine>/<preset>/cells/<kind>/<scene>/<compiler>/<variant>
 (kind: build, render, relayout, convergence, noise; a relayout cell is a render cell whose
 tree is renumbered depth-first before rendering, the causal test of the paper's claim that
 node order costs render time), written atomically after every sample, so an
-interrupted sweep loses nothing and resumes where it stopped (same command). A cell whose
+interrupted sweep loses nothing and resumes where it stopped (same command). A stored cell
+measured from other builder sources (base/, patches/, omp/, CMakeLists.txt: git_info's
+`sources`) starts again, so that no cell mixes the times of two builders. A cell whose
 sample runs longer than its time-out (a multiple of its scene's base build) is stopped,
 stored as timed out with the builds it finished (a lower bound, never a measurement) and
 not run again unless --retry-timeouts.
@@ -445,9 +448,34 @@ def empty_record(cfg: SweepConfig, cell: Cell) -> dict:
             "threads": cell.threads, "arm": cell.arm, "spec": cell.spec, "status": "pending", "samples": []}
 
 
-def load_record(cfg: SweepConfig, pdir, cell: Cell, force: bool) -> dict:
+def measured_from_other_sources(old_git: dict | None, now_git: dict) -> str | None:
+    """Why a stored cell's samples must not be mixed with the samples about to be taken: they
+    were measured from other builder sources (base/, patches/, omp/, CMakeLists.txt). None
+    where the sources are the same, or where nothing can tell (then the samples are kept)."""
+    old_git = old_git or {}
+    commit = old_git.get("commit")
+    if not commit:
+        return None
+    at = f"{commit[:7]}{' with uncommitted changes' if old_git.get('dirty') else ''}"
+    if old_git.get("sources") and now_git.get("sources"):
+        return None if old_git["sources"] == now_git["sources"] else f"measured from other builder sources ({at})"
+    # Older records name only their commit: git compares the commits where both trees were clean.
+    if old_git.get("dirty") or now_git.get("dirty"):
+        return None
+    same = machinelib.same_sources(commit, now_git.get("commit"))
+    return f"measured from other builder sources ({at})" if same is False else None
+
+
+def load_record(cfg: SweepConfig, pdir, cell: Cell, force: bool, now_git: dict, restarted: dict | None = None) -> dict:
+    """The stored record of a cell, or a new one where --force, another spec or other builder
+    sources (now_git: git_info() of this run) say to start again; restarted collects why."""
     old = read_json(cell_path(pdir, cell))
     if force or old is None or old.get("spec") != cell.spec:
+        return empty_record(cfg, cell)
+    why = measured_from_other_sources(old.get("git"), now_git) if old.get("samples") else None
+    if why:
+        if restarted is not None:
+            restarted.setdefault(why, []).append(cell.key)
         return empty_record(cfg, cell)
     if old.get("status") == "failed":  # a new run tries a failed cell again; its samples stay
         old["status"] = "ok" if valid_values(old) else "pending"
@@ -763,7 +791,7 @@ def shuffled(cells: list[Cell], seed: int, index: int, records: dict) -> list[Ce
 
 def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict, args) -> int:
     by_key = {c.key: c for c in cells}
-    records = {c.key: load_record(cfg, pdir, c, args.force) for c in cells}
+    records = {c.key: load_record(cfg, pdir, c, args.force, machine_meta["git"]) for c in cells}
     rounds_path = os.path.join(pdir, "rounds.json")
     state = read_json(rounds_path) if not args.force else None
     if not state or state.get("seed") != cfg.seed:
@@ -774,7 +802,8 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
     speed_warned = set()
     start = time.monotonic()
     samples_run = failed = timed_out = retried = 0
-    stopped = None
+    stopped = slowed = None
+    round_stored = True
     try:
         while True:
             rounds = state["rounds"]
@@ -784,6 +813,7 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                 done_keys = {k for k in rnd["order"] if any(s.get("round") == rnd["index"]
                                                            for s in records.get(k, {}).get("samples", []))}
                 order = [c for c in order if c.key not in done_keys]
+                round_stored = True
             else:
                 todo = round_cells(cells, records)
                 if not todo:
@@ -794,7 +824,9 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                 rnd = {"index": index, "order": [c.key for c in order],
                        "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
                 rounds.append(rnd)
-                write_json_atomic(rounds_path, state)
+                # Stored with its first sample: a run that stops before one (a slowed host, an
+                # interrupt) leaves the stored rounds as they were.
+                round_stored = False
             progress.start_round(rnd["index"], sum(est_sample_s(cfg, c, records) for c in order), len(order))
             for cell in order:
                 pos = rnd["order"].index(cell.key)
@@ -811,7 +843,22 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                 retry_of = None
                 for attempt in range(1 + RETRIES):
                     sample = run_sample(cfg, cell, record, pdir, rnd["index"], pos, timeout, retry_of)
+                    warning = None
+                    if sample["status"] == "ok" and cell.kind == "build" and cell.variant == BASE and cell.threads == 1:
+                        key = (cell.scene.name, cell.compiler, sample["report"].get("triangles"))
+                        warning = host_speed.sample_warning(speed_refs.get(key), sample["value"])
+                    if warning and not args.slow_host_ok:
+                        progress.write(f"{warning} The sweep stops here and does not keep this sample: run it "
+                                       f"again on a steady host, or with --slow-host-ok to measure anyway.")
+                        stopped = slowed = "the host ran slowed (a base sample far off this machine's other sets)"
+                        break
+                    if warning and key not in speed_warned:
+                        speed_warned.add(key)
+                        progress.write(warning)
                     finish_record(record, cell, sample, machine_meta)
+                    if not round_stored:
+                        write_json_atomic(rounds_path, state)
+                        round_stored = True
                     write_json_atomic(cell_path(pdir, cell), record)
                     samples_run += 1
                     if sample["status"] == "timed_out":
@@ -821,18 +868,14 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                     elif sample["status"] == "failed":
                         failed += 1
                         progress.write(f"FAILED {cell.key}: {(sample.get('error') or sample.get('stderr_tail', ''))[-400:]}")
-                    if sample["status"] == "ok" and cell.kind == "build" and cell.variant == BASE and cell.threads == 1:
-                        key = (cell.scene.name, cell.compiler, sample["report"].get("triangles"))
-                        warning = host_speed.sample_warning(speed_refs.get(key), sample["value"])
-                        if warning and key not in speed_warned:
-                            speed_warned.add(key)
-                            progress.write(warning)
                     if not sample.get("disturbed") or sample["status"] != "ok":
                         break
                     if time.monotonic() - start > cfg.budget_s:  # a retry is a sample too
                         break
                     retried += attempt < RETRIES
                     retry_of = len(record["samples"]) - 1
+                if slowed:
+                    break
                 progress.step(est_sample_s(cfg, cell, records),
                               f"{rnd['index'] + 1}: {pos + 1}/{len(rnd['order'])} {cell.key} {record['status']}")
             if stopped:
@@ -845,14 +888,17 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
               f"to resume", file=sys.stderr)
         return 130
     progress.close()
+    if not round_stored:
+        state["rounds"].pop()
     state["stopped"] = stopped
-    write_json_atomic(rounds_path, state)
+    if samples_run or not args.force:  # a --force run that stored nothing leaves the old set whole
+        write_json_atomic(rounds_path, state)
     reached = sum(1 for c in cells if records[c.key].get("precision", {}).get("reached"))
     print(f"took {samples_run} samples in {(time.monotonic() - start) / 60:.1f} min over {len(state['rounds'])} "
           f"rounds ({retried} retried as disturbed, {timed_out} timed out, {failed} failed); stopped: {stopped}; "
           f"{reached} of {len(cells)} cells reached their precision", file=sys.stderr)
     print(f"results in {pdir}", file=sys.stderr)
-    return 1 if failed else 0
+    return 3 if slowed else 1 if failed else 0
 
 
 # ---------------------------------------------------------------- configuration
@@ -959,6 +1005,8 @@ def parse_args(argv=None):
     ap.add_argument("--timeout-max", type=float, help="seconds, upper bound (and the time-out without a base)")
     ap.add_argument("--max-cells", type=int, help="stop after this many samples (resume later)")
     ap.add_argument("--force", action="store_true", help="start every cell again")
+    ap.add_argument("--slow-host-ok", action="store_true",
+                    help="go on where a base sample says the host runs slowed (sbvhlib/host_speed.py): warn only")
     ap.add_argument("--retry-timeouts", action="store_true", help="measure timed-out cells again")
     ap.add_argument("--list", action="store_true", help="list the cells and their state; run nothing")
     ap.add_argument("--dry-run", action="store_true", help="print what would run and an estimate; run nothing")
@@ -984,7 +1032,11 @@ def main(argv=None):
             if rec and rec.get("status") == "timed_out":
                 rec.update(status="ok" if valid_values(rec) else "pending")
                 write_json_atomic(cell_path(pdir, c), rec)
-    records = {c.key: load_record(cfg, pdir, c, args.force) for c in cells}
+    restarted = {}
+    records = {c.key: load_record(cfg, pdir, c, args.force, meta["git"], restarted) for c in cells}
+    for why, keys in restarted.items():
+        print(f"note: {len(keys)} cell(s) start again, their stored samples {why} and not mixed with new ones: "
+              f"{', '.join(keys[:4])}{' ...' if len(keys) > 4 else ''}", file=sys.stderr)
     pending = [c for c in cells if needs_sample(records[c.key], c)]
     est_min = sum(est_sample_s(cfg, c, records) * max(1, c.sampling.min_samples - len(valid_values(records[c.key])))
                   for c in pending) / 60

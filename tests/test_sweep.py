@@ -325,7 +325,10 @@ def test_machine_of_a_copy_without_git_or_cmake_cache(fake_env, monkeypatch):
     from sbvhlib import machine
     monkeypatch.setenv("SBVH_GIT_COMMIT", "0123abc")
     monkeypatch.setenv("SBVH_GIT_DIRTY", "1")
-    assert machine.git_info() == {"commit": "0123abc", "dirty": True, "branch": None}
+    monkeypatch.setenv("SBVH_GIT_SOURCES", "")
+    assert machine.git_info() == {"commit": "0123abc", "dirty": True, "branch": None, "sources": None}
+    monkeypatch.setenv("SBVH_GIT_SOURCES", "abc123")
+    assert machine.git_info()["sources"] == "abc123"
     gcc = machine.compiler_versions(fake_env.build, ["gcc"])["gcc"]
     assert "cxx_version" not in gcc and gcc["sbvh_version"].startswith("sbvh NoOpenMP gcc"), gcc
 
@@ -410,9 +413,19 @@ def test_a_base_far_off_the_machines_other_result_sets_is_warned_of_and_reported
     other = os.path.join(fx.results, "fake-box", "bench")
     shutil.copytree(smoke, other)
     _scale_base(other, 1 / 3)  # the machine's other set: its base 3x faster than this one's
+    # By default the sweep stops at the first such base sample and stores nothing: the set
+    # measured before stays whole, rounds included.
+    before = {f: files.read_json(f) for f in fx.cells() + [os.path.join(smoke, "rounds.json")]}
+    calls = len(fx.calls())
     err = io.StringIO()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
-        assert sweep.main(argv + ["--force"]) == 0
+        assert sweep.main(argv + ["--force"]) == 3
+    assert len(fx.calls()) == calls + 1, "stopped after the one base sample"
+    assert {f: files.read_json(f) for f in before} == before, "a stopped --force run changed the stored set"
+    assert "--slow-host-ok" in err.getvalue() and "stopped: the host ran slowed" in err.getvalue(), err.getvalue()[-2000:]
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        assert sweep.main(argv + ["--force", "--slow-host-ok"]) == 0
     warned = [line for line in err.getvalue().splitlines() if "host speed" in line]
     assert len(warned) == 1 and "NoOpenMP alpha gcc" in warned[0], err.getvalue()[-2000:]  # once, not per sample
     from sbvhlib import host_speed
@@ -427,3 +440,80 @@ def test_a_base_far_off_the_machines_other_result_sets_is_warned_of_and_reported
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         assert sweep.main(argv + ["--force"]) == 0
     assert "host speed" not in err.getvalue()
+
+
+def test_cells_measured_from_other_builder_sources_start_again(fake_env, monkeypatch):
+    """A resumed sweep does not mix samples of two builders in one cell: a stored cell whose
+    builder sources (git_info's `sources`) differ from the tree's starts again; an older
+    record that names only its commit is judged by git where both trees were clean, and kept
+    where nothing can tell."""
+    fx = fake_env
+    fx.scenes = fx.scenes[:1]
+    argv = fx.args("--variants", "NoOpenMP", "Tasks", "--compilers", "gcc", "--threads", "2", "--no-render",
+                   "--no-noise")
+    assert run_sweep(argv) == 0
+    first = len(fx.calls())
+    assert first == 4 and all(r["git"].get("sources") for r in records(fx).values())
+    assert run_sweep(argv) == 0 and len(fx.calls()) == first, "same sources: nothing to take again"
+
+    def rewrite(change):
+        for path in fx.cells():
+            rec = files.read_json(path)
+            change(rec["git"])
+            files.write_json_atomic(path, rec)
+    rewrite(lambda g: g.update(sources="0" * 16))
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        assert sweep.main(argv) == 0
+    assert len(fx.calls()) == 2 * first, "every cell measured again"
+    assert "2 cell(s) start again" in err.getvalue() and "other builder sources" in err.getvalue(), err.getvalue()
+    assert all(r["git"]["sources"] != "0" * 16 and len(r["samples"]) == 2 for r in records(fx).values())
+
+    # Records from before `sources` existed: git's word on the two commits decides.
+    rewrite(lambda g: (g.pop("sources"), g.update(commit="f" * 40, dirty=False)))
+    now = {"commit": "e" * 40, "dirty": False, "sources": "1" * 16}
+    old = {"commit": "f" * 40, "dirty": False}
+    monkeypatch.setattr(sweep.machinelib, "same_sources", lambda a, b: None)
+    assert sweep.measured_from_other_sources(old, now) is None, "git cannot tell: kept"
+    monkeypatch.setattr(sweep.machinelib, "same_sources", lambda a, b: True)
+    assert sweep.measured_from_other_sources(old, now) is None
+    assert sweep.measured_from_other_sources(dict(old, dirty=True), now) is None
+    monkeypatch.setattr(sweep.machinelib, "same_sources", lambda a, b: False)
+    assert "fffffff" in sweep.measured_from_other_sources(old, now)
+    assert sweep.measured_from_other_sources(dict(old, dirty=True), now) is None, "a dirty tree: git cannot tell"
+    assert sweep.measured_from_other_sources({}, now) is None
+    # This run's tree as clean and without `sources` too, whatever the checkout's state.
+    monkeypatch.setattr(sweep.machinelib, "git_info", lambda root=None: {"commit": "e" * 40, "dirty": False,
+                                                                          "branch": "main", "sources": None})
+    assert run_sweep(argv) == 0 and len(fx.calls()) == 3 * first, "git said the sources differ"
+    monkeypatch.setattr(sweep.machinelib, "same_sources", lambda a, b: None)
+    assert run_sweep(argv) == 0 and len(fx.calls()) == 3 * first, "git cannot tell: the samples are kept"
+
+
+def test_sources_id_names_the_builder_sources_as_they_are(tmp_path):
+    """sources_id changes with a committed or uncommitted change under base/ and with a new
+    file there, and not with a change elsewhere."""
+    from sbvhlib import machine
+
+    def git(*args):
+        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                              capture_output=True, text=True).stdout.strip()
+    git("init", "-q")
+    for d in ("base", "patches", "omp"):
+        (tmp_path / d).mkdir()
+        (tmp_path / d / "a").write_text("1\n")
+    (tmp_path / "CMakeLists.txt").write_text("x\n")
+    (tmp_path / "README.md").write_text("x\n")
+    git("add", "-A"), git("commit", "-qm", "one")
+    ids = [machine.sources_id(tmp_path)]
+    (tmp_path / "README.md").write_text("y\n")
+    git("commit", "-qam", "docs")
+    assert machine.sources_id(tmp_path) == ids[0], "a change outside the builder's sources"
+    (tmp_path / "base" / "a").write_text("2\n")
+    ids.append(machine.sources_id(tmp_path))
+    git("commit", "-qam", "code")
+    assert machine.sources_id(tmp_path) == ids[1], "the same sources, committed or not"
+    (tmp_path / "omp" / "new.cpp").write_text("int x;\n")
+    ids.append(machine.sources_id(tmp_path))
+    assert None not in ids and len(set(ids)) == 3, ids
+    assert machine.sources_id(tmp_path / "base" / "missing") is None

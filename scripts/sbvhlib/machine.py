@@ -5,6 +5,7 @@ slug of the CPU model and the number of CPUs this process may run on (`amd-epyc-
 `intel-xeon-w7-3465x-56c`), so result sets of different machines sit side by side."""
 import datetime
 import functools
+import hashlib
 import os
 import platform
 import re
@@ -114,16 +115,19 @@ def machine_name(explicit=None):
 
 
 def git_info(root=ROOT):
+    """The commit, whether the tree has uncommitted changes, and `sources`: sources_id(), the
+    name of the builder's sources as they are (None where git cannot tell)."""
     # A copy without its repository (the portable bundle's run.sh) names the commit it came from.
     if os.environ.get("SBVH_GIT_COMMIT"):
         return {"commit": os.environ["SBVH_GIT_COMMIT"], "dirty": os.environ.get("SBVH_GIT_DIRTY") == "1",
-                "branch": None}
+                "branch": None, "sources": os.environ.get("SBVH_GIT_SOURCES") or None}
     # --no-optional-locks: reading the state must not even refresh the index.
     git = ["git", "--no-optional-locks"]
     commit = command_output(git + ["rev-parse", "HEAD"], cwd=root)
     status = command_output(git + ["status", "--porcelain", "--untracked-files=no"], cwd=root)
     return {"commit": commit, "dirty": bool(status) if status is not None else None,
-            "branch": command_output(git + ["rev-parse", "--abbrev-ref", "HEAD"], cwd=root)}
+            "branch": command_output(git + ["rev-parse", "--abbrev-ref", "HEAD"], cwd=root),
+            "sources": sources_id(root)}
 
 
 # What a build's instructions and times depend on: the builder, its patches, the OpenMP glue
@@ -142,6 +146,26 @@ def same_sources(commit_a, commit_b, paths=BUILDER_SOURCES, root=ROOT):
     out = command_output(["git", "--no-optional-locks", "diff", "--name-only", commit_a, commit_b, "--", *paths],
                          cwd=root)
     return None if out is None else out == ""
+
+
+def sources_id(root=ROOT, paths=BUILDER_SOURCES):
+    """A name for the builder's sources as they are in the working tree: a hash of the path and
+    content of every file git tracks or would track under `paths`, uncommitted changes and
+    new files included. The same files give the same name, whatever the commit. None where
+    git cannot tell."""
+    listed = command_output(["git", "--no-optional-locks", "ls-files", "--cached", "--others", "--exclude-standard",
+                             "-z", "--", *paths], cwd=root)
+    if listed is None:
+        return None
+    h = hashlib.sha1()
+    for name in sorted(set(filter(None, listed.split("\0")))):
+        path = os.path.join(root, name)
+        if not os.path.isfile(path):  # deleted in the working tree
+            continue
+        with open(path, "rb") as f:
+            data = f.read()
+        h.update(f"{name}\0{len(data)}\0".encode() + data)
+    return h.hexdigest()[:16]
 
 
 def compiler_versions(build_dir, compilers):
