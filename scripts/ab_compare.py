@@ -29,7 +29,7 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paired, paths, probe, runner, stats  # noqa: E402
+from sbvhlib import files, paired, paths, probe, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 
@@ -85,9 +85,13 @@ def main(argv=None):
     scene = str(scene[0].path)
     meta = machinelib.collect(str(paths.BUILD), (), args.machine)
     out = args.out or os.path.join(str(paths.RESULTS), meta["name"], "ab", f"{args.label}.json")
-    state = read_json(out) or {"label": args.label, "a": args.a, "b": args.b, "scene": scene, "threads": args.threads,
-                               "warmup": args.warmup, "reps": args.reps, "seed": args.seed, "git": meta["git"],
-                               "machine": meta["name"], "cpu_model": meta["cpu_model"], "rounds": []}
+    fresh = {"label": args.label, "a": args.a, "b": args.b, "a_sha256": files.sha256_of(args.a),
+             "b_sha256": files.sha256_of(args.b), "scene": scene, "threads": args.threads, "warmup": args.warmup,
+             "reps": args.reps, "seed": args.seed, "git": meta["git"], "machine": meta["name"],
+             "cpu_model": meta["cpu_model"], "rounds": []}
+    # A resumed run must measure the same two binaries (by their bytes) the same way.
+    state = paired.resume_or_start(out, fresh, ("a", "b", "a_sha256", "b_sha256", "scene", "threads", "warmup", "reps"),
+                                   "ab_compare.py")
     timeout = 600.0
 
     def sample(arm):

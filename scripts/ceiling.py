@@ -35,7 +35,7 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paired, paths, probe, runner, stats  # noqa: E402
+from sbvhlib import files, paired, paths, probe, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 
@@ -124,14 +124,12 @@ def main(argv=None):
     if copies < 2:
         raise SystemExit(f"ceiling.py: --copies must be at least 2 (got {copies})")
     out = args.out or os.path.join(str(paths.RESULTS), meta["name"], "ceiling", f"{scene.name}.json")
-    fresh = {"scene": scene.name, "scene_path": str(scene.path), "exe": exe, "copies": copies, "threads": 1,
-             "warmup": args.warmup, "reps": args.reps, "seed": args.seed, "git": meta["git"], "machine": meta["name"],
-             "cpu_model": meta["cpu_model"], "cpu": meta["cpu"], "rounds": []}
-    state = read_json(out) or fresh
-    for key in ("scene", "copies", "warmup", "reps"):
-        if state.get(key) != fresh[key]:
-            raise SystemExit(f"ceiling.py: {out} was measured with {key}={state.get(key)}, not {fresh[key]}; "
-                             f"give another --out")
+    fresh = {"scene": scene.name, "scene_path": str(scene.path), "exe": exe, "exe_sha256": files.sha256_of(exe),
+             "copies": copies, "threads": 1, "warmup": args.warmup, "reps": args.reps, "seed": args.seed,
+             "git": meta["git"], "machine": meta["name"], "cpu_model": meta["cpu_model"], "cpu": meta["cpu"],
+             "rounds": []}
+    # A resumed run must time the same binary (a rebuild changes its bytes) the same way.
+    state = paired.resume_or_start(out, fresh, ("scene", "exe_sha256", "copies", "warmup", "reps"), "ceiling.py")
 
     def sample(arm):
         return one_sample(exe, str(scene.path), 1 if arm == "alone" else copies, args.warmup, args.reps)

@@ -15,7 +15,6 @@ Usage: fetch_scenes.py [--only NAME ...] [--list] [--downloads DIR] [--force]
 import argparse
 import datetime
 import fnmatch
-import hashlib
 import os
 import shutil
 import subprocess
@@ -29,7 +28,7 @@ import urllib.request
 import zipfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib.files import copy_file_atomic, read_json, write_json_atomic  # noqa: E402
+from sbvhlib.files import copy_file_atomic, read_json, sha256_of, write_json_atomic  # noqa: E402
 from sbvhlib.paths import FETCH_CONFIG, ROOT  # noqa: E402
 
 
@@ -39,14 +38,6 @@ class FetchError(Exception):
 
 def archive_name(entry):
     return os.path.basename(urllib.parse.urlparse(entry["url"]).path) or f"{entry['name']}.{entry.get('archive', 'zip')}"
-
-
-def sha256_of(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def human(n):

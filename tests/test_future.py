@@ -4,6 +4,7 @@ cut-off is taken to both ends (every node a task; no task at all), and bad text 
 be a clear error before any build."""
 import json
 import os
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -209,8 +210,10 @@ def test_ab_compare_two_binaries(tmp_path):
     if exe is None:
         pytest.skip("no build")
     out = tmp_path / "ab.json"
+    a = tmp_path / "sbvh-a"
+    shutil.copy2(exe, a)
     cmd = [_sys.executable, os.path.join(os.path.dirname(__file__), "..", "scripts", "ab_compare.py"),
-           "--a", str(exe), "--b", str(exe), "--scene", str(scene("tiny")), "--warmup", "0", "--out", str(out)]
+           "--a", str(a), "--b", str(exe), "--scene", str(scene("tiny")), "--warmup", "0", "--out", str(out)]
     p = subprocess.run(cmd + ["--rounds", "2"], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     d = json.loads(out.read_text())
@@ -221,6 +224,12 @@ def test_ab_compare_two_binaries(tmp_path):
     d = json.loads(out.read_text())
     assert p.returncode == 0 and len(d["rounds"]) == 3, "resumed: one more round"
     assert d["result"]["verdict"] in ("within", "slower", "not resolved")
+    # Another binary at the same path (a rebuild) is not resumed into the same rounds.
+    with open(a, "ab") as f:
+        f.write(b"\0")
+    p = subprocess.run(cmd + ["--rounds", "4"], capture_output=True, text=True, timeout=300)
+    assert p.returncode != 0 and "a_sha256" in p.stderr, p.stderr
+    assert len(json.loads(out.read_text())["rounds"]) == 3, "the stored rounds are left as they were"
     p = subprocess.run(cmd[:3] + ["/nonexistent", "--b", str(exe), "--scene", "tiny"], capture_output=True, text=True)
     assert p.returncode != 0 and "/nonexistent" in p.stderr
 
@@ -295,6 +304,11 @@ def test_ceiling_runs_copies_together_and_resumes(tmp_path):
     assert p.returncode == 0 and len(json.loads(out.read_text())["rounds"]) == 3, "resumed: one more round"
     p = subprocess.run(cmd + ["--rounds", "3", "--copies", "3"], capture_output=True, text=True, timeout=300)
     assert p.returncode != 0 and "copies=2" in p.stderr, "another setting is not mixed into the same file"
+    stored = json.loads(out.read_text())
+    stored["exe_sha256"] = "0" * 64  # as if the binary had been rebuilt since
+    out.write_text(json.dumps(stored))
+    p = subprocess.run(cmd + ["--rounds", "4"], capture_output=True, text=True, timeout=300)
+    assert p.returncode != 0 and "exe_sha256" in p.stderr, "another binary is not mixed into the same file"
 
 
 @pytest.mark.parametrize("cutoff, all_tasks", [("0", True), ("4294967295", False)])

@@ -5,6 +5,7 @@ base/util/atomic_file.h, so one scheme covers every file the project writes, and
 that skip hidden files (results.load) never see a half-written one."""
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import os
@@ -75,3 +76,12 @@ def slug(text: str) -> str:
     """Lower-case letters, digits and single dashes: a name safe for folders."""
     s = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
     return s or "x"
+
+
+def sha256_of(path: Path | str) -> str:
+    """The hex SHA-256 of a file's bytes, read in blocks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()

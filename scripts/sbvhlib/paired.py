@@ -8,12 +8,34 @@ from __future__ import annotations
 import random
 from typing import Callable
 
+from .files import read_json, sha256_of
+
 RETRIES = 2
 
 
 def timed_reps(report: dict) -> list[dict]:
     """An `sbvh build --json` report's timed reps, warm-ups left out."""
     return [r for r in report.get("rep_usage", []) if not r.get("warmup")]
+
+
+def binary_identity(exe: str) -> dict:
+    """What a resumed run checks a binary by: its path and the SHA-256 of its bytes (a rebuild
+    at other sources changes it)."""
+    return {"path": str(exe), "sha256": sha256_of(exe)}
+
+
+def resume_or_start(out: str, fresh: dict, keys: tuple[str, ...], tool: str) -> dict:
+    """The stored state at `out` to resume, or `fresh` where there is none; refused where any
+    of `keys` (what decides what a sample measures: binaries, scene, settings) differs from
+    fresh, so that no run mixes the rounds of two measurements."""
+    state = read_json(out)
+    if state is None:
+        return fresh
+    for key in keys:
+        if state.get(key) != fresh[key]:
+            raise SystemExit(f"{tool}: {out} holds rounds measured with {key}={state.get(key)!r}, not "
+                             f"{fresh[key]!r}; give another --out (or --label), or remove it to start again")
+    return state
 
 
 def run_rounds(state: dict, arms: tuple[str, str], sample: Callable[[str], dict], rounds: int, seed: int,
