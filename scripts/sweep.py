@@ -450,20 +450,12 @@ def empty_record(cfg: SweepConfig, cell: Cell) -> dict:
 
 def measured_from_other_sources(old_git: dict | None, now_git: dict) -> str | None:
     """Why a stored cell's samples must not be mixed with the samples about to be taken: they
-    were measured from other builder sources (base/, patches/, omp/, CMakeLists.txt). None
-    where the sources are the same, or where nothing can tell (then the samples are kept)."""
-    old_git = old_git or {}
-    commit = old_git.get("commit")
-    if not commit:
+    were measured from other builder sources (machine.same_builder). None where the sources
+    are the same, or where nothing can tell (then the samples are kept)."""
+    commit = (old_git or {}).get("commit")
+    if not commit or machinelib.same_builder(old_git, now_git) is not False:
         return None
-    at = f"{commit[:7]}{' with uncommitted changes' if old_git.get('dirty') else ''}"
-    if old_git.get("sources") and now_git.get("sources"):
-        return None if old_git["sources"] == now_git["sources"] else f"measured from other builder sources ({at})"
-    # Older records name only their commit: git compares the commits where both trees were clean.
-    if old_git.get("dirty") or now_git.get("dirty"):
-        return None
-    same = machinelib.same_sources(commit, now_git.get("commit"))
-    return f"measured from other builder sources ({at})" if same is False else None
+    return f"measured from other builder sources ({commit[:7]}{' with uncommitted changes' if old_git.get('dirty') else ''})"
 
 
 def load_record(cfg: SweepConfig, pdir, cell: Cell, force: bool, now_git: dict, restarted: dict | None = None) -> dict:

@@ -189,6 +189,20 @@ def test_same_sources_asks_git_about_the_builder_paths_only(tmp_path):
     assert machine.same_sources(first, None, root=tmp_path) is None
 
 
+def test_same_builder_prefers_the_sources_hash_and_never_guesses_for_a_dirty_tree(monkeypatch):
+    """Two results with a `sources` hash each are judged by it alone, whatever their commits;
+    without, a result from a dirty tree cannot be judged, and clean ones go to git."""
+    from sbvhlib import machine
+    asked = []
+    monkeypatch.setattr(machine, "same_sources", lambda a, b: asked.append((a, b)) or a == b)
+    assert machine.same_builder({"commit": "a", "sources": "s1"}, {"commit": "b", "sources": "s1"}) is True
+    assert machine.same_builder({"commit": "a", "sources": "s1", "dirty": True}, {"commit": "a", "sources": "s2"}) is False
+    assert not asked, "the hashes decide without git"
+    assert machine.same_builder({"commit": "a", "dirty": True}, {"commit": "a"}) is None
+    assert machine.same_builder({"commit": "a", "sources": "s1"}, {"commit": "a", "dirty": False}) is True
+    assert machine.same_builder({"commit": "a"}, {"commit": "b"}) is False and asked[-1] == ("a", "b")
+
+
 def test_a_time_from_other_builder_sources_is_not_paired_with_a_count(monkeypatch):
     """cpu_ratio skips a timing set whose cell or base was timed from other builder sources
     than the count, and falls through to the next set that matches."""
@@ -202,11 +216,11 @@ def test_a_time_from_other_builder_sources_is_not_paired_with_a_count(monkeypatc
                         lambda cell: [200.0, 202.0, 204.0] if cell["variant"] != "NoOpenMP" else [100.0, 101.0, 102.0])
     monkeypatch.setattr(work_counts.machinelib, "same_sources", lambda a, b: a[:3] == b[:3])
     sets = {"target": Set("old1234"), "beyond": Set("new5678")}
-    found = work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted_at="new0000")
+    found = work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"commit": "new0000"})
     assert found is not None and found[0] == "beyond" and found[1] == "new5678"
     assert 1.9 < found[3][0] < 2.1
-    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted_at="xyz0000") is None
-    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted_at="old0000")[0] == "target"
+    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"commit": "xyz0000"}) is None
+    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"commit": "old0000"})[0] == "target"
 
 
 def test_counts_of_other_builder_sources_are_not_compared(tmp_path, monkeypatch):

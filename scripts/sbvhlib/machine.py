@@ -148,6 +148,17 @@ def same_sources(commit_a, commit_b, paths=BUILDER_SOURCES, root=ROOT):
     return None if out is None else out == ""
 
 
+def same_builder(git_a, git_b):
+    """Whether two results (their git_info() records) were measured from the same builder
+    sources: by their `sources` where both name them, else by git from their commits where
+    both trees were clean. None where nothing can tell."""
+    git_a, git_b = git_a or {}, git_b or {}
+    if git_a.get("sources") and git_b.get("sources"):
+        return git_a["sources"] == git_b["sources"]
+    if git_a.get("dirty") or git_b.get("dirty"):
+        return None
+    return same_sources(git_a.get("commit"), git_b.get("commit"))
+
 def sources_id(root=ROOT, paths=BUILDER_SOURCES):
     """A name for the builder's sources as they are in the working tree: a hash of the path and
     content of every file git tracks or would track under `paths`, uncommitted changes and

@@ -46,10 +46,10 @@ def commit_of(record: dict | None):
     return ((record or {}).get("git") or {}).get("commit")
 
 
-def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted_at):
+def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted: dict):
     """(preset, commit, CPU ms median of the cell, Hodges-Lehmann ratio to the base at 1 thread
     with its 95% interval) from the first timing set holding both cells, timed from the same
-    builder sources (machine.BUILDER_SOURCES) as the count at commit `counted_at`, else None."""
+    builder sources (machine.same_builder) as the count (`counted`: its git record), else None."""
     for preset in TIMING_PRESETS:
         mr = timing_sets.get(preset)
         if mr is None:
@@ -57,7 +57,7 @@ def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted_at):
         cell, base = mr.build_cell(scene, compiler, variant, threads), mr.build_cell(scene, compiler, BASE, 1)
         if not cell or not base:
             continue
-        if not all(machinelib.same_sources(counted_at, commit_of(c)) for c in (cell, base)):
+        if not all(machinelib.same_builder(counted, c.get("git")) for c in (cell, base)):
             continue
         x, y = sample_cpu_ms(cell), sample_cpu_ms(base)
         if x and y:
@@ -94,8 +94,8 @@ def section(results_root) -> list[str]:
         "set that holds both, named in the row), divided by their work ratio. Above 1: the same work ran slower "
         "(memory, caches, the other thread), or CPU went to waiting. A work ratio above 1 is more work.",
         "The counts and the times may come from different commits, both named; a time is used only where the "
-        "builder's sources (base/, patches/, omp/, CMakeLists.txt) are the same at both (git), else the row has "
-        "none; likewise a count is set against the base's only where both were counted from the same sources."]
+        "builder's sources (base/, patches/, omp/, CMakeLists.txt) are the same at both (their recorded hash of "
+        "the sources, else git from clean commits), else the row has none; likewise a count is set against the base's only where both were counted from the same sources."]
     lines = [" ".join(intro), ""]
     loaded = {p: resultslib.load(results_root, p) for p in TIMING_PRESETS}
     for machine, cells in counted.items():
@@ -109,9 +109,8 @@ def section(results_root) -> list[str]:
             rows = []
             for d in group:
                 # Counts compare only when both builds came from the same builder sources.
-                at = commit_of(d)
-                rel = work(d) / work(base) if base and machinelib.same_sources(at, commit_of(base)) else None
-                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"], at)
+                rel = work(d) / work(base) if base and machinelib.same_builder(d.get("git"), base.get("git")) else None
+                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"], d.get("git"))
                 if timed and d is base:
                     cpu, per = f"{timed[2]:.0f} ({timed[0]}, {timed[1]})", "1 (the base)"
                 elif timed and rel:
