@@ -848,6 +848,8 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                         speed_warned.add(key)
                         progress.write(warning)
                     finish_record(record, cell, sample, machine_meta)
+                    if not samples_run:  # this run's machine, with its first sample
+                        write_json_atomic(os.path.join(pdir, "machine.json"), machine_meta)
                     if not round_stored:
                         write_json_atomic(rounds_path, state)
                         round_stored = True
@@ -1051,9 +1053,7 @@ def main(argv=None):
     if load1 is not None and load1 > 0.5 * ncpu:
         print(f"warning: 1-minute load average {load1:.2f} is above half of the {ncpu} CPUs: another program "
               f"may be running; disturbed samples will be measured again", file=sys.stderr)
-    os.makedirs(pdir, exist_ok=True)
     meta["disturbance_thresholds"] = DISTURBED
-    write_json_atomic(os.path.join(pdir, "machine.json"), meta)
     return run_sweep(cfg, cells, pdir, meta, args)
 
 

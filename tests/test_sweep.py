@@ -415,7 +415,7 @@ def test_a_base_far_off_the_machines_other_result_sets_is_warned_of_and_reported
     _scale_base(other, 1 / 3)  # the machine's other set: its base 3x faster than this one's
     # By default the sweep stops at the first such base sample and stores nothing: the set
     # measured before stays whole, rounds included.
-    before = {f: files.read_json(f) for f in fx.cells() + [os.path.join(smoke, "rounds.json")]}
+    before = {f: files.read_json(f) for f in fx.cells() + [os.path.join(smoke, n) for n in ("rounds.json", "machine.json")]}
     calls = len(fx.calls())
     err = io.StringIO()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
