@@ -453,9 +453,10 @@ def measured_from_other_sources(old_git: dict | None, now_git: dict) -> str | No
     were measured from other builder sources (machine.same_builder). None where the sources
     are the same, or where nothing can tell (then the samples are kept)."""
     commit = (old_git or {}).get("commit")
-    if not commit or machinelib.same_builder(old_git, now_git) is not False:
+    if not commit or machinelib.same_builder(old_git, now_git) is not False:  # no commit: nothing to judge by
         return None
-    return f"measured from other builder sources ({commit[:7]}{' with uncommitted changes' if old_git.get('dirty') else ''})"
+    dirty = " with uncommitted changes" if old_git.get("dirty") else ""
+    return f"measured from other builder sources ({commit[:7]}{dirty})"
 
 
 def load_record(cfg: SweepConfig, pdir, cell: Cell, force: bool, now_git: dict, restarted: dict | None = None) -> dict:

@@ -9,8 +9,9 @@ machine's other sets, scene by scene and compiler by compiler. Across the sets o
 these differed by up to 1.34x (amd-epyc-2c, hairball-200k clang: 2243 ms in `beyond` at
 3a142d5, 1670 ms in `target` at bf7f776) and by 1.11x on intel-xeon-2c; the slowed run was
 2.7-3.6x off. A set more than SLOWER_BY off is flagged by the report for good, and the sweep
-stops at the first base sample that shows it (sweep.py --slow-host-ok: a warning only). The base's code may have changed between the sets'
-commits as well, so a flag says what differs, not why."""
+stops at the first base sample that shows it (sweep.py --slow-host-ok: a warning only). The
+base's code may have changed between the sets' commits as well, so a flag says what differs,
+not why."""
 from __future__ import annotations
 
 import os

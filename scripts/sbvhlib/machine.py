@@ -159,6 +159,7 @@ def same_builder(git_a, git_b):
         return None
     return same_sources(git_a.get("commit"), git_b.get("commit"))
 
+
 def sources_id(root=ROOT, paths=BUILDER_SOURCES):
     """A name for the builder's sources as they are in the working tree: a hash of the path and
     content of every file git tracks or would track under `paths`, uncommitted changes and

@@ -8,7 +8,7 @@ from __future__ import annotations
 import random
 from typing import Callable
 
-from .files import read_json, sha256_of
+from .files import read_json
 
 RETRIES = 2
 
@@ -16,12 +16,6 @@ RETRIES = 2
 def timed_reps(report: dict) -> list[dict]:
     """An `sbvh build --json` report's timed reps, warm-ups left out."""
     return [r for r in report.get("rep_usage", []) if not r.get("warmup")]
-
-
-def binary_identity(exe: str) -> dict:
-    """What a resumed run checks a binary by: its path and the SHA-256 of its bytes (a rebuild
-    at other sources changes it)."""
-    return {"path": str(exe), "sha256": sha256_of(exe)}
 
 
 def resume_or_start(out: str, fresh: dict, keys: tuple[str, ...], tool: str) -> dict:

@@ -95,7 +95,8 @@ def section(results_root) -> list[str]:
         "(memory, caches, the other thread), or CPU went to waiting. A work ratio above 1 is more work.",
         "The counts and the times may come from different commits, both named; a time is used only where the "
         "builder's sources (base/, patches/, omp/, CMakeLists.txt) are the same at both (their recorded hash of "
-        "the sources, else git from clean commits), else the row has none; likewise a count is set against the base's only where both were counted from the same sources."]
+        "the sources, else git from clean commits), else the row has none; likewise a count is set against the "
+        "base's only where both were counted from the same sources."]
     lines = [" ".join(intro), ""]
     loaded = {p: resultslib.load(results_root, p) for p in TIMING_PRESETS}
     for machine, cells in counted.items():
