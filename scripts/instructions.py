@@ -17,7 +17,9 @@ thread's count would measure valgrind's scheduler, not the program.
 
 Writes results/<machine>/instructions/<scene>-<compiler>-<variant>-t<P>.json, one file per
 cell, each written whole; a cell already there is kept unless --force (so an interrupted run
-resumes). REPORT.md's "Work in instructions" section reads them."""
+resumes), or unless it was counted from other builder sources or on another file of the scene
+(sbvhlib/provenance.py), which the run then counts again. REPORT.md's "Work in instructions"
+section reads them."""
 from __future__ import annotations
 
 import argparse
@@ -29,11 +31,11 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib import callgrind, paths, progress, runner  # noqa: E402
+from sbvhlib import callgrind, paths, progress, provenance, runner  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
 from sbvhlib import scenes as sceneslib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
-from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
+from sbvhlib.files import read_json, sha256_now, write_json_atomic  # noqa: E402
 
 SCHEMA = 1
 ENV = {"OMP_WAIT_POLICY": "passive", "KMP_BLOCKTIME": "0"}
@@ -127,15 +129,20 @@ def main(argv=None) -> int:
     bar = progress.bar(len(cells), "cells", unit="cell")
     for v, exe, t in cells:
         out = folder / f"{scene.name}-{args.compiler}-{v}-t{t}.json"
-        if out.exists() and not args.force:
+        stored = None if args.force else read_json(out)
+        why = provenance.measured_apart(stored, git, scene.path) if stored else None
+        if stored and not why:
             print(f"kept {paths.relative_to_root(out)} (--force counts it again)")
         else:
+            if why:
+                print(f"counting {paths.relative_to_root(out)} again: {why}")
             try:
                 counted = count_build(exe, scene.path, t, args.timeout)
             except (RuntimeError, callgrind.CallgrindError) as e:
                 sys.exit(f"instructions.py: {scene.name} {args.compiler}/{v}/{t}t: {e}")
             write_json_atomic(out, {"schema": SCHEMA, "scene": scene.name,
                                     "scene_path": paths.relative_to_root(scene.path), "triangles": scene.triangles,
+                                    "scene_sha256": sha256_now(scene.path),
                                     "compiler": args.compiler, "variant": v, "threads": t, "env": ENV,
                                     "valgrind": version, "machine": machine, "git": git, **counted})
             print(f"{scene.name} {args.compiler}/{v}/{t}t: {counted['build'] / 1e9:.3f} G instructions "

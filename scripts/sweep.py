@@ -32,11 +32,12 @@ Cell files: RESULTS/<machine>/<preset>/cells/<kind>/<scene>/<compiler>/<variant>
 tree is renumbered depth-first before rendering, the causal test of the paper's claim that
 node order costs render time), written atomically after every sample, so an
 interrupted sweep loses nothing and resumes where it stopped (same command). A stored cell
-measured from other builder sources (base/, patches/, omp/, CMakeLists.txt: git_info's
-`sources`) starts again, so that no cell mixes the times of two builders. A cell whose
-sample runs longer than its time-out (a multiple of its scene's base build) is stopped,
-stored as timed out with the builds it finished (a lower bound, never a measurement) and
-not run again unless --retry-timeouts.
+measured from other builder sources (base/, patches/, omp/, tools/, CMakeLists.txt:
+git_info's `sources`), or on another file of its scene (its SHA-256), starts again, so that
+no cell mixes the times of two builders or two scenes. A cell whose sample runs longer than
+its time-out (a multiple of its scene's base build) is stopped, stored as timed out with the
+builds it finished (a lower bound, never a measurement) and not run again unless
+--retry-timeouts.
 
 Presets (--preset, or $SCALE; --scale is the same option):
   smoke           3 tiny scenes, 2 samples per cell; part of `make test` (about 2 minutes)
@@ -81,11 +82,11 @@ from dataclasses import dataclass, field
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import host_speed, paired, paths, probe, runner  # noqa: E402
+from sbvhlib import host_speed, paired, paths, probe, provenance, runner  # noqa: E402
 from sbvhlib import results as resultslib  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib import variants as registry  # noqa: E402
-from sbvhlib.files import copy_file_atomic, read_json, write_json_atomic  # noqa: E402
+from sbvhlib.files import copy_file_atomic, read_json, sha256_now, write_json_atomic  # noqa: E402
 from sbvhlib.progress import bar as progress_bar  # noqa: E402
 from sbvhlib.stats import median, relative_half_width  # noqa: E402
 
@@ -448,24 +449,14 @@ def empty_record(cfg: SweepConfig, cell: Cell) -> dict:
             "threads": cell.threads, "arm": cell.arm, "spec": cell.spec, "status": "pending", "samples": []}
 
 
-def measured_from_other_sources(old_git: dict | None, now_git: dict) -> str | None:
-    """Why a stored cell's samples must not be mixed with the samples about to be taken: they
-    were measured from other builder sources (machine.same_builder). None where the sources
-    are the same, or where nothing can tell (then the samples are kept)."""
-    commit = (old_git or {}).get("commit")
-    if not commit or machinelib.same_builder(old_git, now_git) is not False:  # no commit: nothing to judge by
-        return None
-    dirty = " with uncommitted changes" if old_git.get("dirty") else ""
-    return f"measured from other builder sources ({commit[:7]}{dirty})"
-
-
 def load_record(cfg: SweepConfig, pdir, cell: Cell, force: bool, now_git: dict, restarted: dict | None = None) -> dict:
-    """The stored record of a cell, or a new one where --force, another spec or other builder
-    sources (now_git: git_info() of this run) say to start again; restarted collects why."""
+    """The stored record of a cell, or a new one where --force, another spec, other builder
+    sources (now_git: git_info() of this run) or another scene file say to start again;
+    restarted collects why."""
     old = read_json(cell_path(pdir, cell))
     if force or old is None or old.get("spec") != cell.spec:
         return empty_record(cfg, cell)
-    why = measured_from_other_sources(old.get("git"), now_git) if old.get("samples") else None
+    why = provenance.measured_apart(old, now_git, cell.scene.path) if old.get("samples") else None
     if why:
         if restarted is not None:
             restarted.setdefault(why, []).append(cell.key)
@@ -679,6 +670,7 @@ def finish_record(record: dict, cell: Cell, sample: dict, machine_meta: dict) ->
     record["samples"].append(sample)
     record["machine"] = machine_meta
     record["git"] = machine_meta["git"]
+    record["scene_sha256"] = sha256_now(cell.scene.path)
     if sample["status"] in ("timed_out", "failed"):
         record["status"] = sample["status"]
         for k in ("partial_build_ms", "build_ms_mean_lower_bound", "timeout_s", "error", "stderr_tail"):

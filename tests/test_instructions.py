@@ -1,12 +1,14 @@
 """scripts/instructions.py and its reader sbvhlib/callgrind.py: a hand-written callgrind file of
 known exclusive costs (compressed names, calls, subpositions, two threads), files it must refuse,
 and the real tool on a small scene (skipped without valgrind or the clang build)."""
+import contextlib
+import io
 import json
 import shutil
 
 import pytest
 
-from sbvhlib import callgrind, paths, work_counts
+from sbvhlib import callgrind, files, paths, work_counts
 
 import instructions  # scripts/ is on the path (conftest)
 
@@ -157,6 +159,43 @@ def test_counts_of_a_real_build(tmp_path):
     assert "| TaskingOnly | 2 |" in text and "| NoOpenMP | 1 | " in text
 
 
+def test_a_stored_count_of_other_sources_or_another_scene_file_is_counted_again(tmp_path, monkeypatch):
+    """A stored cell is kept (resume) only while it stands for the tree as it is: counted from
+    other builder sources, or on another file of the scene, it is counted again; --force
+    counts it again whatever it holds."""
+    build, scene = tmp_path / "build", tmp_path / "s.glb"
+    exe = paths.sbvh_binary(build, "clang", "NoOpenMP")
+    exe.parent.mkdir(parents=True)
+    exe.write_text("")
+    scene.write_bytes(b"one scene")
+    counted = []
+    monkeypatch.setattr(instructions.shutil, "which", lambda name: "/usr/bin/" + name)
+    monkeypatch.setattr(instructions.machinelib, "command_output", lambda *a, **kw: "valgrind-3.19.0")
+    now = {"commit": "c" * 40, "dirty": False, "branch": "main", "sources": "1" * 16}
+    monkeypatch.setattr(instructions.machinelib, "git_info", lambda: dict(now))
+    monkeypatch.setattr(instructions, "count_build",
+                        lambda *a: counted.append(a) or {"build": 7, "by_role": {"builder": 7, "OpenMP runtime": 0}})
+    argv = ["--scene", str(scene), "--variants", "NoOpenMP", "--build", str(build), "--results", str(tmp_path / "r"),
+            "--machine", "m"]
+    cell = tmp_path / "r" / "m" / "instructions" / "s-clang-NoOpenMP-t1.json"
+
+    def run(*extra):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            assert instructions.main(argv + list(extra)) == 0
+        return out.getvalue()
+    run()
+    assert len(counted) == 1 and json.loads(cell.read_text())["scene_sha256"] == files.sha256_of(scene)
+    assert "kept" in run() and len(counted) == 1, "the same sources and scene: kept"
+    now["sources"] = "2" * 16
+    assert "again: measured from other builder sources (ccccccc)" in run() and len(counted) == 2
+    scene.write_bytes(b"another scene")
+    assert "again: measured on another file of the scene" in run() and len(counted) == 3
+    assert "kept" in run() and len(counted) == 3
+    run("--force")
+    assert len(counted) == 4
+
+
 def test_an_unknown_scene_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="no-such-scene"):
         instructions.main(["--scene", "no-such-scene", "--results", str(tmp_path)])
@@ -205,38 +244,47 @@ def test_same_builder_prefers_the_sources_hash_and_never_guesses_for_a_dirty_tre
 
 def test_a_time_from_other_builder_sources_is_not_paired_with_a_count(monkeypatch):
     """cpu_ratio skips a timing set whose cell or base was timed from other builder sources
-    than the count, and falls through to the next set that matches."""
+    than the count, or on another scene file, and falls through to the next set that matches."""
     class Set:
         def __init__(self, commit):
-            self.commit = commit
+            self.commit, self.scene_sha256 = commit, None
 
         def build_cell(self, scene, compiler, variant, threads):
-            return {"git": {"commit": self.commit}, "variant": variant}
+            return {"git": {"commit": self.commit}, "variant": variant, "scene_sha256": self.scene_sha256}
     monkeypatch.setattr(work_counts, "sample_cpu_ms",
                         lambda cell: [200.0, 202.0, 204.0] if cell["variant"] != "NoOpenMP" else [100.0, 101.0, 102.0])
     monkeypatch.setattr(work_counts.machinelib, "same_sources", lambda a, b: a[:3] == b[:3])
     sets = {"target": Set("old1234"), "beyond": Set("new5678")}
-    found = work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"commit": "new0000"})
+    found = work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"git": {"commit": "new0000"}})
     assert found is not None and found[0] == "beyond" and found[1] == "new5678"
     assert 1.9 < found[3][0] < 2.1
-    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"commit": "xyz0000"}) is None
-    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"commit": "old0000"})[0] == "target"
+    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"git": {"commit": "xyz0000"}}) is None
+    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"git": {"commit": "old0000"}})[0] == "target"
+    # Counted on another file of the scene than the cells were timed on: not paired either.
+    sets["beyond"].scene_sha256 = "b" * 64
+    other = {"git": {"commit": "new0000"}, "scene_sha256": "c" * 64}
+    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted=other) is None
+    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted=dict(other, scene_sha256="b" * 64))
 
 
 def test_counts_of_other_builder_sources_are_not_compared(tmp_path, monkeypatch):
-    """A cell counted from other builder sources than the base's gets no work ratio (and so no
-    CPU per instruction); one from the same sources does."""
+    """A cell counted from other builder sources than the base's, or on another file of the
+    scene, gets no work ratio (and so no CPU per instruction); one from the same sources does."""
     folder = tmp_path / "m" / "instructions"
     folder.mkdir(parents=True)
 
-    def cell(variant, threads, commit, build):
+    def cell(variant, threads, commit, build, scene_sha256=None):
         d = {"schema": 1, "scene": "s", "compiler": "clang", "variant": variant, "threads": threads, "build": build,
              "by_role": {"builder": build, "OpenMP runtime": 0}, "git": {"commit": commit, "dirty": False}}
+        if scene_sha256:
+            d["scene_sha256"] = scene_sha256
         (folder / f"s-clang-{variant}-t{threads}.json").write_text(json.dumps(d))
-    cell("NoOpenMP", 1, "aaa1111", 1000)
-    cell("TaskingOnly", 2, "aaa2222", 1010)
-    cell("Tasks", 2, "bbb3333", 990)
+    cell("NoOpenMP", 1, "aaa1111", 1000, "a" * 64)
+    cell("TaskingOnly", 2, "aaa2222", 1010)  # counted before the scene's hash was stored
+    cell("Tasks", 2, "bbb3333", 990, "a" * 64)
+    cell("FutureLeafFirst", 2, "aaa4444", 1020, "b" * 64)  # the same sources, another file of the scene
     monkeypatch.setattr(work_counts.machinelib, "same_sources", lambda a, b: a[:3] == b[:3])
-    rows = {line.split("|")[1].strip(): line for line in work_counts.section(tmp_path) if line.startswith("| T")}
+    rows = {line.split("|")[1].strip(): line for line in work_counts.section(tmp_path) if line.startswith("| ")}
     assert "| 1.0100 |" in rows["TaskingOnly"]
     assert "| 0.9900 |" not in rows["Tasks"] and "| - |" in rows["Tasks"]
+    assert "| 1.0200 |" not in rows["FutureLeafFirst"] and "| - |" in rows["FutureLeafFirst"]

@@ -18,7 +18,7 @@ import pytest
 
 import sweep
 from conftest import ROOT, FakeEnv, quiet, real_binary
-from sbvhlib import files, paths
+from sbvhlib import files, paths, provenance
 from sbvhlib import results as resultslib
 
 
@@ -473,26 +473,61 @@ def test_cells_measured_from_other_builder_sources_start_again(fake_env, monkeyp
     rewrite(lambda g: (g.pop("sources"), g.update(commit="f" * 40, dirty=False)))
     now = {"commit": "e" * 40, "dirty": False, "sources": "1" * 16}
     old = {"commit": "f" * 40, "dirty": False}
-    monkeypatch.setattr(sweep.machinelib, "same_sources", lambda a, b: None)
-    assert sweep.measured_from_other_sources(old, now) is None, "git cannot tell: kept"
-    monkeypatch.setattr(sweep.machinelib, "same_sources", lambda a, b: True)
-    assert sweep.measured_from_other_sources(old, now) is None
-    assert sweep.measured_from_other_sources(dict(old, dirty=True), now) is None
-    monkeypatch.setattr(sweep.machinelib, "same_sources", lambda a, b: False)
-    assert "fffffff" in sweep.measured_from_other_sources(old, now)
-    assert sweep.measured_from_other_sources(dict(old, dirty=True), now) is None, "a dirty tree: git cannot tell"
-    assert sweep.measured_from_other_sources({}, now) is None
+    monkeypatch.setattr(provenance.machine, "same_sources", lambda a, b: None)
+    assert provenance.measured_from_other_sources(old, now) is None, "git cannot tell: kept"
+    monkeypatch.setattr(provenance.machine, "same_sources", lambda a, b: True)
+    assert provenance.measured_from_other_sources(old, now) is None
+    assert provenance.measured_from_other_sources(dict(old, dirty=True), now) is None
+    monkeypatch.setattr(provenance.machine, "same_sources", lambda a, b: False)
+    assert "fffffff" in provenance.measured_from_other_sources(old, now)
+    assert provenance.measured_from_other_sources(dict(old, dirty=True), now) is None, "a dirty tree: git cannot tell"
+    assert provenance.measured_from_other_sources({}, now) is None
     # This run's tree as clean and without `sources` too, whatever the checkout's state.
     monkeypatch.setattr(sweep.machinelib, "git_info", lambda root=None: {"commit": "e" * 40, "dirty": False,
                                                                           "branch": "main", "sources": None})
     assert run_sweep(argv) == 0 and len(fx.calls()) == 3 * first, "git said the sources differ"
-    monkeypatch.setattr(sweep.machinelib, "same_sources", lambda a, b: None)
+    monkeypatch.setattr(provenance.machine, "same_sources", lambda a, b: None)
     assert run_sweep(argv) == 0 and len(fx.calls()) == 3 * first, "git cannot tell: the samples are kept"
+
+
+def test_cells_measured_on_another_scene_file_start_again(fake_env):
+    """A scene's name in the spec cannot tell a replaced file (a real scene fetched anew, a
+    generated one made from other manifest parameters): each cell stores its scene file's
+    SHA-256, and a resumed sweep starts a cell again where the file differs; a record from
+    before the hash was stored is kept."""
+    fx = fake_env
+    fx.scenes = fx.scenes[:1]
+    argv = fx.args("--variants", "NoOpenMP", "--compilers", "gcc", "--threads", "1", "--no-render", "--no-noise")
+    assert run_sweep(argv) == 0
+    first = len(fx.calls())
+    sha = files.sha256_of(fx.scenes[0])
+    assert first == 2 and [r.get("scene_sha256") for r in records(fx).values()] == [sha]
+    assert run_sweep(argv) == 0 and len(fx.calls()) == first, "the same file: nothing to take again"
+
+    with open(fx.scenes[0], "ab") as f:
+        f.write(b" and one byte more")
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        assert sweep.main(argv) == 0
+    assert len(fx.calls()) == 2 * first, "the cell measured again"
+    assert f"another file of the scene (SHA-256 {sha[:12]})" in err.getvalue(), err.getvalue()
+    (rec,) = records(fx).values()
+    assert rec["scene_sha256"] == files.sha256_of(fx.scenes[0]) != sha and len(rec["samples"]) == 2
+
+    for path in fx.cells():  # a record from before the hash: kept
+        old = files.read_json(path)
+        old.pop("scene_sha256")
+        files.write_json_atomic(path, old)
+    with open(fx.scenes[0], "ab") as f:
+        f.write(b"!")
+    assert run_sweep(argv) == 0 and len(fx.calls()) == 2 * first
+    assert provenance.measured_on_another_scene_file(None, sha) is None
+    assert provenance.measured_on_another_scene_file(sha, None) is None, "a scene that cannot be read: nothing to judge"
 
 
 def test_sources_id_names_the_builder_sources_as_they_are(tmp_path):
     """sources_id changes with a committed or uncommitted change under base/ and with a new
-    file there, and not with a change elsewhere."""
+    file there or under tools/, and not with a change elsewhere."""
     from sbvhlib import machine
 
     def git(*args):
@@ -515,5 +550,8 @@ def test_sources_id_names_the_builder_sources_as_they_are(tmp_path):
     assert machine.sources_id(tmp_path) == ids[1], "the same sources, committed or not"
     (tmp_path / "omp" / "new.cpp").write_text("int x;\n")
     ids.append(machine.sources_id(tmp_path))
-    assert None not in ids and len(set(ids)) == 3, ids
+    (tmp_path / "tools" / "embree").mkdir(parents=True)  # the Embree row's driver is timed too
+    (tmp_path / "tools" / "embree" / "bvh.cpp").write_text("int y;\n")
+    ids.append(machine.sources_id(tmp_path))
+    assert None not in ids and len(set(ids)) == 4, ids
     assert machine.sources_id(tmp_path / "base" / "missing") is None

@@ -7,9 +7,10 @@
   runner    running an sbvh binary (or any command) with a time-out, in its own process group
   tally     pass/fail/skip bookkeeping with the summary line and exit status the checks print
   machine   what machine a result came from
+  provenance  whether new measurements may join stored ones (same builder sources, scene file)
   results   reading stored sweep results
   stats     statistics for figures and the report (numpy, scipy)
   meshconv  OBJ/PLY to GLB (numpy)
 
-paths, files, variants, scenes, runner, tally, machine and results need only the standard
+paths, files, variants, scenes, runner, tally, machine, provenance and results need only the standard
 library; the sweep needs numpy and scipy too, through stats (each cell's precision)."""

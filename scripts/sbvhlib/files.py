@@ -5,6 +5,7 @@ base/util/atomic_file.h, so one scheme covers every file the project writes, and
 that skip hidden files (results.load) never see a half-written one."""
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -85,3 +86,18 @@ def sha256_of(path: Path | str) -> str:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=64)
+def _sha256_as_stated(path: str, size: int, mtime_ns: int) -> str:
+    return sha256_of(path)
+
+
+def sha256_now(path: Path | str) -> str | None:
+    """sha256_of, remembered while the file keeps its size and modification time (the sweep
+    asks for a scene's once per cell); None where the file cannot be read."""
+    try:
+        st = os.stat(path)
+        return _sha256_as_stated(os.path.abspath(path), st.st_size, st.st_mtime_ns)
+    except OSError:
+        return None

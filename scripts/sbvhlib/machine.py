@@ -131,8 +131,9 @@ def git_info(root=ROOT):
 
 
 # What a build's instructions and times depend on: the builder, its patches, the OpenMP glue
-# and the compiler flags.
-BUILDER_SOURCES = ("base", "patches", "omp", "CMakeLists.txt")
+# and the compiler flags; and tools/, the Embree row's driver, whose cells the sweep times
+# beside the variants' (a change there restarts every cell: rare, and never a mixed cell).
+BUILDER_SOURCES = ("base", "patches", "omp", "tools", "CMakeLists.txt")
 
 
 @functools.lru_cache(maxsize=None)

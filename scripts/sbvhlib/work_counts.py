@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 
 from . import machine as machinelib
+from . import provenance
 from . import results as resultslib
 from . import stats
 from . import variants as registry
@@ -49,7 +50,8 @@ def commit_of(record: dict | None):
 def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted: dict):
     """(preset, commit, CPU ms median of the cell, Hodges-Lehmann ratio to the base at 1 thread
     with its 95% interval) from the first timing set holding both cells, timed from the same
-    builder sources (machine.same_builder) as the count (`counted`: its git record), else None."""
+    builder sources (machine.same_builder) and on the same scene file as the count (`counted`,
+    its record), else None."""
     for preset in TIMING_PRESETS:
         mr = timing_sets.get(preset)
         if mr is None:
@@ -57,7 +59,8 @@ def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted: dic
         cell, base = mr.build_cell(scene, compiler, variant, threads), mr.build_cell(scene, compiler, BASE, 1)
         if not cell or not base:
             continue
-        if not all(machinelib.same_builder(counted, c.get("git")) for c in (cell, base)):
+        if not all(machinelib.same_builder(counted.get("git"), c.get("git")) and provenance.same_scene_file(counted, c)
+                   for c in (cell, base)):
             continue
         x, y = sample_cpu_ms(cell), sample_cpu_ms(base)
         if x and y:
@@ -94,9 +97,10 @@ def section(results_root) -> list[str]:
         "set that holds both, named in the row), divided by their work ratio. Above 1: the same work ran slower "
         "(memory, caches, the other thread), or CPU went to waiting. A work ratio above 1 is more work.",
         "The counts and the times may come from different commits, both named; a time is used only where the "
-        "builder's sources (base/, patches/, omp/, CMakeLists.txt) are the same at both (their recorded hash of "
-        "the sources, else git from clean commits), else the row has none; likewise a count is set against the "
-        "base's only where both were counted from the same sources."]
+        "builder's sources (base/, patches/, omp/, tools/, CMakeLists.txt) are the same at both (their recorded hash of "
+        "the sources, else git from clean commits) and no recorded scene file's SHA-256 differs, else the row has "
+        "none; likewise a count is set against the base's only where both were counted from the same sources and "
+        "scene file."]
     lines = [" ".join(intro), ""]
     loaded = {p: resultslib.load(results_root, p) for p in TIMING_PRESETS}
     for machine, cells in counted.items():
@@ -109,9 +113,10 @@ def section(results_root) -> list[str]:
             group.sort(key=lambda d: (d["variant"] != BASE, d["variant"], d["threads"]))
             rows = []
             for d in group:
-                # Counts compare only when both builds came from the same builder sources.
-                rel = work(d) / work(base) if base and machinelib.same_builder(d.get("git"), base.get("git")) else None
-                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"], d.get("git"))
+                # Counts compare only when both builds came from the same builder sources and scene file.
+                alike = base and machinelib.same_builder(d.get("git"), base.get("git")) and provenance.same_scene_file(d, base)
+                rel = work(d) / work(base) if alike else None
+                timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"], d)
                 if timed and d is base:
                     cpu, per = f"{timed[2]:.0f} ({timed[0]}, {timed[1]})", "1 (the base)"
                 elif timed and rel:
