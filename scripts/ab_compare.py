@@ -46,8 +46,8 @@ def one_sample(exe, scene, threads, warmup, reps, timeout):
     why = [w for r in timed for w in sweep.rep_disturbance(r, threads)]
     return {"value": report["build_ms_median"], "disturbed": bool(why), "disturbance": why[:4],
             "tree_hash": report.get("tree_hash"), "tree_order_hash": report.get("tree_order_hash"),
-            "cpu_ms": sum(r.get("cpu_ms") or 0 for r in timed), "steal_ms": sum(r.get("steal_ms") or 0 for r in timed),
-            "probe_ms": probe_ms, "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
+            **paired.usage_totals(timed), "probe_ms": probe_ms,
+            "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
 
 
 def verdict(a, b, margin):
@@ -86,7 +86,8 @@ def main(argv=None):
     meta = machinelib.collect(str(paths.BUILD), (), args.machine)
     out = args.out or os.path.join(str(paths.RESULTS), meta["name"], "ab", f"{args.label}.json")
     fresh = {"label": args.label, "a": args.a, "b": args.b, "a_sha256": files.sha256_of(args.a),
-             "b_sha256": files.sha256_of(args.b), "scene": scene, "threads": args.threads, "warmup": args.warmup,
+             "b_sha256": files.sha256_of(args.b), "scene": scene, "scene_sha256": files.sha256_now(scene),
+             "threads": args.threads, "warmup": args.warmup,
              "reps": args.reps, "seed": args.seed, "git": meta["git"], "machine": meta["name"],
              "cpu_model": meta["cpu_model"], "rounds": []}
     # A resumed run must measure the same two binaries (by their bytes) the same way.

@@ -83,9 +83,7 @@ def one_sample(exe, scene, copies, warmup, reps):
     timed = [rep for r in reports for rep in paired.timed_reps(r)]
     return {"value": sum(values) / len(values), "copies_ms": values, "disturbed": bool(why), "disturbance": why[:4],
             "trees": sorted({(r.get("tree_hash"), r.get("tree_order_hash")) for r in reports}),
-            "cpu_ms": sum(r.get("cpu_ms") or 0 for r in timed), "steal_ms": sum(r.get("steal_ms") or 0 for r in timed),
-            "foreign_cpu_ms": sum(r.get("foreign_cpu_ms") or 0 for r in timed), "probe_ms": probe_ms,
-            "started": started}
+            **paired.usage_totals(timed), "probe_ms": probe_ms, "started": started}
 
 
 def ceiling(alone, together, copies):
@@ -124,7 +122,8 @@ def main(argv=None):
     if copies < 2:
         raise SystemExit(f"ceiling.py: --copies must be at least 2 (got {copies})")
     out = args.out or os.path.join(str(paths.RESULTS), meta["name"], "ceiling", f"{scene.name}.json")
-    fresh = {"scene": scene.name, "scene_path": str(scene.path), "exe": exe, "exe_sha256": files.sha256_of(exe),
+    fresh = {"scene": scene.name, "scene_path": str(scene.path), "scene_sha256": files.sha256_now(scene.path),
+             "exe": exe, "exe_sha256": files.sha256_of(exe),
              "copies": copies, "threads": 1, "warmup": args.warmup, "reps": args.reps, "seed": args.seed,
              "git": meta["git"], "machine": meta["name"], "cpu_model": meta["cpu_model"], "cpu": meta["cpu"],
              "rounds": []}

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from conftest import quiet, real_binary
+from sbvhlib import files
 from sbvhlib import scenes as scenelib
 from sbvhlib import variants as registry
 
@@ -230,6 +231,19 @@ def test_ab_compare_two_binaries(tmp_path):
     p = subprocess.run(cmd + ["--rounds", "4"], capture_output=True, text=True, timeout=300)
     assert p.returncode != 0 and "a_sha256" in p.stderr, p.stderr
     assert len(json.loads(out.read_text())["rounds"]) == 3, "the stored rounds are left as they were"
+    # Nor rounds measured on another file of the scene.
+    shutil.copy2(exe, a)
+    stored = json.loads(out.read_text())
+    assert stored["scene_sha256"] == files.sha256_of(scene("tiny"))
+    assert all("foreign_cpu_ms" in smp for r in stored["rounds"] for arm in r["samples"].values() for smp in arm)
+    stored["scene_sha256"] = "0" * 64
+    out.write_text(json.dumps(stored))
+    p = subprocess.run(cmd + ["--rounds", "4"], capture_output=True, text=True, timeout=300)
+    assert p.returncode != 0 and "another file of the scene" in p.stderr, p.stderr
+    stored.pop("scene_sha256")  # a file from before the hash was stored: resumed
+    out.write_text(json.dumps(stored))
+    p = subprocess.run(cmd + ["--rounds", "4"], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and len(json.loads(out.read_text())["rounds"]) == 4, p.stderr
     p = subprocess.run(cmd[:3] + ["/nonexistent", "--b", str(exe), "--scene", "tiny"], capture_output=True, text=True)
     assert p.returncode != 0 and "/nonexistent" in p.stderr
 

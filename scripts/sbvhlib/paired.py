@@ -9,6 +9,7 @@ import random
 from typing import Callable
 
 from .files import read_json
+from .provenance import measured_on_another_scene_file
 
 RETRIES = 2
 
@@ -21,15 +22,25 @@ def timed_reps(report: dict) -> list[dict]:
 def resume_or_start(out: str, fresh: dict, keys: tuple[str, ...], tool: str) -> dict:
     """The stored state at `out` to resume, or `fresh` where there is none; refused where any
     of `keys` (what decides what a sample measures: binaries, scene, settings) differs from
-    fresh, so that no run mixes the rounds of two measurements."""
+    fresh, or the scene file's SHA-256 does (where both name one), so that no run mixes the
+    rounds of two measurements."""
     state = read_json(out)
     if state is None:
         return fresh
+    again = "give another --out (or --label), or remove it to start again"
     for key in keys:
         if state.get(key) != fresh[key]:
             raise SystemExit(f"{tool}: {out} holds rounds measured with {key}={state.get(key)!r}, not "
-                             f"{fresh[key]!r}; give another --out (or --label), or remove it to start again")
+                             f"{fresh[key]!r}; {again}")
+    why = measured_on_another_scene_file(state.get("scene_sha256"), fresh.get("scene_sha256"))
+    if why:
+        raise SystemExit(f"{tool}: {out} holds rounds {why}; {again}")
     return state
+
+
+def usage_totals(timed: list[dict]) -> dict:
+    """CPU, steal and other processes' CPU (ms) summed over a sample's timed reps."""
+    return {k: sum(r.get(k) or 0 for r in timed) for k in ("cpu_ms", "steal_ms", "foreign_cpu_ms")}
 
 
 def run_rounds(state: dict, arms: tuple[str, str], sample: Callable[[str], dict], rounds: int, seed: int,
