@@ -259,7 +259,8 @@ def test_a_time_from_other_builder_sources_is_not_paired_with_a_count(monkeypatc
     assert found is not None and found[0] == "beyond" and found[1] == "new5678"
     assert 1.9 < found[3][0] < 2.1
     assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"git": {"commit": "xyz0000"}}) is None
-    assert work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"git": {"commit": "old0000"}})[0] == "target"
+    found = work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"git": {"commit": "old0000"}})
+    assert found[0] == "target"
     # Counted on another file of the scene than the cells were timed on: not paired either.
     sets["beyond"].scene_sha256 = "b" * 64
     other = {"git": {"commit": "new0000"}, "scene_sha256": "c" * 64}

@@ -12,5 +12,5 @@
   stats     statistics for figures and the report (numpy, scipy)
   meshconv  OBJ/PLY to GLB (numpy)
 
-paths, files, variants, scenes, runner, tally, machine, provenance and results need only the standard
-library; the sweep needs numpy and scipy too, through stats (each cell's precision)."""
+paths, files, variants, scenes, runner, tally, machine, provenance and results need only the
+standard library; the sweep needs numpy and scipy too, through stats (each cell's precision)."""

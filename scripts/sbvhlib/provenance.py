@@ -33,8 +33,7 @@ def measured_on_another_scene_file(old_sha256: str | None, now_sha256: str | Non
 def same_scene_file(a: dict, b: dict) -> bool:
     """Whether two results (sweep cells, counts) may stand for the same scene: False only where
     both name their scene file's SHA-256 (`scene_sha256`) and the two differ."""
-    ha, hb = a.get("scene_sha256"), b.get("scene_sha256")
-    return not (ha and hb and ha != hb)
+    return measured_on_another_scene_file(a.get("scene_sha256"), b.get("scene_sha256")) is None
 
 
 def measured_apart(old: dict, now_git: dict, scene_path: Path | str) -> str | None:

@@ -114,7 +114,8 @@ def section(results_root) -> list[str]:
             rows = []
             for d in group:
                 # Counts compare only when both builds came from the same builder sources and scene file.
-                alike = base and machinelib.same_builder(d.get("git"), base.get("git")) and provenance.same_scene_file(d, base)
+                alike = (base and machinelib.same_builder(d.get("git"), base.get("git"))
+                         and provenance.same_scene_file(d, base))
                 rel = work(d) / work(base) if alike else None
                 timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"], d)
                 if timed and d is base:
