@@ -253,7 +253,7 @@ def test_a_time_from_other_builder_sources_is_not_paired_with_a_count(monkeypatc
             return {"git": {"commit": self.commit}, "variant": variant, "scene_sha256": self.scene_sha256}
     monkeypatch.setattr(work_counts, "sample_cpu_ms",
                         lambda cell: [200.0, 202.0, 204.0] if cell["variant"] != "NoOpenMP" else [100.0, 101.0, 102.0])
-    monkeypatch.setattr(work_counts.machinelib, "same_sources", lambda a, b: a[:3] == b[:3])
+    monkeypatch.setattr(work_counts.provenance.machine, "same_sources", lambda a, b: a[:3] == b[:3])
     sets = {"target": Set("old1234"), "beyond": Set("new5678")}
     found = work_counts.cpu_ratio(sets, "s", "clang", "TaskingOnly", 2, counted={"git": {"commit": "new0000"}})
     assert found is not None and found[0] == "beyond" and found[1] == "new5678"
@@ -284,7 +284,7 @@ def test_counts_of_other_builder_sources_are_not_compared(tmp_path, monkeypatch)
     cell("TaskingOnly", 2, "aaa2222", 1010)  # counted before the scene's hash was stored
     cell("Tasks", 2, "bbb3333", 990, "a" * 64)
     cell("FutureLeafFirst", 2, "aaa4444", 1020, "b" * 64)  # the same sources, another file of the scene
-    monkeypatch.setattr(work_counts.machinelib, "same_sources", lambda a, b: a[:3] == b[:3])
+    monkeypatch.setattr(work_counts.provenance.machine, "same_sources", lambda a, b: a[:3] == b[:3])
     rows = {line.split("|")[1].strip(): line for line in work_counts.section(tmp_path) if line.startswith("| ")}
     assert "| 1.0100 |" in rows["TaskingOnly"]
     assert "| 0.9900 |" not in rows["Tasks"] and "| - |" in rows["Tasks"]

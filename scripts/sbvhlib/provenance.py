@@ -30,10 +30,12 @@ def measured_on_another_scene_file(old_sha256: str | None, now_sha256: str | Non
     return None
 
 
-def same_scene_file(a: dict, b: dict) -> bool:
-    """Whether two results (sweep cells, counts) may stand for the same scene: False only where
-    both name their scene file's SHA-256 (`scene_sha256`) and the two differ."""
-    return measured_on_another_scene_file(a.get("scene_sha256"), b.get("scene_sha256")) is None
+def measured_alike(a: dict, b: dict) -> bool:
+    """Whether two stored results (sweep cells, counts: records with `git` and `scene_sha256`)
+    may be set against each other: known to come from the same builder sources
+    (machine.same_builder), and not naming two different scene files."""
+    return (bool(machine.same_builder(a.get("git"), b.get("git")))
+            and measured_on_another_scene_file(a.get("scene_sha256"), b.get("scene_sha256")) is None)
 
 
 def measured_apart(old: dict, now_git: dict, scene_path: Path | str) -> str | None:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 
-from . import machine as machinelib
 from . import provenance
 from . import results as resultslib
 from . import stats
@@ -50,8 +49,8 @@ def commit_of(record: dict | None):
 def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted: dict):
     """(preset, commit, CPU ms median of the cell, Hodges-Lehmann ratio to the base at 1 thread
     with its 95% interval) from the first timing set holding both cells, timed from the same
-    builder sources (machine.same_builder) and on the same scene file as the count (`counted`,
-    its record), else None."""
+    builder sources and on the same scene file as the count (`counted`, its record;
+    provenance.measured_alike), else None."""
     for preset in TIMING_PRESETS:
         mr = timing_sets.get(preset)
         if mr is None:
@@ -59,8 +58,7 @@ def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted: dic
         cell, base = mr.build_cell(scene, compiler, variant, threads), mr.build_cell(scene, compiler, BASE, 1)
         if not cell or not base:
             continue
-        if not all(machinelib.same_builder(counted.get("git"), c.get("git")) and provenance.same_scene_file(counted, c)
-                   for c in (cell, base)):
+        if not all(provenance.measured_alike(counted, c) for c in (cell, base)):
             continue
         x, y = sample_cpu_ms(cell), sample_cpu_ms(base)
         if x and y:
@@ -114,9 +112,7 @@ def section(results_root) -> list[str]:
             rows = []
             for d in group:
                 # Counts compare only when both builds came from the same builder sources and scene file.
-                alike = (base and machinelib.same_builder(d.get("git"), base.get("git"))
-                         and provenance.same_scene_file(d, base))
-                rel = work(d) / work(base) if alike else None
+                rel = work(d) / work(base) if base and provenance.measured_alike(d, base) else None
                 timed = cpu_ratio(timing_sets, scene, compiler, d["variant"], d["threads"], d)
                 if timed and d is base:
                     cpu, per = f"{timed[2]:.0f} ({timed[0]}, {timed[1]})", "1 (the base)"
