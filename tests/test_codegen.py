@@ -6,7 +6,8 @@ move it in 16-byte pairs. A pair at 8 mod 16 straddles two cache lines in one st
 four, and which depth a call gets depends on the variant's OpenMP call chain: with hi[] at 8 mod
 16, clang's Taskloop built hairball-200k 1.24x slower than Tasks at 2 threads, for the same calls
 (f81259a). Aligned moves (movaps, movapd) cannot straddle a line, so the guard is that no
-unaligned 16-byte move touches the stack there."""
+unaligned 16-byte move touches the stack there. Its body is chop_along<axis>, which gcc keeps
+out of line and clang inlines, so the guard reads every function of that family."""
 from __future__ import annotations
 
 import platform
@@ -19,7 +20,9 @@ import pytest
 from conftest import real_binary
 from sbvhlib import variants as registry
 
-HOT_FUNCTIONS = ["sbvh::chop_reference"]
+# Each hot function with the functions it is built from, by demangled name up to the arguments.
+HOT_FUNCTIONS = {"sbvh::chop_reference": re.compile(
+    r"^(?:void )?sbvh::(?:chop_reference|\(anonymous namespace\)::chop_along<\d>)\(")}
 COMPILERS = ["gcc", "clang"]
 
 # An unaligned 16- or 32-byte move, either way, with a stack address (rsp or rbp based).
@@ -31,21 +34,25 @@ pytestmark = pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64") or
                                 or not shutil.which("nm"), reason="needs x86-64 and binutils (objdump, nm)")
 
 
-def function_code(exe, demangled: str) -> list[str]:
-    """The disassembled instructions of one function of `exe` (raises if it is not there)."""
+def function_code(exe, name: str, pattern: re.Pattern) -> list[str]:
+    """The disassembled instructions of every function of `exe` whose demangled name matches
+    `pattern` (raises if there is none)."""
     symbols = subprocess.run(["nm", "--defined-only", str(exe)], capture_output=True, text=True, check=True).stdout
     names = subprocess.run(["c++filt"], input=symbols, capture_output=True, text=True, check=True).stdout
     mangled = [raw.split()[-1] for raw, plain in zip(symbols.splitlines(), names.splitlines())
-               if plain.split(" ", 2)[-1].split("(")[0] == demangled]
+               if pattern.match(plain.split(" ", 2)[-1])]
     if not mangled:
-        raise LookupError(f"{exe}: no function {demangled}")
-    out = subprocess.run(["objdump", "-d", "--no-show-raw-insn", f"--disassemble={mangled[0]}", str(exe)],
-                         capture_output=True, text=True, check=True).stdout
-    return [line for line in out.splitlines() if re.match(r"\s+[0-9a-f]+:\s", line)]
+        raise LookupError(f"{exe}: no function {name}")
+    lines = []
+    for symbol in mangled:
+        out = subprocess.run(["objdump", "-d", "--no-show-raw-insn", f"--disassemble={symbol}", str(exe)],
+                             capture_output=True, text=True, check=True).stdout
+        lines += [line for line in out.splitlines() if re.match(r"\s+[0-9a-f]+:\s", line)]
+    return lines
 
 
-def unaligned_stack_moves(exe, demangled: str) -> list[str]:
-    return [line.strip() for line in function_code(exe, demangled) if UNALIGNED_STACK_MOVE.search(line)]
+def unaligned_stack_moves(exe, name: str, pattern: re.Pattern) -> list[str]:
+    return [line.strip() for line in function_code(exe, name, pattern) if UNALIGNED_STACK_MOVE.search(line)]
 
 
 def test_the_pattern_finds_the_store_that_split_a_cache_line():
@@ -66,8 +73,8 @@ def test_hot_functions_move_nothing_unaligned_on_the_stack(compiler):
         pytest.skip(f"no {compiler} build (make build)")
     found = {}
     for variant, exe in binaries:
-        for function in HOT_FUNCTIONS:
-            moves = unaligned_stack_moves(exe, function)
+        for function, pattern in HOT_FUNCTIONS.items():
+            moves = unaligned_stack_moves(exe, function, pattern)
             if moves:
                 found[f"{variant} {function}"] = moves
     assert not found, f"{compiler}: unaligned 16-byte stack moves in hot code (see this file's docstring): {found}"

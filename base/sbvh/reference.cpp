@@ -54,9 +54,13 @@ void split_reference(const Triangle& triangle, const Bounds& box, int axis, floa
 }  // namespace sbvh
 
 namespace sbvh {
+namespace {
 
-void chop_reference(const Triangle& triangle, const Bounds& box, int axis, const float* planes,
-                    int first, int last, Bounds* slab_boxes) {
+// chop_reference with its axis known at compile time: every coordinate is then a register
+// rather than an element picked at run time, which keeps the boxes below out of memory.
+template <int axis>
+void chop_along(const Triangle& triangle, const Bounds& box, const float* planes, int first, int last,
+                Bounds* slab_boxes) {
     // Vertices sorted along the axis: a <= b <= c. The triangle's cross-section at x is the
     // segment between edge ac and edge ab (x < b) or bc (x >= b), so each plane costs two
     // interpolations, and a slab's part is bounded by its two cross-sections and the
@@ -137,6 +141,17 @@ void chop_reference(const Triangle& triangle, const Bounds& box, int axis, const
             rounded.hi[k] = float(piece.hi[k] + err[k]);
         }
         slab_boxes[i].grow(intersect(rounded, box));
+    }
+}
+
+}  // namespace
+
+void chop_reference(const Triangle& triangle, const Bounds& box, int axis, const float* planes,
+                    int first, int last, Bounds* slab_boxes) {
+    switch (axis) {
+    case 0: return chop_along<0>(triangle, box, planes, first, last, slab_boxes);
+    case 1: return chop_along<1>(triangle, box, planes, first, last, slab_boxes);
+    default: return chop_along<2>(triangle, box, planes, first, last, slab_boxes);
     }
 }
 
