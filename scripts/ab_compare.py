@@ -11,17 +11,20 @@ The verdict is the Hodges-Lehmann ratio B / A with its distribution-free 95% int
 "within" when the whole interval lies below 1 + margin, "slower" when it lies above it,
 else "not resolved". Both arms must build the same tree (tree_hash, the structure); whether
 they also numbered its nodes alike (tree_order_hash) is recorded as same_order, since a
-variant with parallel recursion numbers them differently from run to run.
+variant with parallel recursion numbers them differently from run to run. Where an arm is the
+base at 1 thread, its samples are held to the sweep's slowed-host rule (sbvhlib/host_speed.py):
+one more than 1.5x off this machine's other result sets on the same scene file stops the run
+with exit 3 and keeps no part of its round (--slow-host-ok: warn once, go on).
 
 Usage: ab_compare.py --a BINARY --b BINARY --scene NAME|FILE [--threads 1] [--rounds 8]
                      [--warmup 1] [--reps 1] [--margin 0.02] [--label NAME] [--out FILE]
+                     [--results DIR] [--slow-host-ok]
 Results (default): results/<machine>/ab/<label>.json, rewritten atomically after every
 round, so an interrupted run keeps what it measured and the same command resumes it."""
 from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import sys
 import tempfile
@@ -29,11 +32,11 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import files, paired, paths, probe, runner, stats  # noqa: E402
+from sbvhlib import files, host_speed, paired, paths, probe, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 
-def one_sample(exe, scene, threads, warmup, reps, timeout):
+def one_sample(exe, scene, threads, warmup, reps, timeout, guard: host_speed.Guard | None = None):
     with tempfile.TemporaryDirectory(prefix="ab-") as tmp:
         out = os.path.join(tmp, "r.json")
         with probe.around() as probe_ms:
@@ -46,7 +49,7 @@ def one_sample(exe, scene, threads, warmup, reps, timeout):
     why = [w for r in timed for w in sweep.rep_disturbance(r, threads)]
     return {"value": report["build_ms_median"], "disturbed": bool(why), "disturbance": why[:4],
             "tree_hash": report.get("tree_hash"), "tree_order_hash": report.get("tree_order_hash"),
-            **paired.usage_totals(timed), "probe_ms": probe_ms,
+            **paired.usage_totals(timed), "probe_ms": probe_ms, **(guard.judge(report) if guard else {}),
             "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
 
 
@@ -75,6 +78,10 @@ def main(argv=None):
     ap.add_argument("--label", default="ab")
     ap.add_argument("--machine")
     ap.add_argument("--out")
+    ap.add_argument("--results", default=str(paths.RESULTS),
+                    help="where this machine's result sets are, for the slowed-host rule (default: results/)")
+    ap.add_argument("--slow-host-ok", action="store_true",
+                    help="go on where a base sample says the host runs slowed (sbvhlib/host_speed.py): warn only")
     args = ap.parse_args(argv)
     for exe in (args.a, args.b):
         if not os.access(exe, os.X_OK):
@@ -82,9 +89,9 @@ def main(argv=None):
     scene = scenelib.resolve([args.scene])[0]
     if not scene:
         raise SystemExit(f"ab_compare.py: no scene {args.scene}")
-    scene = str(scene[0].path)
+    scene_name, scene = scene[0].name, str(scene[0].path)
     meta = machinelib.collect(str(paths.BUILD), (), args.machine)
-    out = args.out or os.path.join(str(paths.RESULTS), meta["name"], "ab", f"{args.label}.json")
+    out = args.out or os.path.join(args.results, meta["name"], "ab", f"{args.label}.json")
     fresh = {"label": args.label, "a": args.a, "b": args.b, "a_sha256": files.sha256_of(args.a),
              "b_sha256": files.sha256_of(args.b), "scene": scene, "scene_sha256": files.sha256_now(scene),
              "threads": args.threads, "warmup": args.warmup,
@@ -94,9 +101,11 @@ def main(argv=None):
     state = paired.resume_or_start(out, fresh, ("a", "b", "a_sha256", "b_sha256", "scene", "threads", "warmup", "reps"),
                                    "ab_compare.py")
     timeout = 600.0
+    guard = host_speed.Guard(args.results, meta["name"], scene_name, fresh["scene_sha256"], args.slow_host_ok)
 
     def sample(arm):
-        return one_sample(args.a if arm == "a" else args.b, scene, args.threads, args.warmup, args.reps, timeout)
+        return one_sample(args.a if arm == "a" else args.b, scene, args.threads, args.warmup, args.reps, timeout,
+                          guard)
 
     def after_round(state):
         a, b = paired.valid_values(state, "a"), paired.valid_values(state, "b")
@@ -110,12 +119,8 @@ def main(argv=None):
         print(f"round {len(state['rounds'])}/{args.rounds}: A {stats.median(a):.0f} ms, B {stats.median(b):.0f} ms, "
               f"B/A {res.get('ratio_b_over_a', float('nan')):.4f} {res.get('ci95')}", file=sys.stderr, flush=True)
 
-    paired.run_rounds(state, ("a", "b"), sample, args.rounds, args.seed, after_round)
-    print(json.dumps({k: state[k] for k in ("label", "same_tree", "same_order", "result")}, indent=1))
-    if not state["same_tree"]:
-        print("ab_compare.py: the two binaries built different trees", file=sys.stderr)
-        return 1
-    return 0
+    return paired.measure(state, ("a", "b"), sample, args.rounds, args.seed, after_round, "ab_compare.py",
+                          ("label", "same_tree", "same_order", "result"), "the two binaries built different trees")
 
 
 if __name__ == "__main__":

@@ -17,17 +17,19 @@ is the mean of its P copies' medians; it counts only when every copy ran on a CP
 throughout (off-CPU time and steal below the sweep's thresholds) and beside P - 1 siblings
 (foreign CPU time within the sweep's foreign threshold of (P - 1) x its wall time: less means
 the copies did not overlap, more that something else ran). A disturbed sample is measured
-again, at most twice a round. Every copy must build the same tree as the one alone.
+again, at most twice a round. Every copy must build the same tree as the one alone. The one
+alone is held to the sweep's slowed-host rule where it is the base (sbvhlib/host_speed.py): one
+more than 1.5x off this machine's other result sets on the same scene file stops the run with
+exit 3 and keeps no part of its round (--slow-host-ok: warn once, go on).
 
 Usage: ceiling.py [--exe BINARY] [--scene NAME|FILE] [--copies P] [--rounds 8] [--warmup 1]
-                  [--reps 1] [--out FILE] [--allow-dirty]
+                  [--reps 1] [--out FILE] [--allow-dirty] [--results DIR] [--slow-host-ok]
 Results (default): results/<machine>/ceiling/<scene>.json, rewritten atomically after every
 round, so an interrupted run keeps what it measured and the same command resumes it."""
 from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import sys
 import tempfile
@@ -35,7 +37,7 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import files, paired, paths, probe, runner, stats  # noqa: E402
+from sbvhlib import files, host_speed, paired, paths, probe, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
 
@@ -59,8 +61,9 @@ def sibling_disturbance(rep: dict, siblings: int) -> list[str]:
     return why
 
 
-def one_sample(exe, scene, copies, warmup, reps):
-    """`copies` processes of `exe build scene --threads 1` started at once (1: the one alone)."""
+def one_sample(exe, scene, copies, warmup, reps, guard: host_speed.Guard | None = None):
+    """`copies` processes of `exe build scene --threads 1` started at once (1: the one alone,
+    judged by guard where one is given)."""
     with tempfile.TemporaryDirectory(prefix="ceiling-") as tmp:
         outs = [os.path.join(tmp, f"r{i}.json") for i in range(copies)]
         cmds = [[exe, "build", scene, "--threads", "1", "--warmup", str(warmup), "--reps", str(reps), "--quiet",
@@ -83,7 +86,8 @@ def one_sample(exe, scene, copies, warmup, reps):
     timed = [rep for r in reports for rep in paired.timed_reps(r)]
     return {"value": sum(values) / len(values), "copies_ms": values, "disturbed": bool(why), "disturbance": why[:4],
             "trees": sorted({(r.get("tree_hash"), r.get("tree_order_hash")) for r in reports}),
-            **paired.usage_totals(timed), "probe_ms": probe_ms, "started": started}
+            **paired.usage_totals(timed), "probe_ms": probe_ms, "started": started,
+            **(guard.judge(reports[0]) if guard and copies == 1 else {})}
 
 
 def ceiling(alone, together, copies):
@@ -104,6 +108,10 @@ def main(argv=None):
     ap.add_argument("--machine")
     ap.add_argument("--out")
     ap.add_argument("--allow-dirty", action="store_true", help="measure from a tree with uncommitted changes")
+    ap.add_argument("--results", default=str(paths.RESULTS),
+                    help="where this machine's result sets are, for the slowed-host rule (default: results/)")
+    ap.add_argument("--slow-host-ok", action="store_true",
+                    help="go on where the one alone says the host runs slowed (sbvhlib/host_speed.py): warn only")
     args = ap.parse_args(argv)
     exe = args.exe or str(paths.BUILD / "clang" / "base" / "sbvh-NoOpenMP")
     if not os.access(exe, os.X_OK):
@@ -121,7 +129,7 @@ def main(argv=None):
     copies = args.copies or meta["cpu"]["usable_cpus"]
     if copies < 2:
         raise SystemExit(f"ceiling.py: --copies must be at least 2 (got {copies})")
-    out = args.out or os.path.join(str(paths.RESULTS), meta["name"], "ceiling", f"{scene.name}.json")
+    out = args.out or os.path.join(args.results, meta["name"], "ceiling", f"{scene.name}.json")
     fresh = {"scene": scene.name, "scene_path": str(scene.path), "scene_sha256": files.sha256_now(scene.path),
              "exe": exe, "exe_sha256": files.sha256_of(exe),
              "copies": copies, "threads": 1, "warmup": args.warmup, "reps": args.reps, "seed": args.seed,
@@ -130,8 +138,10 @@ def main(argv=None):
     # A resumed run must time the same binary (a rebuild changes its bytes) the same way.
     state = paired.resume_or_start(out, fresh, ("scene", "exe_sha256", "copies", "warmup", "reps"), "ceiling.py")
 
+    guard = host_speed.Guard(args.results, meta["name"], scene.name, fresh["scene_sha256"], args.slow_host_ok)
+
     def sample(arm):
-        return one_sample(exe, str(scene.path), 1 if arm == "alone" else copies, args.warmup, args.reps)
+        return one_sample(exe, str(scene.path), 1 if arm == "alone" else copies, args.warmup, args.reps, guard)
 
     def after_round(state):
         valid = {arm: paired.valid_values(state, arm) for arm in ("alone", "together")}
@@ -145,12 +155,8 @@ def main(argv=None):
               f"{copies} together {stats.median(valid['together'] or [float('nan')]):.0f} ms, ceiling "
               f"{res.get('ceiling', float('nan')):.3f} {res.get('ci95')}", file=sys.stderr, flush=True)
 
-    paired.run_rounds(state, ("alone", "together"), sample, args.rounds, args.seed, after_round)
-    print(json.dumps({k: state[k] for k in ("scene", "copies", "same_tree", "result")}, indent=1))
-    if not state["same_tree"]:
-        print("ceiling.py: the copies built different trees", file=sys.stderr)
-        return 1
-    return 0
+    return paired.measure(state, ("alone", "together"), sample, args.rounds, args.seed, after_round, "ceiling.py",
+                          ("scene", "copies", "same_tree", "result"), "the copies built different trees")
 
 
 if __name__ == "__main__":

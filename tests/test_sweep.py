@@ -440,6 +440,75 @@ def test_a_base_far_off_the_machines_other_result_sets_is_warned_of_and_reported
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         assert sweep.main(argv + ["--force"]) == 0
     assert "host speed" not in err.getvalue()
+    # A set measured on another file of the scene is no reference: neither the sweep nor the
+    # report sets this one against it, however far off.
+    _scale_base(other, 1 / 3.6)
+    for dirpath, _, names in os.walk(os.path.join(other, "cells")):
+        for n in names:
+            rec = files.read_json(os.path.join(dirpath, n))
+            files.write_json_atomic(os.path.join(dirpath, n), dict(rec, scene_sha256="0" * 64))
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        assert sweep.main(argv + ["--force"]) == 0
+    assert "host speed" not in err.getvalue()
+    assert host_speed.report_lines(resultslib.load(fx.results, "smoke")["fake-box"]) == []
+
+
+def _ab_compare(fx, *extra):
+    """scripts/ab_compare.py on the fake base against itself, at 1 thread, on alpha: (exit, stderr)."""
+    import ab_compare
+    exe = os.path.join(fx.build, "gcc", "base", "sbvh-NoOpenMP")
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        rc = ab_compare.main(["--a", exe, "--b", exe, "--scene", fx.scenes[0], "--warmup", "0", "--rounds", "2",
+                              "--results", fx.results, "--machine", "fake-box", *extra])
+    return rc, err.getvalue()
+
+
+def test_ab_compare_and_ceiling_stop_where_the_base_says_the_host_is_slowed(fake_env):
+    """The sweep's slowed-host rule holds in scripts/ab_compare.py and scripts/ceiling.py too:
+    a base sample at 1 thread far off the machine's result sets on the same scene file stops
+    the run with exit 3 before its round is stored; --slow-host-ok warns once and goes on; a
+    set on another file of the scene is no reference."""
+    import ceiling
+    fx = fake_env
+    fx.scenes = fx.scenes[:1]
+    assert run_sweep(fx.args("--variants", "NoOpenMP", "--compilers", "gcc", "--threads", "1", "--no-render",
+                             "--no-noise")) == 0
+    smoke = os.path.join(fx.results, "fake-box", "smoke")
+    _scale_base(smoke, 1 / 3)  # the machine's stored base: 3x faster than the fake builds now
+    out = os.path.join(fx.dir, "ab.json")
+    rc, err = _ab_compare(fx, "--out", out)
+    assert rc == 3 and "host speed" in err and "--slow-host-ok" in err, err[-2000:]
+    assert files.read_json(out) is None, "nothing stored from a stopped first round"
+    rc, err = _ab_compare(fx, "--out", out, "--slow-host-ok")
+    assert rc == 0 and err.count("warning: host speed") == 1, err[-2000:]
+    speeds = [s["host_speed"] for r in files.read_json(out)["rounds"] for arm in r["samples"].values() for s in arm]
+    assert len(speeds) >= 4 and all(2.5 < x < 3.5 for x in speeds), speeds
+    # The ceiling judges the one alone, never the copies run together.
+    cout = os.path.join(fx.dir, "ceiling.json")
+    cargs = ["--exe", os.path.join(fx.build, "gcc", "base", "sbvh-NoOpenMP"), "--scene", fx.scenes[0], "--copies", "2",
+             "--warmup", "0", "--rounds", "2", "--results", fx.results, "--machine", "fake-box", "--out", cout,
+             "--allow-dirty"]
+    with quiet():
+        assert ceiling.main(cargs) == 3
+    assert files.read_json(cout) is None
+    with quiet():
+        assert ceiling.main(cargs + ["--slow-host-ok"]) == 0
+    rounds = files.read_json(cout)["rounds"]
+    assert all(s["host_speed"] > 2.5 for r in rounds for s in r["samples"]["alone"])
+    assert all("host_speed" not in s for r in rounds for s in r["samples"]["together"])
+    # In line with the stored set: judged, and no warning.
+    _scale_base(smoke, 3)
+    rc, err = _ab_compare(fx, "--out", os.path.join(fx.dir, "ab2.json"))
+    assert rc == 0 and "warning" not in err and "4 base samples at 1 thread" in err, err[-2000:]
+    # A set measured on another file of the scene is no reference, however far off.
+    _scale_base(smoke, 1 / 3)
+    for path in fx.cells():
+        rec = files.read_json(path)
+        files.write_json_atomic(path, dict(rec, scene_sha256="0" * 64))
+    rc, err = _ab_compare(fx, "--out", os.path.join(fx.dir, "ab3.json"))
+    assert rc == 0 and "host speed not checked" in err, err[-2000:]
 
 
 def test_cells_measured_from_other_builder_sources_start_again(fake_env, monkeypatch):

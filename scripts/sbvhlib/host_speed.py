@@ -11,14 +11,21 @@ these differed by up to 1.34x (amd-epyc-2c, hairball-200k clang: 2243 ms in `bey
 2.7-3.6x off. A set more than SLOWER_BY off is flagged by the report for good, and the sweep
 stops at the first base sample that shows it (sweep.py --slow-host-ok: a warning only). The
 base's code may have changed between the sets' commits as well, so a flag says what differs,
-not why."""
+not why.
+
+The scene's name and triangle count alone do not tell two files apart (a real scene replaced, a
+generated one made anew), so a set that names another file of the scene (its SHA-256) is no
+reference for it. The same rule guards scripts/ab_compare.py and scripts/ceiling.py wherever one
+of their arms is the base at 1 thread (Guard)."""
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
 
 from . import results as resultslib
 from . import stats
+from .provenance import measured_on_another_scene_file
 from .variants import BASE_VARIANT
 
 SLOWER_BY = 1.5
@@ -29,32 +36,43 @@ class Reference:
     """The base's median at 1 thread for one scene x compiler in each other result set."""
     scene: str
     compiler: str
-    sets: list          # [(preset, median ms, commit)]
+    sets: list          # [(preset, median ms, commit, scene SHA-256 or None)]
 
     @property
     def median(self) -> float:
-        return stats.median([m for _, m, _ in self.sets])
+        return stats.median([m for _, m, _, _ in self.sets])
 
     def ratio(self, ms: float) -> float:
         return ms / self.median
 
     def describe(self) -> str:
-        return ", ".join(f"{p} {m:.0f}" for p, m, _ in self.sets)
+        return ", ".join(f"{p} {m:.0f}" for p, m, _, _ in self.sets)
+
+    def commits(self) -> list[str]:
+        return sorted({c for _, _, c, _ in self.sets})
+
+    def on_file(self, scene_sha256: str | None) -> Reference | None:
+        """The sets measured on this file of the scene (or on one whose hash was not stored);
+        None where no set is left."""
+        kept = [s for s in self.sets if measured_on_another_scene_file(s[3], scene_sha256) is None]
+        return Reference(self.scene, self.compiler, kept) if kept else None
 
 
 def _base_medians(mr: resultslib.MachineResults) -> dict:
-    """(scene, compiler, triangles) -> (median ms, commit) of the base at 1 thread in one set."""
+    """(scene, compiler, triangles) -> (median ms, commit, scene SHA-256) of the base at 1
+    thread in one set."""
     out = {}
     for scene in mr.scenes():
         for c in mr.compilers():
             ms = mr.build_ms(scene, c, BASE_VARIANT, 1)
             if ms:
                 cell = mr.build_cell(scene, c, BASE_VARIANT, 1)
-                out[(scene, c, mr.triangles(scene))] = (stats.median(ms), ((cell.get("git") or {}).get("commit") or "?")[:7])
+                commit = ((cell.get("git") or {}).get("commit") or "?")[:7]
+                out[(scene, c, mr.triangles(scene))] = (stats.median(ms), commit, cell.get("scene_sha256"))
     return out
 
 
-def references(results_root: str, machine: str, except_preset: str) -> dict:
+def references(results_root: str, machine: str, except_preset: str | None = None) -> dict:
     """(scene, compiler, triangles) -> Reference over the machine's result sets other than
     except_preset (only those that results.load reads: the preset folders)."""
     refs = {}
@@ -64,8 +82,8 @@ def references(results_root: str, machine: str, except_preset: str) -> dict:
         mr = resultslib.load(results_root, preset).get(machine)
         if mr is None:
             continue
-        for key, (m, commit) in _base_medians(mr).items():
-            refs.setdefault(key, Reference(key[0], key[1], [])).sets.append((preset, m, commit))
+        for key, (m, commit, sha) in _base_medians(mr).items():
+            refs.setdefault(key, Reference(key[0], key[1], [])).sets.append((preset, m, commit, sha))
     return refs
 
 
@@ -78,14 +96,14 @@ def report_lines(mr: resultslib.MachineResults) -> list[str]:
     beside it: mr.folder is RESULTS/<machine>/<preset>)."""
     refs = references(os.path.dirname(os.path.dirname(mr.folder)), mr.name, mr.preset)
     parts, flagged = [], []
-    for key, (m, commit) in sorted(_base_medians(mr).items(), key=lambda kv: (kv[0][0], kv[0][1])):
-        ref = refs.get(key)
+    for key, (m, commit, sha) in sorted(_base_medians(mr).items(), key=lambda kv: (kv[0][0], kv[0][1])):
+        ref = refs[key].on_file(sha) if key in refs else None
         if ref is None:
             continue
         r = ref.ratio(m)
         parts.append(f"{key[0]} {key[1]} {r:.2f}x ({m:.0f} ms; {ref.describe()})")
         if off(r):
-            flagged.append((key, r, commit, sorted({c for _, _, c in ref.sets})))
+            flagged.append((key, r, commit, ref.commits()))
     if not parts:
         return []
     line = (f"- host speed: the base at 1 thread here against this machine's other result sets (each set's median, "
@@ -108,3 +126,44 @@ def sample_warning(ref: Reference | None, ms: float) -> str | None:
             f"may be running slowed, which steal does not show: check `python3 -c \"import sys; "
             f"sys.path.insert(0, 'scripts'); from sbvhlib import probe; print(probe.host_probe_ms())\"` and compare "
             f"before trusting these numbers.")
+
+
+def reference_for(refs: dict, scene: str, report: dict, scene_sha256: str | None) -> Reference | None:
+    """What one `sbvh build --json` report of `scene` (the name the result sets file it under)
+    is judged by: the reference (references()) on the same scene file, where the report is the
+    base's at 1 thread; None otherwise."""
+    if report.get("variant") != BASE_VARIANT or report.get("threads") != 1:
+        return None
+    compiler = (report.get("compiler") or "").split(" ")[0]  # "clang 14.0.6 ": the family names the build
+    ref = refs.get((scene, compiler, report.get("triangles")))
+    return ref.on_file(scene_sha256) if ref else None
+
+
+class Slowed(Exception):
+    """A base sample far off this machine's other result sets (sample_warning's text)."""
+
+
+class Guard:
+    """The sweep's slowed-host rule for a tool that measures in rounds (scripts/ab_compare.py,
+    scripts/ceiling.py): each base report at 1 thread is set against this machine's other
+    result sets on the same scene file. judge() raises Slowed where it is far off, unless
+    go_on, which warns once instead."""
+
+    def __init__(self, results_root: str, machine: str, scene: str, scene_sha256: str | None, go_on: bool = False):
+        self.refs = references(results_root, machine)
+        self.scene, self.scene_sha256, self.go_on, self.warned = scene, scene_sha256, go_on, False
+
+    def judge(self, report: dict) -> dict:
+        """The fields a sample stores: host_speed, its time over the reference's median (None
+        where nothing judges it: not the base at 1 thread, or no set on this scene file)."""
+        ref = reference_for(self.refs, self.scene, report, self.scene_sha256)
+        ms = report.get("build_ms_median")
+        if ref is None or ms is None:
+            return {"host_speed": None}
+        warning = sample_warning(ref, ms)
+        if warning and not self.go_on:
+            raise Slowed(warning)
+        if warning and not self.warned:
+            print(warning, file=sys.stderr, flush=True)
+            self.warned = True
+        return {"host_speed": round(ref.ratio(ms), 3)}

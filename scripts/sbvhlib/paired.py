@@ -2,13 +2,17 @@
 scripts/ceiling.py): each round takes one sample of each arm, in an order drawn afresh from a
 seeded generator, and measures a disturbed sample again, at most RETRIES times a round. The
 rounds live in a state dict (`state["rounds"]`) that the caller writes after every round, so an
-interrupted run resumes with the same orders."""
+interrupted run resumes with the same orders. A sample that says the host runs slowed
+(host_speed.Guard) stops the run before its round is stored, as it stops the sweep."""
 from __future__ import annotations
 
+import json
 import random
+import sys
 from typing import Callable
 
 from .files import read_json
+from .host_speed import Slowed
 from .provenance import measured_on_another_scene_file
 
 RETRIES = 2
@@ -67,3 +71,31 @@ def run_rounds(state: dict, arms: tuple[str, str], sample: Callable[[str], dict]
 def valid_values(state: dict, arm: str) -> list[float]:
     """The values of an arm's undisturbed samples, over every round."""
     return [s["value"] for r in state["rounds"] for s in r["samples"][arm] if not s["disturbed"]]
+
+
+def measure(state: dict, arms: tuple[str, str], sample: Callable[[str], dict], rounds: int, seed: int,
+            after_round: Callable[[dict], None], tool: str, summary: tuple[str, ...], differs: str) -> int:
+    """run_rounds, then the tool's summary (state's `summary` keys as JSON on stdout) and its
+    exit status: 3 where a sample found the host slowed (host_speed.Slowed; the round it was
+    in is not kept, so the same command resumes there), 1 where the arms' trees differ
+    (state["same_tree"] false; `differs` says so), else 0."""
+    try:
+        run_rounds(state, arms, sample, rounds, seed, after_round)
+    except Slowed as slowed:
+        print(f"{slowed} {tool} stops here and does not keep this round ({len(state['rounds'])} stored): run the "
+              f"same command again on a steady host to resume, or with --slow-host-ok to measure anyway.",
+              file=sys.stderr)
+        return 3
+    judged = [s["host_speed"] for r in state["rounds"] for arm in r["samples"].values() for s in arm
+              if s.get("host_speed") is not None]
+    if judged:
+        print(f"{tool}: host speed: {len(judged)} base samples at 1 thread at {min(judged):.2f}-{max(judged):.2f}x "
+              f"their median in this machine's other result sets", file=sys.stderr)
+    else:
+        print(f"{tool}: host speed not checked: no sample was the base at 1 thread on a scene file that this "
+              f"machine's other result sets hold (sbvhlib/host_speed.py); compare the samples' probe_ms", file=sys.stderr)
+    print(json.dumps({k: state[k] for k in summary}, indent=1))
+    if not state["same_tree"]:
+        print(f"{tool}: {differs}", file=sys.stderr)
+        return 1
+    return 0
