@@ -16,7 +16,14 @@ base at 1 thread, its samples are held to the sweep's slowed-host rule (sbvhlib/
 one more than 1.5x off this machine's other result sets on the same scene file stops the run
 with exit 3 and keeps no part of its round (--slow-host-ok: warn once, go on).
 
-Usage: ab_compare.py --a BINARY --b BINARY --scene NAME|FILE [--threads 1] [--rounds 8]
+Either arm may be a commit instead of a binary (--a-commit REV, --b-commit REV): its variant
+(--variant, default NoOpenMP) is built from that commit's tracked files with --compiler
+(sbvhlib/commit_build.py, kept in build/commits/ for the next run), so that the 2% rule of a
+reshaped base is one command, e.g. `ab_compare.py --a-commit 77fe461 --b-commit b0009a9
+--scene dragon --rounds 12 --label base-77fe461-vs-b0009a9-clang`.
+
+Usage: ab_compare.py (--a BINARY | --a-commit REV) (--b BINARY | --b-commit REV) --scene NAME|FILE
+                     [--compiler clang] [--variant NoOpenMP] [--threads 1] [--rounds 8]
                      [--warmup 1] [--reps 1] [--margin 0.02] [--label NAME] [--out FILE]
                      [--results DIR] [--slow-host-ok]
 Results (default): results/<machine>/ab/<label>.json, rewritten atomically after every
@@ -31,6 +38,7 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweep  # noqa: E402
+from sbvhlib import commit_build  # noqa: E402
 from sbvhlib import machine as machinelib  # noqa: E402
 from sbvhlib import files, host_speed, paired, paths, probe, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
@@ -66,8 +74,13 @@ def verdict(a, b, margin):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--a", required=True, help="the reference binary")
-    ap.add_argument("--b", required=True, help="the binary judged against it")
+    for arm, what in (("a", "the reference"), ("b", "the one judged against it")):
+        one = ap.add_mutually_exclusive_group(required=True)
+        one.add_argument(f"--{arm}", metavar="BINARY", help=f"{what}: a binary")
+        one.add_argument(f"--{arm}-commit", metavar="REV", help=f"{what}: --variant as commit REV builds it")
+    ap.add_argument("--compiler", default="clang", choices=sorted(commit_build.CXX),
+                    help="for an arm given as a commit (default: clang)")
+    ap.add_argument("--variant", default="NoOpenMP", help="for an arm given as a commit (default: NoOpenMP)")
     ap.add_argument("--scene", required=True)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=8)
@@ -83,6 +96,16 @@ def main(argv=None):
     ap.add_argument("--slow-host-ok", action="store_true",
                     help="go on where a base sample says the host runs slowed (sbvhlib/host_speed.py): warn only")
     args = ap.parse_args(argv)
+    commits = {}
+    for arm in ("a", "b"):
+        rev = getattr(args, f"{arm}_commit")
+        if rev:
+            try:
+                setattr(args, arm, str(commit_build.binary(rev, args.compiler, args.variant,
+                                                           progress=lambda m: print(m, file=sys.stderr))))
+            except commit_build.BuildError as e:
+                raise SystemExit(f"ab_compare.py: --{arm}-commit {rev}: {e}")
+            commits[f"{arm}_commit"] = commit_build.resolve(rev)
     for exe in (args.a, args.b):
         if not os.access(exe, os.X_OK):
             raise SystemExit(f"ab_compare.py: {exe} is not an executable")
@@ -96,7 +119,7 @@ def main(argv=None):
              "b_sha256": files.sha256_of(args.b), "scene": scene, "scene_sha256": files.sha256_now(scene),
              "threads": args.threads, "warmup": args.warmup,
              "reps": args.reps, "seed": args.seed, "git": meta["git"], "machine": meta["name"],
-             "cpu_model": meta["cpu_model"], "rounds": []}
+             "cpu_model": meta["cpu_model"], **commits, "rounds": []}
     # A resumed run must measure the same two binaries (by their bytes) the same way.
     state = paired.resume_or_start(out, fresh, ("a", "b", "a_sha256", "b_sha256", "scene", "threads", "warmup", "reps"),
                                    "ab_compare.py")

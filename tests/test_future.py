@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from conftest import quiet, real_binary
-from sbvhlib import files
+from sbvhlib import files, paths
 from sbvhlib import scenes as scenelib
 from sbvhlib import variants as registry
 
@@ -246,6 +246,41 @@ def test_ab_compare_two_binaries(tmp_path):
     assert p.returncode == 0 and len(json.loads(out.read_text())["rounds"]) == 4, p.stderr
     p = subprocess.run(cmd[:3] + ["/nonexistent", "--b", str(exe), "--scene", "tiny"], capture_output=True, text=True)
     assert p.returncode != 0 and "/nonexistent" in p.stderr
+
+
+def test_ab_compare_builds_an_arm_from_a_commit(tmp_path, monkeypatch):
+    """--a-commit REV builds REV's NoOpenMP from its tracked files (sbvhlib/commit_build.py)
+    into BUILD/commits/<sha12>/<compiler>/, reuses it on the next run without building, and
+    records the commit; the binary builds the same tree as the normal build's. A name that is
+    no commit is refused with the name."""
+    import ab_compare
+    from sbvhlib import commit_build
+    exe = real_binary("gcc", "NoOpenMP")
+    if exe is None:
+        pytest.skip("no build")
+    if subprocess.run(["git", "-C", str(paths.ROOT), "rev-parse", "HEAD"], capture_output=True).returncode != 0:
+        pytest.skip("not a git checkout")
+    monkeypatch.setattr(paths, "BUILD", tmp_path / "build")
+    out = tmp_path / "ab.json"
+    argv = ["--a-commit", "HEAD", "--compiler", "gcc", "--b", str(exe), "--scene", str(scene("tiny")), "--warmup", "0",
+            "--rounds", "1", "--out", str(out), "--results", str(tmp_path / "results")]
+    with quiet():
+        assert ab_compare.main(argv) == 0
+    d = json.loads(out.read_text())
+    head = commit_build.resolve("HEAD")
+    built = commit_build.folder(head, "gcc") / "base" / "sbvh-NoOpenMP"
+    assert d["a_commit"] == head and d["a"] == str(built) and "b_commit" not in d
+    assert d["same_tree"], "HEAD's export builds the tree of the normal build"
+
+    run = subprocess.run
+
+    def no_build(cmd, *a, **k):
+        assert cmd[0] != "cmake", f"built again: {cmd}"
+        return run(cmd, *a, **k)
+    monkeypatch.setattr(commit_build.subprocess, "run", no_build)
+    assert commit_build.binary("HEAD", "gcc") == built
+    with pytest.raises(SystemExit, match="no-such-commit"), quiet():
+        ab_compare.main(["--a-commit", "no-such-commit", "--b", str(exe), "--scene", str(scene("tiny"))])
 
 
 def test_ab_compare_tells_a_tree_from_its_numbering(tmp_path):
