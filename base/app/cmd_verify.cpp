@@ -73,6 +73,7 @@ void run_verify(const VerifyCommand& c) {
         j["tree_sah"] = r.tree_sah;
         j["rays_checked"] = r.rays_checked;
         j["rays_hit"] = r.rays_hit;
+        j["hits_off_triangle"] = r.hits_off_triangle;
         j["points_checked"] = r.points_checked;
         util::write_file_atomically(c.json_path, j.dump(2) + "\n");
     }

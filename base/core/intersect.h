@@ -149,7 +149,8 @@ inline int range_scale_exponent(double magnitude) {
 // more, and triangles clipped by a spatial split whose vertices lie far outside the leaf's
 // box. The ray still crosses the box that holds the exact hit point, so only the order of
 // near-tied hits can suffer. Zero direction vectors and coordinates where the triangle
-// test overflows (see above) are outside it too.
+// test overflows (see above) are outside it too. For a sliver the test may even report a
+// hit at a point far off the triangle; the verifier leaves those out (core/verify.cpp).
 inline bool intersect_box(const glm::vec3& lo, const glm::vec3& hi, const glm::vec3& org,
                           const glm::vec3& inv_dir, float tmin, float tmax, float& t_entry) {
     constexpr float kEps = std::numeric_limits<float>::epsilon() * 0.5f;  // unit roundoff

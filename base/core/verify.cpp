@@ -3,6 +3,7 @@
 #include "core/intersect.h"
 #include "util/hash.h"
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include <algorithm>
@@ -56,6 +57,29 @@ glm::dvec3 dv(const Vec3& v) { return {v.x, v.y, v.z}; }
 glm::dvec3 random_point(const Triangle& t, Rng& rng) {
     const double s = std::sqrt(rng.uniform()), r = rng.uniform();
     return (1.0 - s) * dv(t.v[0]) + s * (1.0 - r) * dv(t.v[1]) + s * r * dv(t.v[2]);
+}
+
+// Distance from p to the segment [a, b].
+double segment_distance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b) {
+    const glm::dvec3 ab = b - a;
+    const double len2 = glm::dot(ab, ab);
+    const double s = len2 > 0.0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+    return glm::length(p - (a + s * ab));
+}
+
+// Distance from p to the triangle abc, in double. A sliver (its height over the longest edge
+// at most `thin`) is taken as its edges, whose distance exceeds the triangle's by at most
+// that height: its face's normal is too ill-conditioned to say which side p is on.
+double triangle_distance(const glm::dvec3& p, const Triangle& t, double thin) {
+    const glm::dvec3 a = dv(t.v[0]), b = dv(t.v[1]), c = dv(t.v[2]);
+    const double edges = std::min({segment_distance(p, a, b), segment_distance(p, b, c), segment_distance(p, c, a)});
+    const glm::dvec3 n = glm::cross(b - a, c - a);
+    const double area2 = glm::length(n);
+    const double longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
+    if (!(area2 > thin * longest)) return edges;
+    const bool over_face = glm::dot(glm::cross(b - a, p - a), n) >= 0.0 && glm::dot(glm::cross(c - b, p - b), n) >= 0.0 &&
+                           glm::dot(glm::cross(a - c, p - c), n) >= 0.0;
+    return over_face ? std::fabs(glm::dot(p - a, n)) / area2 : edges;
 }
 
 class Verifier {
@@ -403,7 +427,10 @@ private:
     // exact culling could then drop the closer of two near-tied hits, which says nothing
     // about the tree. The margin is 1e-5 of the scene's reach from the origin, in t along
     // the dominant axis: far above that error, far below a change in what a ray visits.
-    float traverse(const Ray& ray, const WatertightRay& wr, float margin, uint32_t& hit_id) {
+    //
+    // A hit counts only where it lies on its triangle at all (on_its_triangle), here and in
+    // brute force alike.
+    float traverse(const Ray& ray, const WatertightRay& wr, float margin, double slack, uint32_t& hit_id) {
         const TriangleSoup& tris = *ray_tris_;
         const glm::vec3 inv_dir(1.0f / ray.dir.x, 1.0f / ray.dir.y, 1.0f / ray.dir.z);
         float best = ray.tmax, t, u, v;
@@ -421,7 +448,8 @@ private:
                 for (uint64_t s = nd.a; s < uint64_t(nd.a) + nd.count; ++s) {
                     const uint32_t id = tree_.references[s];
                     if (id >= tris.size() || !finite_[id]) continue;
-                    if (intersect_triangle(wr, tris[id].v[0], tris[id].v[1], tris[id].v[2], best, t, u, v)) {
+                    if (intersect_triangle(wr, tris[id].v[0], tris[id].v[1], tris[id].v[2], best, t, u, v) &&
+                        on_its_triangle(ray, tris[id], t, slack)) {
                         best = t;
                         hit_id = id;
                     }
@@ -445,26 +473,44 @@ private:
         return best;
     }
 
+    // Whether the hit that intersect_triangle reports at t lies on the triangle at all: the
+    // point org + t dir within `slack` of it (in double). Needle-thin and nearly edge-on
+    // triangles are outside that test's guarantee (core/intersect.h): its t can then be off
+    // by far more than a rounding, at a point that no box of the tree need hold. In random
+    // stiff scenes (tests/test_stiff_random.cpp) two slivers were "hit" 1.6e-14 off at a
+    // scale of 1e-13 and 1.6e29 off at 1e30, where the ray misses them in double. Such a hit
+    // says nothing of the tree.
+    static bool on_its_triangle(const Ray& ray, const Triangle& tri, float t, double slack) {
+        return triangle_distance(dv(ray.org) + double(t) * dv(ray.dir), tri, slack) <= 2.0 * slack;
+    }
+
     void check_ray(uint64_t k, const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi,
                    const std::vector<uint32_t>& ids) {
         const WatertightRay wr(ray);
         const TriangleSoup& tris = *ray_tris_;
         float t, u, v;
 
-        float brute_t = ray.tmax;
-        uint32_t brute_id = kNone;
-        for (uint32_t i : ids)
-            if (intersect_triangle(wr, tris[i].v[0], tris[i].v[1], tris[i].v[2], brute_t, t, u, v)) {
-                brute_t = t;
-                brute_id = i;
-            }
-
         const glm::dvec3 o = dv(ray.org);
         const double reach = std::max({std::fabs(lo.x - o.x), std::fabs(hi.x - o.x), std::fabs(lo.y - o.y),
                                        std::fabs(hi.y - o.y), std::fabs(lo.z - o.z), std::fabs(hi.z - o.z)});
         const double dmax = std::max({std::fabs(ray.dir.x), std::fabs(ray.dir.y), std::fabs(ray.dir.z)});
+        // Off its triangle by the traversal's margin (below) or more: not a hit of it.
+        const double slack = 1e-5 * reach;
+
+        float brute_t = ray.tmax;
+        uint32_t brute_id = kNone;
+        for (uint32_t i : ids) {
+            if (!intersect_triangle(wr, tris[i].v[0], tris[i].v[1], tris[i].v[2], brute_t, t, u, v)) continue;
+            if (!on_its_triangle(ray, tris[i], t, slack)) {
+                ++rep_.hits_off_triangle;
+                continue;
+            }
+            brute_t = t;
+            brute_id = i;
+        }
+
         uint32_t tree_id;
-        const float tree_t = traverse(ray, wr, float(1e-5 * reach / dmax), tree_id);
+        const float tree_t = traverse(ray, wr, float(1e-5 * reach / dmax), slack, tree_id);
 
         if (brute_id != kNone) ++rep_.rays_hit;
         uint32_t bits_tree, bits_brute;
