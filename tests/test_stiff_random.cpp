@@ -1,5 +1,5 @@
 // Random stiff scenes: seeded soups that mix the stiff cases of scene/generators.h within one
-// scene (scales from denormal to near FLT_MAX, far offsets, degenerate, coplanar, duplicated,
+// scene (scales from denormal to 1e37, offsets up to 1e37, degenerate, coplanar, duplicated,
 // spanning and non-finite triangles), each built and checked by the independent verifier.
 // The generators give one stiff case a scene; bugs hide where they meet.
 #include "core/build.h"
@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -90,12 +92,34 @@ bool same_tree(const Tree& a, const Tree& b) {
            std::memcmp(a.nodes.data(), b.nodes.data(), a.nodes.size() * sizeof(Node)) == 0;
 }
 
+// Builder parameters drawn from the seed: bins, slack (none included), leaf sizes, alpha
+// (spatial splits never, as Stich et al., or everywhere), depth limits and the cost ratio.
+BuildParams random_params(uint32_t seed, std::string& drawn) {
+    std::mt19937 rng(seed * 7919u);
+    auto pick = [&](int n) { return size_t(std::uniform_int_distribution<int>(0, n - 1)(rng)); };
+    BuildParams p;
+    p.spatial_bins = 2 + int(pick(255));
+    p.slack = std::array<double, 4>{0.0, 0.01, 0.5, 2.0}[pick(4)];
+    p.max_leaf = std::array<uint32_t, 4>{1, 2, 8, 32}[pick(4)];
+    p.min_leaf = std::min(p.max_leaf, std::array<uint32_t, 3>{1, 2, 4}[pick(3)]);
+    p.alpha = std::array<double, 3>{0.0, 1e-5, 1.0}[pick(3)];
+    p.max_depth = std::array<uint32_t, 3>{64, 8, 1}[pick(3)];
+    p.traversal_cost = std::array<double, 3>{1.0, 0.01, 100.0}[pick(3)];
+    char text[200];
+    std::snprintf(text, sizeof text, "bins %d, slack %g, leaves %u..%u, alpha %g, max depth %u, Ct %g", p.spatial_bins,
+                  p.slack, p.min_leaf, p.max_leaf, p.alpha, p.max_depth, p.traversal_cost);
+    drawn = text;
+    return p;
+}
+
 // Each seed's scene, built and checked; a failure names its seed and what it drew.
-void check_seed(uint32_t seed) {
+void check_seed(uint32_t seed, bool any_params) {
     const StiffSoup s = random_stiff_soup(seed);
     SCOPED_TRACE(s.recipe);
-    BuildParams params;
-    params.spatial_bins = 8 + int(seed % 4) * 8;
+    std::string drawn = "default parameters";
+    BuildParams params = any_params ? random_params(seed, drawn) : BuildParams{};
+    if (!any_params) params.spatial_bins = 8 + int(seed % 4) * 8;
+    SCOPED_TRACE(drawn);
     BuildStats stats;
     const Tree tree = build(s.soup, params, &stats);
     measure_tree(tree, params, stats);
@@ -125,6 +149,11 @@ void check_seed(uint32_t seed) {
 // 2000 seeds (about 30 s) and two found among 20,000 (1 .. 20000 pass): slivers that the float
 // triangle test "hit" off themselves (core/verify.cpp, on_its_triangle).
 TEST(RandomStiffScenes, BuildValidTrees) {
-    for (uint32_t seed = 1; seed <= 2000; ++seed) check_seed(seed);
-    for (uint32_t seed : {10956u, 11296u}) check_seed(seed);
+    for (uint32_t seed = 1; seed <= 2000; ++seed) check_seed(seed, false);
+    for (uint32_t seed : {10956u, 11296u}) check_seed(seed, false);
+}
+
+// With the builder's parameters drawn too (20,000 seeds of them pass; 500 here).
+TEST(RandomStiffScenes, BuildValidTreesWithAnyParameters) {
+    for (uint32_t seed = 1; seed <= 500; ++seed) check_seed(seed, true);
 }
