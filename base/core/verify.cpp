@@ -477,8 +477,8 @@ private:
     // point org + t dir within `slack` of it (in double). Needle-thin and nearly edge-on
     // triangles are outside that test's guarantee (core/intersect.h): its t can then be off
     // by far more than a rounding, at a point that no box of the tree need hold. In random
-    // stiff scenes (tests/test_stiff_random.cpp) two slivers were "hit" 1.6e-14 off at a
-    // scale of 1e-13 and 1.6e29 off at 1e30, where the ray misses them in double. Such a hit
+    // stiff scenes (tests/test_stiff_random.cpp) two slivers were "hit" 2.0e-14 off at a
+    // scale of 7e-14 and 1.6e29 off at 6e29, where the ray misses them in double. Such a hit
     // says nothing of the tree.
     static bool on_its_triangle(const Ray& ray, const Triangle& tri, float t, double slack) {
         return triangle_distance(dv(ray.org) + double(t) * dv(ray.dir), tri, slack) <= 2.0 * slack;
