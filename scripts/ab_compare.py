@@ -43,6 +43,7 @@ from sbvhlib import machine as machinelib  # noqa: E402
 from sbvhlib import files, host_speed, paired, paths, probe, runner, stats  # noqa: E402
 from sbvhlib import scenes as scenelib  # noqa: E402
 from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
+from sbvhlib.variants import BASE_VARIANT  # noqa: E402
 
 def one_sample(exe, scene, threads, warmup, reps, timeout, guard: host_speed.Guard | None = None):
     with tempfile.TemporaryDirectory(prefix="ab-") as tmp:
@@ -78,9 +79,9 @@ def main(argv=None):
         one = ap.add_mutually_exclusive_group(required=True)
         one.add_argument(f"--{arm}", metavar="BINARY", help=f"{what}: a binary")
         one.add_argument(f"--{arm}-commit", metavar="REV", help=f"{what}: --variant as commit REV builds it")
-    ap.add_argument("--compiler", default="clang", choices=sorted(commit_build.CXX),
+    ap.add_argument("--compiler", default="clang", choices=sorted(paths.CXX),
                     help="for an arm given as a commit (default: clang)")
-    ap.add_argument("--variant", default="NoOpenMP", help="for an arm given as a commit (default: NoOpenMP)")
+    ap.add_argument("--variant", default=BASE_VARIANT, help=f"for an arm given as a commit (default: {BASE_VARIANT})")
     ap.add_argument("--scene", required=True)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=8)
@@ -101,11 +102,11 @@ def main(argv=None):
         rev = getattr(args, f"{arm}_commit")
         if rev:
             try:
-                setattr(args, arm, str(commit_build.binary(rev, args.compiler, args.variant,
+                commits[f"{arm}_commit"] = sha = commit_build.resolve(rev)
+                setattr(args, arm, str(commit_build.binary(sha, args.compiler, args.variant,
                                                            progress=lambda m: print(m, file=sys.stderr))))
             except commit_build.BuildError as e:
                 raise SystemExit(f"ab_compare.py: --{arm}-commit {rev}: {e}")
-            commits[f"{arm}_commit"] = commit_build.resolve(rev)
     for exe in (args.a, args.b):
         if not os.access(exe, os.X_OK):
             raise SystemExit(f"ab_compare.py: {exe} is not an executable")

@@ -829,11 +829,11 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                 for attempt in range(1 + RETRIES):
                     sample = run_sample(cfg, cell, record, pdir, rnd["index"], pos, timeout, retry_of)
                     warning = None
-                    if sample["status"] == "ok" and cell.kind == "build" and cell.variant == BASE and cell.threads == 1:
-                        key = (cell.scene.name, cell.compiler, sample["report"].get("triangles"))
-                        ref = speed_refs.get(key)  # only sets measured on this file of the scene count
-                        warning = host_speed.sample_warning(ref and ref.on_file(sha256_now(cell.scene.path)),
-                                                            sample["value"])
+                    if sample["status"] == "ok" and cell.kind == "build":
+                        key = (cell.scene.name, cell.compiler)
+                        ref = host_speed.reference_for(speed_refs, cell.scene.name, sample["report"],
+                                                       sha256_now(cell.scene.path))
+                        warning = host_speed.sample_warning(ref, sample["value"])
                     if warning and not args.slow_host_ok:
                         progress.write(f"{warning} The sweep stops here and does not keep this sample: run it "
                                        f"again on a steady host, or with --slow-host-ok to measure anyway.")

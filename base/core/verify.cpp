@@ -72,14 +72,13 @@ double segment_distance(const glm::dvec3& p, const glm::dvec3& a, const glm::dve
 // that height: its face's normal is too ill-conditioned to say which side p is on.
 double triangle_distance(const glm::dvec3& p, const Triangle& t, double thin) {
     const glm::dvec3 a = dv(t.v[0]), b = dv(t.v[1]), c = dv(t.v[2]);
-    const double edges = std::min({segment_distance(p, a, b), segment_distance(p, b, c), segment_distance(p, c, a)});
     const glm::dvec3 n = glm::cross(b - a, c - a);
     const double area2 = glm::length(n);
     const double longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
-    if (!(area2 > thin * longest)) return edges;
-    const bool over_face = glm::dot(glm::cross(b - a, p - a), n) >= 0.0 && glm::dot(glm::cross(c - b, p - b), n) >= 0.0 &&
-                           glm::dot(glm::cross(a - c, p - c), n) >= 0.0;
-    return over_face ? std::fabs(glm::dot(p - a, n)) / area2 : edges;
+    if (area2 > thin * longest && glm::dot(glm::cross(b - a, p - a), n) >= 0.0 &&
+        glm::dot(glm::cross(c - b, p - b), n) >= 0.0 && glm::dot(glm::cross(a - c, p - c), n) >= 0.0)
+        return std::fabs(glm::dot(p - a, n)) / area2;  // over the face
+    return std::min({segment_distance(p, a, b), segment_distance(p, b, c), segment_distance(p, c, a)});
 }
 
 class Verifier {
@@ -428,9 +427,11 @@ private:
     // about the tree. The margin is 1e-5 of the scene's reach from the origin, in t along
     // the dominant axis: far above that error, far below a change in what a ray visits.
     //
-    // A hit counts only where it lies on its triangle at all (on_its_triangle), here and in
-    // brute force alike.
-    float traverse(const Ray& ray, const WatertightRay& wr, float margin, double slack, uint32_t& hit_id) {
+    // `slack` is that margin as a distance; a hit counts only where it lies within twice
+    // that of its triangle (on_its_triangle), here and in brute force alike.
+    float traverse(const Ray& ray, const WatertightRay& wr, double slack, uint32_t& hit_id) {
+        const double dmax = std::max({std::fabs(ray.dir.x), std::fabs(ray.dir.y), std::fabs(ray.dir.z)});
+        const float margin = float(slack / dmax);
         const TriangleSoup& tris = *ray_tris_;
         const glm::vec3 inv_dir(1.0f / ray.dir.x, 1.0f / ray.dir.y, 1.0f / ray.dir.z);
         float best = ray.tmax, t, u, v;
@@ -493,9 +494,7 @@ private:
         const glm::dvec3 o = dv(ray.org);
         const double reach = std::max({std::fabs(lo.x - o.x), std::fabs(hi.x - o.x), std::fabs(lo.y - o.y),
                                        std::fabs(hi.y - o.y), std::fabs(lo.z - o.z), std::fabs(hi.z - o.z)});
-        const double dmax = std::max({std::fabs(ray.dir.x), std::fabs(ray.dir.y), std::fabs(ray.dir.z)});
-        // Off its triangle by the traversal's margin (below) or more: not a hit of it.
-        const double slack = 1e-5 * reach;
+        const double slack = 1e-5 * reach;  // the traversal's margin (above), as a distance
 
         float brute_t = ray.tmax;
         uint32_t brute_id = kNone;
@@ -510,7 +509,7 @@ private:
         }
 
         uint32_t tree_id;
-        const float tree_t = traverse(ray, wr, float(1e-5 * reach / dmax), slack, tree_id);
+        const float tree_t = traverse(ray, wr, slack, tree_id);
 
         if (brute_id != kNone) ++rep_.rays_hit;
         uint32_t bits_tree, bits_brute;

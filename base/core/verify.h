@@ -34,8 +34,8 @@ struct VerifyReport {
     // How much the sampling checks covered. rays_checked is below VerifyOptions::rays when
     // rays * triangles would exceed kMaxBruteForceTests.
     uint64_t rays_checked = 0, rays_hit = 0, points_checked = 0;
-    // Hits of (g) that the triangle test reported off their triangle's box, which neither
-    // side counts: needles and edge-on triangles, outside that test's guarantee.
+    // Hits of (g) that the triangle test reported off their triangle, which neither side
+    // counts: slivers and edge-on triangles, outside that test's guarantee.
     uint64_t hits_off_triangle = 0;
 
     static constexpr size_t kMaxErrors = 20;
@@ -54,8 +54,9 @@ struct VerifyReport {
 //      nodes == 2 * leaves - 1;
 //  (f) SAH: recomputed here and compared with sbvh::sah_cost (relative 1e-9);
 //  (g) rays: closest hits through the tree (core/intersect.h) equal brute force, bit for
-//      bit in t, both counting only hits that lie on their triangle's box; a quarter of the rays each go anywhere, at random interior points, at
-//      interior points along an axis, and at vertices or edge midpoints. Scenes far from
+//      bit in t, both counting only hits that lie on their triangle (within the traversal's
+//      margin, in double); a quarter of the rays each go anywhere, at random interior points,
+//      at interior points along an axis, and at vertices or edge midpoints. Scenes far from
 //      unit scale are checked scaled by a power of two (exact) so the float test can hit.
 // (f) and (g) need a sound structure and are skipped when (a) fails.
 VerifyReport verify_tree(const TriangleSoup& triangles, const Tree& tree,

@@ -23,9 +23,6 @@ from pathlib import Path
 from . import paths
 from .variants import BASE_VARIANT
 
-CXX = {"gcc": "g++", "clang": "clang++"}
-
-
 class BuildError(Exception):
     pass
 
@@ -51,8 +48,8 @@ def binary(rev: str, compiler: str = "clang", variant: str = BASE_VARIANT, build
            jobs: int = 2, progress=print) -> Path:
     """The sbvh-<variant> binary of commit `rev` built with `compiler`, building it first where
     it is not there yet."""
-    if compiler not in CXX:
-        raise BuildError(f"unknown compiler {compiler!r} (one of {', '.join(CXX)})")
+    if compiler not in paths.CXX:
+        raise BuildError(f"unknown compiler {compiler!r} (one of {', '.join(paths.CXX)})")
     sha = resolve(rev)
     out = folder(sha, compiler, build)
     name = f"sbvh-{variant}"
@@ -72,7 +69,7 @@ def binary(rev: str, compiler: str = "clang", variant: str = BASE_VARIANT, build
             src.parent.mkdir(parents=True, exist_ok=True)
             shutil.move(str(part), str(src))  # whole or not at all: a half export is never taken for one
     progress(f"building {name} of {sha[:12]} with {compiler} in {out}")
-    steps = [["cmake", "-S", str(src), "-B", str(out), "-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_CXX_COMPILER={CXX[compiler]}",
+    steps = [["cmake", "-S", str(src), "-B", str(out), "-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_CXX_COMPILER={paths.CXX[compiler]}",
               f"-DSBVH_VARIANTS={variant}", "-DSBVH_BUILD_TESTS=OFF", "-DSBVH_WITH_EMBREE=OFF",
               f"-DSBVH_VARIANT_ROOT={out / 'variants'}"],
              ["cmake", "--build", str(out), "-j", str(jobs), "--target", name]]

@@ -13,7 +13,7 @@ import shutil
 import subprocess
 
 from .files import slug
-from .paths import ROOT, embree_binary, sbvh_binary
+from .paths import CXX, ROOT, embree_binary, sbvh_binary
 
 
 def command_output(cmd, cwd=None, timeout=10):
@@ -205,7 +205,7 @@ def compiler_versions(build_dir, compilers):
         except OSError:
             out[c] = entry
             continue
-        cxx = cxx or {"gcc": "g++", "clang": "clang++"}.get(c, c)
+        cxx = cxx or CXX.get(c, c)
         entry["cxx"] = cxx
         if shutil.which(cxx):
             v = command_output([cxx, "--version"])

@@ -18,6 +18,7 @@ SHARED_SCENES = Path(os.environ.get("SBVH_SHARED_SCENES", ROOT.parent / "shared"
 BUILD = Path(os.environ.get("SBVH_BUILD", ROOT / "build"))
 RESULTS = ROOT / "results"
 COMPILERS = ("gcc", "clang")
+CXX = {"gcc": "g++", "clang": "clang++"}     # each compiler's C++ driver, as the Makefile names it
 
 
 def sbvh_binary(build: Path | str, compiler: str, variant: str) -> Path:
