@@ -13,8 +13,8 @@ else "not resolved". Both arms must build the same tree (tree_hash, the structur
 they also numbered its nodes alike (tree_order_hash) is recorded as same_order, since a
 variant with parallel recursion numbers them differently from run to run. Where an arm is the
 base at 1 thread, its samples are held to the sweep's slowed-host rule (sbvhlib/host_speed.py):
-one more than 1.5x off this machine's other result sets on the same scene file stops the run
-with exit 3 and keeps no part of its round (--slow-host-ok: warn once, go on).
+one more than 1.5x slower than this machine's other result sets on the same scene file stops
+the run with exit 3 and keeps no part of its round (--slow-host-ok: warn once, go on).
 
 Either arm may be a commit instead of a binary (--a-commit REV, --b-commit REV): its variant
 (--variant, default NoOpenMP) is built from that commit's tracked files with --compiler

@@ -19,8 +19,8 @@ throughout (off-CPU time and steal below the sweep's thresholds) and beside P - 
 the copies did not overlap, more that something else ran). A disturbed sample is measured
 again, at most twice a round. Every copy must build the same tree as the one alone. The one
 alone is held to the sweep's slowed-host rule where it is the base (sbvhlib/host_speed.py): one
-more than 1.5x off this machine's other result sets on the same scene file stops the run with
-exit 3 and keeps no part of its round (--slow-host-ok: warn once, go on).
+more than 1.5x slower than this machine's other result sets on the same scene file stops the
+run with exit 3 and keeps no part of its round (--slow-host-ok: warn once, go on).
 
 Usage: ceiling.py [--exe BINARY] [--scene NAME|FILE] [--copies P] [--rounds 8] [--warmup 1]
                   [--reps 1] [--out FILE] [--allow-dirty] [--results DIR] [--slow-host-ok]

@@ -18,9 +18,10 @@ Samples are independent and comparable:
     (at most RETRIES times in a round) and kept, marked; statistics use the undisturbed ones;
   - before and after each sample's process a fixed loop is timed (sbvhlib/probe.py, stored as
     probe_ms): a host that runs the VM slower shows there and nowhere above; it is recorded,
-    not used to leave samples out; but a base sample at 1 thread more than 1.5x off its
-    median in the machine's other result sets (sbvhlib/host_speed.py) stops the sweep before
-    it is stored, since nothing it measured then would compare (--slow-host-ok: warn, go on);
+    not used to leave samples out; but a base sample at 1 thread more than 1.5x slower than
+    its median in the machine's other result sets (sbvhlib/host_speed.py) stops the sweep
+    before it is stored, since nothing it measured then would compare (--slow-host-ok: warn,
+    go on; one 1.5x faster is noted and kept);
   - a base build without a sample yet goes first in its round, since its time sets the
     time-outs of its scene x compiler (a cell that has none would get timeout_max);
   - rounds continue until every cell's 95% interval of the median (order statistics, needs
@@ -834,6 +835,10 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                         ref = host_speed.reference_for(speed_refs, cell.scene.name, sample["report"],
                                                        sha256_now(cell.scene.path))
                         warning = host_speed.sample_warning(ref, sample["value"])
+                        note = host_speed.sample_note(ref, sample["value"])
+                        if note and key not in speed_warned:
+                            speed_warned.add(key)
+                            progress.write(note)
                     if warning and not args.slow_host_ok:
                         progress.write(f"{warning} The sweep stops here and does not keep this sample: run it "
                                        f"again on a steady host, or with --slow-host-ok to measure anyway.")

@@ -440,6 +440,20 @@ def test_a_base_far_off_the_machines_other_result_sets_is_warned_of_and_reported
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         assert sweep.main(argv + ["--force"]) == 0
     assert "host speed" not in err.getvalue()
+    # Against a set 3x slower, this host is the faster one: not slowed, so the sweep notes it
+    # once and measures on; the report still flags the set as not comparable with that one.
+    _scale_base(other, 3 / 1.2)
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        assert sweep.main(argv + ["--force"]) == 0
+    noted = [line for line in err.getvalue().splitlines() if "host speed" in line]
+    assert len(noted) == 1 and noted[0].startswith("note:") and "0.33x" in noted[0], err.getvalue()[-2000:]
+    assert "the host ran slowed" not in err.getvalue()
+    mr = resultslib.load(fx.results, "smoke")["fake-box"]
+    assert mr.build_ms("alpha", "gcc", "NoOpenMP", 1), "the faster base samples were kept"
+    (line,) = host_speed.report_lines(mr)
+    assert "More than 1.5x off in 1 of 1" in line and "0.33x" in line, line
+    _scale_base(other, 1.2 / 3)
     # A set measured on another file of the scene is no reference: neither the sweep nor the
     # report sets this one against it, however far off.
     _scale_base(other, 1 / 3.6)
@@ -502,6 +516,14 @@ def test_ab_compare_and_ceiling_stop_where_the_base_says_the_host_is_slowed(fake
     _scale_base(smoke, 3)
     rc, err = _ab_compare(fx, "--out", os.path.join(fx.dir, "ab2.json"))
     assert rc == 0 and "warning" not in err and "4 base samples at 1 thread" in err, err[-2000:]
+    # Against a stored base 3x slower, the samples are the faster ones: kept, noted once.
+    _scale_base(smoke, 3)
+    out = os.path.join(fx.dir, "ab-fast.json")
+    rc, err = _ab_compare(fx, "--out", out)
+    assert rc == 0 and err.count("note: host speed") == 1 and "warning" not in err, err[-2000:]
+    speeds = [s["host_speed"] for r in files.read_json(out)["rounds"] for arm in r["samples"].values() for s in arm]
+    assert len(speeds) >= 4 and all(0.25 < x < 0.45 for x in speeds), speeds
+    _scale_base(smoke, 1 / 3)
     # A set measured on another file of the scene is no reference, however far off.
     _scale_base(smoke, 1 / 3)
     for path in fx.cells():

@@ -8,10 +8,13 @@ the base built at 1 thread, so its median in one set is set against its medians 
 machine's other sets, scene by scene and compiler by compiler. Across the sets of normal days
 these differed by up to 1.34x (amd-epyc-2c, hairball-200k clang: 2243 ms in `beyond` at
 3a142d5, 1670 ms in `target` at bf7f776) and by 1.11x on intel-xeon-2c; the slowed run was
-2.7-3.6x off. A set more than SLOWER_BY off is flagged by the report for good, and the sweep
-stops at the first base sample that shows it (sweep.py --slow-host-ok: a warning only). The
-base's code may have changed between the sets' commits as well, so a flag says what differs,
-not why.
+2.7-3.6x off. A set more than SLOWER_BY off either way is flagged by the report for good. The
+sweep stops at the first base sample more than SLOWER_BY slower (sweep.py --slow-host-ok: a
+warning only); one that much faster is noted once and kept, since a host cannot run faster by
+being slowed: the other sets were then the slowed ones (amd-epyc-2c on 2026-12-21: hairball-200k
+clang 1421-1462 ms against `beyond`'s 2243 ms, 0.63-0.65x, which stopped every run until this
+rule became one-sided). The base's code may have changed between the sets' commits as well, so
+a flag says what differs, not why.
 
 The scene's name and triangle count alone do not tell two files apart (a real scene replaced, a
 generated one made anew), so a set that names another file of the scene (its SHA-256) is no
@@ -88,7 +91,11 @@ def references(results_root: str, machine: str, except_preset: str | None = None
 
 
 def off(ratio: float) -> bool:
-    return ratio > SLOWER_BY or ratio < 1 / SLOWER_BY
+    return slowed(ratio) or ratio < 1 / SLOWER_BY
+
+
+def slowed(ratio: float) -> bool:
+    return ratio > SLOWER_BY
 
 
 def report_lines(mr: resultslib.MachineResults) -> list[str]:
@@ -118,14 +125,26 @@ def report_lines(mr: resultslib.MachineResults) -> list[str]:
 
 
 def sample_warning(ref: Reference | None, ms: float) -> str | None:
-    """The sweep's warning for one base sample at 1 thread, or None when it is in line."""
-    if ref is None or ms is None or not off(ref.ratio(ms)):
+    """The sweep's warning for one base sample at 1 thread that says the host runs slowed (it
+    stops the sweep), or None."""
+    if ref is None or ms is None or not slowed(ref.ratio(ms)):
         return None
     return (f"warning: host speed: {BASE_VARIANT} {ref.scene} {ref.compiler} at 1 thread took {ms:.0f} ms, "
             f"{ref.ratio(ms):.2f}x its median in this machine's other result sets ({ref.describe()} ms). The host "
             f"may be running slowed, which steal does not show: check `python3 -c \"import sys; "
             f"sys.path.insert(0, 'scripts'); from sbvhlib import probe; print(probe.host_probe_ms())\"` and compare "
             f"before trusting these numbers.")
+
+
+def sample_note(ref: Reference | None, ms: float) -> str | None:
+    """The note for one base sample at 1 thread far faster than the machine's other sets (kept:
+    those sets were the slower ones, or the base got faster), or None."""
+    if ref is None or ms is None or not off(ref.ratio(ms)) or slowed(ref.ratio(ms)):
+        return None
+    return (f"note: host speed: {BASE_VARIANT} {ref.scene} {ref.compiler} at 1 thread took {ms:.0f} ms, "
+            f"{ref.ratio(ms):.2f}x its median in this machine's other result sets ({ref.describe()} ms): faster, "
+            f"so not slowed, and measuring goes on; the report flags this set's times as not comparable with "
+            f"theirs.")
 
 
 def reference_for(refs: dict, scene: str, report: dict, scene_sha256: str | None) -> Reference | None:
@@ -146,8 +165,8 @@ class Slowed(Exception):
 class Guard:
     """The sweep's slowed-host rule for a tool that measures in rounds (scripts/ab_compare.py,
     scripts/ceiling.py): each base report at 1 thread is set against this machine's other
-    result sets on the same scene file. judge() raises Slowed where it is far off, unless
-    go_on, which warns once instead."""
+    result sets on the same scene file. judge() raises Slowed where it is far slower, unless
+    go_on, which warns once instead; one far faster is noted once and kept."""
 
     def __init__(self, results_root: str, machine: str, scene: str, scene_sha256: str | None, go_on: bool = False):
         self.refs = references(results_root, machine)
@@ -163,7 +182,8 @@ class Guard:
         warning = sample_warning(ref, ms)
         if warning and not self.go_on:
             raise Slowed(warning)
-        if warning and not self.warned:
-            print(warning, file=sys.stderr, flush=True)
+        said = warning or sample_note(ref, ms)
+        if said and not self.warned:
+            print(said, file=sys.stderr, flush=True)
             self.warned = True
         return {"host_speed": round(ref.ratio(ms), 3)}
