@@ -646,3 +646,39 @@ def test_sources_id_names_the_builder_sources_as_they_are(tmp_path):
     ids.append(machine.sources_id(tmp_path))
     assert None not in ids and len(set(ids)) == 4, ids
     assert machine.sources_id(tmp_path / "base" / "missing") is None
+
+
+def test_a_record_of_a_clean_commit_is_judged_by_that_commits_sources(tmp_path, monkeypatch):
+    """A record that names only its clean commit (no `sources`), against a tree that names its
+    sources but is dirty outside the builder (an uncommitted result file): sources_id_at()
+    hashes the commit's files as sources_id() hashes a tree, so an older builder is told
+    apart and the same builder kept, where before the dirt left it to 'nothing can tell'."""
+    from sbvhlib import machine
+
+    def git(*args):
+        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                              capture_output=True, text=True).stdout.strip()
+    git("init", "-q")
+    for d in ("base", "patches", "omp"):
+        (tmp_path / d).mkdir()
+        (tmp_path / d / "a").write_text("1\n")
+    (tmp_path / "base" / "b.bin").write_bytes(bytes(range(256)) * 3)  # any bytes, newlines too
+    (tmp_path / "README.md").write_text("x\n")
+    git("add", "-A"), git("commit", "-qm", "one")
+    one = git("rev-parse", "HEAD")
+    assert machine.sources_id_at(one, root=tmp_path) == machine.sources_id(tmp_path)
+    (tmp_path / "base" / "a").write_text("2\n")
+    git("commit", "-qam", "code")
+    two = git("rev-parse", "HEAD")
+    assert machine.sources_id_at(two, root=tmp_path) == machine.sources_id(tmp_path) != \
+        machine.sources_id_at(one, root=tmp_path)
+    assert machine.sources_id_at("0" * 40, root=tmp_path) is None
+    (tmp_path / "README.md").write_text("y\n")  # dirty, but not under the builder's sources
+    now = {"commit": two, "dirty": True, "sources": machine.sources_id(tmp_path)}
+    at = machine.sources_id_at
+    monkeypatch.setattr(machine, "sources_id_at", lambda c: at(c, root=tmp_path))
+    assert machine.same_builder({"commit": one, "dirty": False}, now) is False
+    assert machine.same_builder(now, {"commit": two, "dirty": False}) is True
+    assert "other builder sources" in provenance.measured_from_other_sources({"commit": one, "dirty": False}, now)
+    assert provenance.measured_from_other_sources({"commit": two, "dirty": False}, now) is None
+    assert machine.same_builder({"commit": one, "dirty": True}, now) is None, "a dirty old tree: nothing to hash"

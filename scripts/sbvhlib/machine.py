@@ -151,14 +151,52 @@ def same_sources(commit_a, commit_b, paths=BUILDER_SOURCES, root=ROOT):
 
 def same_builder(git_a, git_b):
     """Whether two results (their git_info() records) were measured from the same builder
-    sources: by their `sources` where both name them, else by git from their commits where
-    both trees were clean. None where nothing can tell."""
+    sources: by their `sources` where both name them; where one names them and the other only
+    a clean commit, by that commit's sources_id_at() (so a tree dirty outside the builder, an
+    uncommitted result file, is still told apart from an older builder); else by git from
+    their commits where both trees were clean. None where nothing can tell."""
     git_a, git_b = git_a or {}, git_b or {}
     if git_a.get("sources") and git_b.get("sources"):
         return git_a["sources"] == git_b["sources"]
+    for named, clean in ((git_a, git_b), (git_b, git_a)):
+        if named.get("sources") and clean.get("commit") and clean.get("dirty") is False:
+            at = sources_id_at(clean["commit"])
+            if at is not None:
+                return named["sources"] == at
     if git_a.get("dirty") or git_b.get("dirty"):
         return None
     return same_sources(git_a.get("commit"), git_b.get("commit"))
+
+
+@functools.lru_cache(maxsize=None)
+def sources_id_at(commit, root=ROOT, paths=BUILDER_SOURCES):
+    """sources_id() of a commit's files as git stores them: what a clean tree at that commit
+    hashed to, unless files git did not track lay under `paths` then. None where git cannot
+    tell (a commit it does not have, or no repository)."""
+    listed = command_output(["git", "--no-optional-locks", "ls-tree", "-r", "-z", commit, "--", *paths], cwd=root)
+    if listed is None:
+        return None
+    blobs = {}  # path -> blob id; submodules (commit entries) have no file to hash
+    for entry in filter(None, listed.split("\0")):
+        meta, name = entry.split("\t", 1)
+        _, kind, oid = meta.split()
+        if kind == "blob":
+            blobs[name] = oid
+    try:
+        p = subprocess.run(["git", "--no-optional-locks", "cat-file", "--batch"], cwd=root, capture_output=True,
+                           input="".join(f"{blobs[n]}\n" for n in sorted(blobs)).encode(), timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if p.returncode != 0:
+        return None
+    out, at, h = p.stdout, 0, hashlib.sha1()
+    for name in sorted(blobs):  # each answer: "<oid> blob <size>\n<data>\n"
+        eol = out.index(b"\n", at)
+        size = int(out[at:eol].split()[2])
+        data = out[eol + 1:eol + 1 + size]
+        at = eol + 1 + size + 1
+        h.update(f"{name}\0{len(data)}\0".encode() + data)
+    return h.hexdigest()[:16]
 
 
 def sources_id(root=ROOT, paths=BUILDER_SOURCES):
