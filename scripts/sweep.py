@@ -829,24 +829,21 @@ def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict
                 retry_of = None
                 for attempt in range(1 + RETRIES):
                     sample = run_sample(cfg, cell, record, pdir, rnd["index"], pos, timeout, retry_of)
-                    warning = None
+                    warning = note = None
                     if sample["status"] == "ok" and cell.kind == "build":
                         key = (cell.scene.name, cell.compiler)
                         ref = host_speed.reference_for(speed_refs, cell.scene.name, sample["report"],
                                                        sha256_now(cell.scene.path))
                         warning = host_speed.sample_warning(ref, sample["value"])
                         note = host_speed.sample_note(ref, sample["value"])
-                        if note and key not in speed_warned:
-                            speed_warned.add(key)
-                            progress.write(note)
                     if warning and not args.slow_host_ok:
                         progress.write(f"{warning} The sweep stops here and does not keep this sample: run it "
                                        f"again on a steady host, or with --slow-host-ok to measure anyway.")
                         stopped = slowed = "the host ran slowed (a base sample far off this machine's other sets)"
                         break
-                    if warning and key not in speed_warned:
+                    if (warning or note) and key not in speed_warned:  # once per scene x compiler
                         speed_warned.add(key)
-                        progress.write(warning)
+                        progress.write(warning or note)
                     finish_record(record, cell, sample, machine_meta)
                     if not samples_run:  # this run's machine, with its first sample
                         write_json_atomic(os.path.join(pdir, "machine.json"), machine_meta)

@@ -616,11 +616,9 @@ def test_cells_measured_on_another_scene_file_start_again(fake_env):
     assert provenance.measured_on_another_scene_file(sha, None) is None, "a scene that cannot be read: nothing to judge"
 
 
-def test_sources_id_names_the_builder_sources_as_they_are(tmp_path):
-    """sources_id changes with a committed or uncommitted change under base/ and with a new
-    file there or under tools/, and not with a change elsewhere."""
-    from sbvhlib import machine
-
+def _builder_repo(tmp_path):
+    """A git repository in tmp_path with one file under each of base/, patches/ and omp/ (not yet
+    committed); returns a function that runs git there."""
     def git(*args):
         return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
                               capture_output=True, text=True).stdout.strip()
@@ -628,6 +626,14 @@ def test_sources_id_names_the_builder_sources_as_they_are(tmp_path):
     for d in ("base", "patches", "omp"):
         (tmp_path / d).mkdir()
         (tmp_path / d / "a").write_text("1\n")
+    return git
+
+
+def test_sources_id_names_the_builder_sources_as_they_are(tmp_path):
+    """sources_id changes with a committed or uncommitted change under base/ and with a new
+    file there or under tools/, and not with a change elsewhere."""
+    from sbvhlib import machine
+    git = _builder_repo(tmp_path)
     (tmp_path / "CMakeLists.txt").write_text("x\n")
     (tmp_path / "README.md").write_text("x\n")
     git("add", "-A"), git("commit", "-qm", "one")
@@ -654,14 +660,7 @@ def test_a_record_of_a_clean_commit_is_judged_by_that_commits_sources(tmp_path, 
     hashes the commit's files as sources_id() hashes a tree, so an older builder is told
     apart and the same builder kept, where before the dirt left it to 'nothing can tell'."""
     from sbvhlib import machine
-
-    def git(*args):
-        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
-                              capture_output=True, text=True).stdout.strip()
-    git("init", "-q")
-    for d in ("base", "patches", "omp"):
-        (tmp_path / d).mkdir()
-        (tmp_path / d / "a").write_text("1\n")
+    git = _builder_repo(tmp_path)
     (tmp_path / "base" / "b.bin").write_bytes(bytes(range(256)) * 3)  # any bytes, newlines too
     (tmp_path / "README.md").write_text("x\n")
     git("add", "-A"), git("commit", "-qm", "one")

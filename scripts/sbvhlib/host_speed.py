@@ -91,11 +91,21 @@ def references(results_root: str, machine: str, except_preset: str | None = None
 
 
 def off(ratio: float) -> bool:
-    return slowed(ratio) or ratio < 1 / SLOWER_BY
+    return slowed(ratio) or faster(ratio)
 
 
 def slowed(ratio: float) -> bool:
     return ratio > SLOWER_BY
+
+
+def faster(ratio: float) -> bool:
+    return ratio < 1 / SLOWER_BY
+
+
+def _sample_took(ref: Reference, ms: float) -> str:
+    """What sample_warning() and sample_note() say of the sample."""
+    return (f"{BASE_VARIANT} {ref.scene} {ref.compiler} at 1 thread took {ms:.0f} ms, {ref.ratio(ms):.2f}x its "
+            f"median in this machine's other result sets ({ref.describe()} ms)")
 
 
 def report_lines(mr: resultslib.MachineResults) -> list[str]:
@@ -129,22 +139,18 @@ def sample_warning(ref: Reference | None, ms: float) -> str | None:
     stops the sweep), or None."""
     if ref is None or ms is None or not slowed(ref.ratio(ms)):
         return None
-    return (f"warning: host speed: {BASE_VARIANT} {ref.scene} {ref.compiler} at 1 thread took {ms:.0f} ms, "
-            f"{ref.ratio(ms):.2f}x its median in this machine's other result sets ({ref.describe()} ms). The host "
-            f"may be running slowed, which steal does not show: check `python3 -c \"import sys; "
-            f"sys.path.insert(0, 'scripts'); from sbvhlib import probe; print(probe.host_probe_ms())\"` and compare "
-            f"before trusting these numbers.")
+    return (f"warning: host speed: {_sample_took(ref, ms)}. The host may be running slowed, which steal does "
+            f"not show: check `python3 -c \"import sys; sys.path.insert(0, 'scripts'); from sbvhlib import probe; "
+            f"print(probe.host_probe_ms())\"` and compare before trusting these numbers.")
 
 
 def sample_note(ref: Reference | None, ms: float) -> str | None:
     """The note for one base sample at 1 thread far faster than the machine's other sets (kept:
     those sets were the slower ones, or the base got faster), or None."""
-    if ref is None or ms is None or not off(ref.ratio(ms)) or slowed(ref.ratio(ms)):
+    if ref is None or ms is None or not faster(ref.ratio(ms)):
         return None
-    return (f"note: host speed: {BASE_VARIANT} {ref.scene} {ref.compiler} at 1 thread took {ms:.0f} ms, "
-            f"{ref.ratio(ms):.2f}x its median in this machine's other result sets ({ref.describe()} ms): faster, "
-            f"so not slowed, and measuring goes on; the report flags this set's times as not comparable with "
-            f"theirs.")
+    return (f"note: host speed: {_sample_took(ref, ms)}: faster, so not slowed, and measuring goes on; the "
+            f"report flags this set's times as not comparable with theirs.")
 
 
 def reference_for(refs: dict, scene: str, report: dict, scene_sha256: str | None) -> Reference | None:

@@ -189,12 +189,19 @@ def sources_id_at(commit, root=ROOT, paths=BUILDER_SOURCES):
         return None
     if p.returncode != 0:
         return None
-    out, at, h = p.stdout, 0, hashlib.sha1()
+    out, at, files = p.stdout, 0, []
     for name in sorted(blobs):  # each answer: "<oid> blob <size>\n<data>\n"
         eol = out.index(b"\n", at)
         size = int(out[at:eol].split()[2])
-        data = out[eol + 1:eol + 1 + size]
+        files.append((name, out[eol + 1:eol + 1 + size]))
         at = eol + 1 + size + 1
+    return _files_id(files)
+
+
+def _files_id(files):
+    """The name sources_id() and sources_id_at() give (path, content) pairs, in path order."""
+    h = hashlib.sha1()
+    for name, data in files:
         h.update(f"{name}\0{len(data)}\0".encode() + data)
     return h.hexdigest()[:16]
 
@@ -208,15 +215,14 @@ def sources_id(root=ROOT, paths=BUILDER_SOURCES):
                              "-z", "--", *paths], cwd=root)
     if listed is None:
         return None
-    h = hashlib.sha1()
+    files = []
     for name in sorted(set(filter(None, listed.split("\0")))):
         path = os.path.join(root, name)
         if not os.path.isfile(path):  # deleted in the working tree
             continue
         with open(path, "rb") as f:
-            data = f.read()
-        h.update(f"{name}\0{len(data)}\0".encode() + data)
-    return h.hexdigest()[:16]
+            files.append((name, f.read()))
+    return _files_id(files)
 
 
 def compiler_versions(build_dir, compilers):
