@@ -51,9 +51,9 @@ Presets (--preset, or $SCALE; --scale is the same option):
   manycore        dragon at 1-16 threads in 9 minutes, for a 16-core machine (`make bundle`'s run.sh)
   beyond          the variants beyond the paper against the best paper ones, 1 and 2 threads, clang
   cutoff          FutureTaskCutoff's cut-off swept over 2^8 .. 2^16 references, 2 threads, clang
-  target          issue 12's targets to +/-2% on dragon, hairball-200k and interior-100k: NoOpenMP
-                  at 1 thread against the best paper and future variants and Embree at 2
-                  threads, clang (`make target`)
+  target          issue 12's targets to +/-2% on dragon, hairball-300k, hairball-200k and
+                  interior-100k: NoOpenMP at 1 thread against the best paper and future
+                  variants and Embree at 2 threads, clang (`make target`)
 
 The Embree row (--embree, or --variants ... Embree; bench-variants has it): where
 tools/embree/sbvh-embree is built, build cells of variant Embree (rtcBuildBVH, high quality,
@@ -274,11 +274,13 @@ PRESETS = {
     # 1.9x, and around 1.04 for Embree against ours). Only what the targets compare: NoOpenMP
     # at 1 thread, the best paper variant and the fastest future variants and Embree at 2
     # threads, clang; and the same on hairball-200k and interior-100k, where the issue asks
-    # for the speedup "likewise reported". A round of the 6 dragon cells took 37 s on
+    # for the speedup "likewise reported"; and hairball-300k, the issue's second scene of 250k+
+    # triangles for the Embree target. A round of the 6 dragon cells took 37 s on
     # intel-xeon-2c, of all 18 about 60 s; with FutureParallelTopSerialBottom's 3 cells about
     # 70 s, so the budget gives the 24 samples a cell needs for an interval of about +/-2%.
+    # hairball-300k's 7 cells add about a quarter to a round.
     "target": Preset(
-        scenes=("dragon", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
+        scenes=("dragon", "hairball-300k", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
         sampling=Sampling(12, 24, 0.02), budget_s=32 * 60, compilers=("clang",),
         variants=(BASE, "TaskingOnly", "FutureLeafFirst", "FutureTaskCutoff", "FutureLeafFirstParallelTop",
                   "FutureParallelTopSerialBottom"),
