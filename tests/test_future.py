@@ -179,6 +179,27 @@ def test_target_preset_results_come_first_in_the_section(tmp_path):
     assert "target of 1.9x is met" in rest
 
 
+def test_the_embree_target_asks_faster_at_an_sah_no_worse(tmp_path):
+    """Issue 12's second target per scene: ours faster than Embree at 2 threads by the interval
+    of Embree / ours, at an SAH no worse than Embree's. 2300 / 2000 ms is faster; at equal SAH
+    that is met, and the same times at an SAH 0.5% worse than Embree's are not."""
+    from sbvhlib import beyond, files
+    write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
+                                          ("dragon", "FutureLeafFirst", 2): 2000.0, ("dragon", "Embree", 2): 2300.0})
+    text = "\n".join(beyond.section(str(tmp_path)))
+    assert "SAH 20 against Embree's 20; faster at an SAH no worse: **met**." in text, text
+    path = tmp_path / "synth-2c" / "target" / "cells" / "build" / "dragon" / "clang" / "Embree" / "t002.json"
+    cell = json.loads(path.read_text())
+    for sample in cell["samples"]:
+        sample["report"]["sah"] = 19.9
+    files.write_json_atomic(str(path), cell)
+    text = "\n".join(beyond.section(str(tmp_path)))
+    assert "SAH 20 against Embree's 19.9; faster at an SAH no worse: **not met (a worse SAH)**." in text, text
+    assert beyond.external_verdict(0.98, 1.03, 20.0, 20.5) == "not resolved"
+    assert beyond.external_verdict(0.90, 0.97, 20.0, 20.5) == "not met (slower)"
+    assert beyond.external_verdict(1.01, 1.03, None, 20.5).startswith("not resolved")
+
+
 def test_beyond_section_flags_a_different_tree(tmp_path):
     from sbvhlib import beyond
     write_cells(str(tmp_path), "beyond", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,

@@ -127,9 +127,24 @@ def variants_table(mr) -> list[str]:
                     e2 = _ms(mr, scene, compiler, ext, 2)
                     if e2:
                         r, (lo, hi) = stats.ratio(e2, fastest)
-                        lines += [f"{ext} / {overall} at 2 threads: {r:.3f} [{lo:.3f}, {hi:.3f}] (> 1: ours is faster)."]
+                        ours, theirs = (_report_field(mr, scene, compiler, v, 2, "sah") for v in (overall, ext))
+                        sah = (f"; SAH {ours:.4g} against {ext}'s {theirs:.4g}" if ours is not None and theirs is not None
+                               else "")
+                        lines += [f"{ext} / {overall} at 2 threads: {r:.3f} [{lo:.3f}, {hi:.3f}] (> 1: ours is faster)"
+                                  f"{sah}; faster at an SAH no worse: **{external_verdict(lo, hi, ours, theirs)}**."]
                 lines += [""]
     return lines
+
+
+def external_verdict(lo, hi, sah_ours, sah_theirs) -> str:
+    """Issue 12's second target on one scene: ours faster than the baseline at 2 threads (the
+    95% interval of baseline / ours above 1) at an SAH no worse than the baseline's. A worse
+    SAH fails it whatever the times say; an interval that holds 1 leaves it unresolved."""
+    if sah_ours is None or sah_theirs is None:
+        return "not resolved (no SAH to compare)"
+    if sah_ours > sah_theirs:
+        return "not met (a worse SAH)"
+    return "met" if lo > 1.0 else ("not met (slower)" if hi < 1.0 else "not resolved")
 
 
 def load_ceiling(mr, scene):
