@@ -65,6 +65,41 @@ def test_ratio_and_its_tests():
     assert lo == 0.0 and math.isinf(hi), "too few samples: no interval"
 
 
+def test_paired_ratio_inverts_the_signed_rank_test():
+    """stats.paired_ratio's interval ends are where scipy's exact Wilcoxon signed-rank test of
+    the log ratios, shifted by the end, crosses 5%: just inside it is not rejected, just outside
+    it is; and its estimate is the median of the Walsh averages."""
+    from scipy.stats import wilcoxon
+    rng = np.random.default_rng(7)
+    x = 4000 * np.exp(rng.normal(0, 0.03, 14))
+    y = 2000 * np.exp(rng.normal(0, 0.03, 14))
+    r, (lo, hi) = stats.paired_ratio(x, y)
+    d = np.log(x) - np.log(y)
+    walsh = [(d[i] + d[j]) / 2 for i in range(14) for j in range(i, 14)]
+    assert r == pytest.approx(math.exp(np.median(walsh)))
+    for end in (lo, hi):
+        for nudge, rejected in ((1e-6, False), (-1e-6, True)):
+            shift = math.log(end) + (nudge if end == lo else -nudge)
+            p = wilcoxon(d - shift, method="exact").pvalue
+            assert (p <= 0.05) == rejected, (end, nudge, p)
+    assert stats.paired_ratio([1, 2, 3, 4, 5], [1, 2, 3, 4, 5])[1] == (0.0, math.inf), "5 pairs cannot give 95%"
+    with pytest.raises(ValueError):
+        stats.paired_ratio([1, 2], [1])
+
+
+def test_pairing_cancels_what_a_round_shares():
+    """A host whose speed moves by 15% from round to round, the same for both samples of a
+    round: the unpaired interval of x / y is wide, the paired one narrow, and both hold 2."""
+    rng = np.random.default_rng(3)
+    host = np.exp(rng.normal(0, 0.15, 20))
+    x = 4000 * host * np.exp(rng.normal(0, 0.01, 20))
+    y = 2000 * host * np.exp(rng.normal(0, 0.01, 20))
+    _, (ulo, uhi) = stats.ratio(x, y)
+    r, (plo, phi) = stats.paired_ratio(x, y)
+    assert ulo < 2.0 < uhi and plo < 2.0 < phi and abs(r - 2.0) < 0.02
+    assert (phi - plo) < (uhi - ulo) / 5, ((plo, phi), (ulo, uhi))
+
+
 def test_holm():
     assert stats.holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
     assert math.isnan(stats.holm([0.01, float("nan")])[1])

@@ -115,6 +115,46 @@ def ratio(x: Sequence[float], y: Sequence[float], level: float = 0.95) -> tuple[
     return (est, (float(np.exp(d[k - 1])), float(np.exp(d[len(d) - k]))))
 
 
+@lru_cache(maxsize=64)
+def _signed_rank_cdf(n: int) -> np.ndarray:
+    """P(T <= t) for t = 0..n(n+1)/2 of Wilcoxon's signed-rank statistic under H0, exact:
+    the counts of subsets of the ranks 1..n by their sum, built up one rank at a time."""
+    counts = np.array([1.0])
+    for rank in range(1, n + 1):
+        counts = np.pad(counts, (0, rank)) + np.pad(counts, (rank, 0))
+    return np.cumsum(counts) / counts.sum()
+
+
+def paired_ratio(x: Sequence[float], y: Sequence[float], level: float = 0.95) -> tuple[float, tuple[float, float]]:
+    """Ratio x / y of paired positive samples (x[i] and y[i] measured together, e.g. in one
+    round of the sweep): the Hodges-Lehmann estimate of the pairs' log ratios (the median of
+    their Walsh averages) with the distribution-free interval that inverts Wilcoxon's
+    signed-rank test. It assumes the pairs independent and each log ratio symmetric about the
+    one true ratio; what the pair shares (the host's speed in its minute) cancels. (0, inf)
+    when the pairs are too few for the level (fewer than 6 for 95%)."""
+    lx, ly = np.log(np.asarray(x, dtype=float)), np.log(np.asarray(y, dtype=float))
+    if len(lx) != len(ly):
+        raise ValueError(f"paired_ratio: {len(lx)} against {len(ly)} values")
+    n = len(lx)
+    if n == 0:
+        return (NAN, (NAN, NAN))
+    d = lx - ly
+    i, j = np.triu_indices(n)
+    walsh = np.sort((d[i] + d[j]) / 2.0)
+    est = float(np.exp(np.median(walsh)))
+    cdf = _signed_rank_cdf(n) if n <= 300 else None
+    alpha_tail = (1.0 - level) / 2.0
+    if cdf is not None:
+        k = int(np.searchsorted(cdf, alpha_tail, side="right"))   # the largest k with P(T < k) <= alpha_tail
+    else:
+        from scipy.stats import norm
+        mu, sd = n * (n + 1) / 4.0, math.sqrt(n * (n + 1) * (2 * n + 1) / 24.0)
+        k = max(0, int(math.floor(mu + norm.ppf(alpha_tail) * sd)))
+    if k == 0:
+        return (est, (0.0, math.inf))
+    return (est, (float(np.exp(walsh[k - 1])), float(np.exp(walsh[len(walsh) - k]))))
+
+
 def shifted_p(x: Sequence[float], y: Sequence[float], factor: float, alternative: str) -> float:
     """p of the Mann-Whitney test that x / y is `alternative` ('greater' or 'less') than
     `factor`: the logs of x are shifted by log(factor) before ranking."""
