@@ -187,17 +187,39 @@ def test_the_embree_target_asks_faster_at_an_sah_no_worse(tmp_path):
     write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
                                           ("dragon", "FutureLeafFirst", 2): 2000.0, ("dragon", "Embree", 2): 2300.0})
     text = "\n".join(beyond.section(str(tmp_path)))
-    assert "SAH 20 against Embree's 20; faster at an SAH no worse: **met**." in text, text
+    assert "SAH 20 against Embree's 20; faster at an SAH no worse: **met** (paired by round, 6 rounds: 1.1" in text, text
     path = tmp_path / "synth-2c" / "target" / "cells" / "build" / "dragon" / "clang" / "Embree" / "t002.json"
     cell = json.loads(path.read_text())
     for sample in cell["samples"]:
         sample["report"]["sah"] = 19.9
     files.write_json_atomic(str(path), cell)
     text = "\n".join(beyond.section(str(tmp_path)))
-    assert "SAH 20 against Embree's 19.9; faster at an SAH no worse: **not met (a worse SAH)**." in text, text
+    assert "SAH 20 against Embree's 19.9; faster at an SAH no worse: **not met (a worse SAH)**" in text, text
     assert beyond.external_verdict(0.98, 1.03, 20.0, 20.5) == "not resolved"
     assert beyond.external_verdict(0.90, 0.97, 20.0, 20.5) == "not met (slower)"
     assert beyond.external_verdict(1.01, 1.03, None, 20.5).startswith("not resolved")
+
+
+def test_the_target_is_also_judged_paired_by_round(tmp_path):
+    """The host's speed moving from round to round by 20%, the same for both samples of a
+    round: the unpaired interval of 4000 / 1950 = 2.05x holds 1.9 ("not resolved"), while the
+    ratio paired by round lies above it ("met"), and the line says how many rounds it pairs."""
+    import numpy as np
+    from sbvhlib import beyond, files
+    write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
+                                          ("dragon", "FutureLeafFirst", 2): 1950.0})
+    host = np.exp(np.random.default_rng(5).normal(0, 0.2, 6))
+    cells = tmp_path / "synth-2c" / "target" / "cells" / "build" / "dragon" / "clang"
+    for key in ("NoOpenMP/t001", "TaskingOnly/t002", "FutureLeafFirst/t002"):
+        path = cells / f"{key}.json"
+        cell = json.loads(path.read_text())
+        for sample in cell["samples"]:
+            sample["value"] *= host[sample["round"]]
+        files.write_json_atomic(str(path), cell)
+    text = "\n".join(beyond.section(str(tmp_path)))
+    assert "Fastest at 2 threads: FutureLeafFirst, 2.0" in text and "target of 1.9x is not resolved" in text, text
+    line = next(x for x in text.splitlines() if x.startswith("Paired by round"))
+    assert line.startswith("Paired by round (6 rounds that measured both;") and line.endswith("the target is met by it."), line
 
 
 def test_beyond_section_flags_a_different_tree(tmp_path):

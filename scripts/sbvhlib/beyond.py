@@ -49,6 +49,31 @@ def _ms(mr, scene, compiler, variant, threads):
     return [s["value"] for s in resultslib.valid_samples(c)] if c else []
 
 
+def _by_round(mr, scene, compiler, variant, threads) -> dict:
+    """{round: ms} of a cell's valid samples (a round's median where it holds more than one)."""
+    c = _cell(mr, scene, compiler, variant, threads)
+    rounds: dict = {}
+    for s in resultslib.valid_samples(c) if c else []:
+        if s.get("round") is not None:
+            rounds.setdefault(s["round"], []).append(s["value"])
+    return {r: stats.median(v) for r, v in rounds.items()}
+
+
+def _paired(mr, scene, compiler, a, b):
+    """stats.paired_ratio of cell a = (variant, threads) over cell b, paired by the sweep's
+    round, and the number of rounds both were measured in; None below 6 such rounds."""
+    xa, xb = _by_round(mr, scene, compiler, *a), _by_round(mr, scene, compiler, *b)
+    common = sorted(set(xa) & set(xb))
+    if len(common) < 6:
+        return None
+    r, ci = stats.paired_ratio([xa[k] for k in common], [xb[k] for k in common])
+    return r, ci, len(common)
+
+
+def _verdict(lo, hi, target):
+    return "met" if lo >= target else ("not met" if hi < target else "not resolved")
+
+
 def _report_field(mr, scene, compiler, variant, threads, key):
     c = _cell(mr, scene, compiler, variant, threads)
     for s in resultslib.valid_samples(c) if c else []:
@@ -119,9 +144,16 @@ def variants_table(mr) -> list[str]:
             if overall:
                 fastest = _ms(mr, scene, compiler, overall, 2)
                 r, (lo, hi) = stats.ratio(base, fastest)
-                verdict = "met" if lo >= TARGET_SPEEDUP else ("not met" if hi < TARGET_SPEEDUP else "not resolved")
                 lines += [f"Fastest at 2 threads: {overall}, {r:.2f}x over NoOpenMP [{lo:.2f}, {hi:.2f}]; the "
-                          f"issue's target of {TARGET_SPEEDUP}x is {verdict} (met: the interval lies above it)."]
+                          f"issue's target of {TARGET_SPEEDUP}x is {_verdict(lo, hi, TARGET_SPEEDUP)} (met: the "
+                          f"interval lies above it)."]
+                paired = _paired(mr, scene, compiler, (BASE, 1), (overall, 2))
+                if paired:
+                    r, (lo, hi), n = paired
+                    lines += [f"Paired by round ({n} rounds that measured both; the Hodges-Lehmann ratio of each "
+                              f"round's two samples with its signed-rank interval, so what the host's speed did to "
+                              f"both in that round cancels): {r:.3f}x [{lo:.3f}, {hi:.3f}]; the target is "
+                              f"{_verdict(lo, hi, TARGET_SPEEDUP)} by it."]
                 lines += ceiling_lines(mr, scene, overall, base, fastest)
                 for ext in external:
                     e2 = _ms(mr, scene, compiler, ext, 2)
@@ -130,8 +162,13 @@ def variants_table(mr) -> list[str]:
                         ours, theirs = (_report_field(mr, scene, compiler, v, 2, "sah") for v in (overall, ext))
                         sah = (f"; SAH {ours:.4g} against {ext}'s {theirs:.4g}" if ours is not None and theirs is not None
                                else "")
+                        paired = _paired(mr, scene, compiler, (ext, 2), (overall, 2))
+                        by_round = (f" (paired by round, {paired[2]} rounds: {paired[0]:.3f} [{paired[1][0]:.3f}, "
+                                    f"{paired[1][1]:.3f}], faster at an SAH no worse: "
+                                    f"{external_verdict(*paired[1], ours, theirs)})" if paired else "")
                         lines += [f"{ext} / {overall} at 2 threads: {r:.3f} [{lo:.3f}, {hi:.3f}] (> 1: ours is faster)"
-                                  f"{sah}; faster at an SAH no worse: **{external_verdict(lo, hi, ours, theirs)}**."]
+                                  f"{sah}; faster at an SAH no worse: **{external_verdict(lo, hi, ours, theirs)}**"
+                                  f"{by_round}."]
                 lines += [""]
     return lines
 
