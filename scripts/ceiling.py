@@ -151,9 +151,10 @@ def main(argv=None):
                                   for s in arm for t in s["trees"]}) == 1
         write_json_atomic(out, state)
         res = state["result"] or {}
+        lo, hi = res.get("ci95") or (float("nan"), float("nan"))
         print(f"round {len(state['rounds'])}/{args.rounds}: alone {stats.median(valid['alone'] or [float('nan')]):.0f} ms, "
               f"{copies} together {stats.median(valid['together'] or [float('nan')]):.0f} ms, ceiling "
-              f"{res.get('ceiling', float('nan')):.3f} {res.get('ci95')}", file=sys.stderr, flush=True)
+              f"{res.get('ceiling', float('nan')):.3f} [{lo:.3f}, {hi:.3f}]", file=sys.stderr, flush=True)
 
     return paired.measure(state, ("alone", "together"), sample, args.rounds, args.seed, after_round, "ceiling.py",
                           ("scene", "copies", "same_tree", "result"), "the copies built different trees")
