@@ -7,10 +7,10 @@ stopped by the slowed-host rule (sbvhlib/host_speed.py: exit 3, resumable) or me
 slowed hour. This waits until --in-a-row host probes in a row (each the median of 5 calls of
 sbvhlib/probe.host_probe_ms) read under --below ms, then runs the command; where it exits 3 it
 waits again and runs the same command again, which resumes it (the sweep, ab_compare.py and
-ceiling.py all resume). It does not start while the tree has uncommitted changes (every
-result records `dirty`, and the sweep will not mix a dirty builder's samples with a clean
-one's) or while a process matching --not-while runs (instruction counts under valgrind take
-a core).
+ceiling.py all resume). It does not start while the tree has uncommitted changes, untracked
+files included (every result records `dirty`, the sweep will not mix a dirty builder's samples
+with a clean one's, and --commit-results would commit a stray file under results/), or while a
+process matching --not-while runs (instruction counts under valgrind take a core).
 
 --commit-results commits what the run wrote under results/ after every run, so that the next
 run (the resumed one, or the next command) again starts from a clean tree; its message names
@@ -34,7 +34,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib import paths, probe  # noqa: E402
+from sbvhlib import machine, paths, probe  # noqa: E402
 
 RESUMABLE = 3          # the slowed-host rule's exit status: the same command resumes the run
 DIRTY = 5
@@ -57,10 +57,6 @@ def git(repo, *args) -> subprocess.CompletedProcess:
     return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True)
 
 
-def dirty(repo) -> bool:
-    return bool(git(repo, "status", "--porcelain").stdout.strip())
-
-
 def busy(pattern) -> bool:
     """A process other than this one matches pattern (pgrep -f)."""
     if not pattern:
@@ -69,11 +65,11 @@ def busy(pattern) -> bool:
     return any(int(pid) != os.getpid() for pid in got)
 
 
-def wait_until_steady(below, in_a_row, deadline, read=probe_median, sleep=time.sleep, now=utcnow) -> bool:
+def wait_until_steady(below, in_a_row, deadline, read=probe_median, sleep=time.sleep) -> bool:
     """True once in_a_row readings in a row lie under `below` ms; False at the deadline."""
     good = 0
     while good < in_a_row:
-        if deadline and now() > deadline:
+        if deadline and utcnow() > deadline:
             return False
         ms = read()
         good = good + 1 if ms < below else 0
@@ -83,12 +79,12 @@ def wait_until_steady(below, in_a_row, deadline, read=probe_median, sleep=time.s
     return True
 
 
-def run_once(command, repo, deadline, poll=1.0, now=utcnow) -> int:
+def run_once(command, repo, deadline, poll=1.0) -> int:
     """The command in its own process group; SIGINT to the group at the deadline."""
     proc = subprocess.Popen(command, cwd=str(repo), start_new_session=True)
     interrupted = False
     while proc.poll() is None:
-        if deadline and not interrupted and now() > deadline:
+        if deadline and not interrupted and utcnow() > deadline:
             log("deadline: SIGINT to the run")
             os.killpg(proc.pid, signal.SIGINT)
             interrupted = True
@@ -145,7 +141,7 @@ def main(argv=None, read=probe_median, sleep=time.sleep) -> int:
             log(f"a process matches {args.not_while!r}: not starting")
             sleep(30)
             continue
-        if dirty(args.repo):
+        if machine.tree_dirty(args.repo, untracked=True):
             print(f"when_steady.py: {args.repo} has uncommitted changes: a result measured from it would be "
                   f"recorded dirty; commit first", file=sys.stderr)
             return DIRTY
@@ -157,7 +153,7 @@ def main(argv=None, read=probe_median, sleep=time.sleep) -> int:
             commit_results(args.repo, label, command, started, utcnow(), rc, args.below, args.in_a_row)
         if rc != RESUMABLE:
             return rc
-        if dirty(args.repo):
+        if machine.tree_dirty(args.repo, untracked=True):
             log("stopped by the slowed-host rule; its results are not committed (--commit-results would), "
                 "so it is not resumed")
             return rc

@@ -83,6 +83,17 @@ def write_cells(root, preset, cells, rng_seed=3):
             "variant": v, "threads": t, "status": "ok", "samples": samples, "report": samples[-1]["report"]})
 
 
+def edit_cell(root, preset, key, change):
+    """Rewrite one cell that write_cells wrote: change(sample) for each of its samples."""
+    from sbvhlib import files
+    path = os.path.join(root, "synth-2c", preset, "cells", "build", "dragon", "clang", f"{key}.json")
+    with open(path) as f:
+        cell = json.load(f)
+    for sample in cell["samples"]:
+        change(sample)
+    files.write_json_atomic(path, cell)
+
+
 def test_beyond_section_of_the_report(tmp_path):
     """The report's "Beyond the paper" section: the best paper variant, each future variant's
     gain with its interval, the 1.9x target judged by the interval (met, not met, or not
@@ -142,18 +153,15 @@ def test_the_fastest_is_the_variant_of_the_highest_printed_speedup(tmp_path):
     different variants. Here FutureLeafFirst has the lower median (2240 against 2250 ms) but
     FutureTaskCutoff the higher speedup (2.01x against 1.996x): the report names the one whose
     row shows the higher speedup, the statistic its verdict is read from."""
-    from sbvhlib import beyond, files
+    from sbvhlib import beyond
     write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4500.0, ("dragon", "TaskingOnly", 2): 2600.0,
                                           ("dragon", "FutureLeafFirst", 2): 2240.0,
                                           ("dragon", "FutureTaskCutoff", 2): 2250.0})
     exact = {"NoOpenMP/t001": [4000.0] * 3 + [5000.0] * 3, "FutureLeafFirst/t002": [2240.0] * 6,
              "FutureTaskCutoff/t002": [1900.0] * 3 + [2600.0] * 3}
     for key, values in exact.items():
-        path = tmp_path / "synth-2c" / "target" / "cells" / "build" / "dragon" / "clang" / f"{key}.json"
-        cell = json.loads(path.read_text())
-        for sample, value in zip(cell["samples"], values):
-            sample["value"] = value
-        files.write_json_atomic(str(path), cell)
+        values = iter(values)
+        edit_cell(str(tmp_path), "target", key, lambda sample: sample.update(value=next(values)))
     text = "\n".join(beyond.section(str(tmp_path)))
     rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ") for line in text.splitlines() if line.startswith("| Future")}
     assert rows["FutureTaskCutoff"][3].startswith("2.01") and rows["FutureLeafFirst"][3].startswith("1.99"), rows
@@ -183,16 +191,12 @@ def test_the_embree_target_asks_faster_at_an_sah_no_worse(tmp_path):
     """Issue 12's second target per scene: ours faster than Embree at 2 threads by the interval
     of Embree / ours, at an SAH no worse than Embree's. 2300 / 2000 ms is faster; at equal SAH
     that is met, and the same times at an SAH 0.5% worse than Embree's are not."""
-    from sbvhlib import beyond, files
+    from sbvhlib import beyond
     write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
                                           ("dragon", "FutureLeafFirst", 2): 2000.0, ("dragon", "Embree", 2): 2300.0})
     text = "\n".join(beyond.section(str(tmp_path)))
     assert "SAH 20 against Embree's 20; faster at an SAH no worse: **met** (paired by round, 6 rounds: 1.1" in text, text
-    path = tmp_path / "synth-2c" / "target" / "cells" / "build" / "dragon" / "clang" / "Embree" / "t002.json"
-    cell = json.loads(path.read_text())
-    for sample in cell["samples"]:
-        sample["report"]["sah"] = 19.9
-    files.write_json_atomic(str(path), cell)
+    edit_cell(str(tmp_path), "target", "Embree/t002", lambda sample: sample["report"].update(sah=19.9))
     text = "\n".join(beyond.section(str(tmp_path)))
     assert "SAH 20 against Embree's 19.9; faster at an SAH no worse: **not met (a worse SAH)**" in text, text
     assert beyond.external_verdict(0.98, 1.03, 20.0, 20.5) == "not resolved"
@@ -205,17 +209,12 @@ def test_the_target_is_also_judged_paired_by_round(tmp_path):
     round: the unpaired interval of 4000 / 1950 = 2.05x holds 1.9 ("not resolved"), while the
     ratio paired by round lies above it ("met"), and the line says how many rounds it pairs."""
     import numpy as np
-    from sbvhlib import beyond, files
+    from sbvhlib import beyond
     write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
                                           ("dragon", "FutureLeafFirst", 2): 1950.0})
     host = np.exp(np.random.default_rng(5).normal(0, 0.2, 6))
-    cells = tmp_path / "synth-2c" / "target" / "cells" / "build" / "dragon" / "clang"
     for key in ("NoOpenMP/t001", "TaskingOnly/t002", "FutureLeafFirst/t002"):
-        path = cells / f"{key}.json"
-        cell = json.loads(path.read_text())
-        for sample in cell["samples"]:
-            sample["value"] *= host[sample["round"]]
-        files.write_json_atomic(str(path), cell)
+        edit_cell(str(tmp_path), "target", key, lambda sample: sample.update(value=sample["value"] * host[sample["round"]]))
     text = "\n".join(beyond.section(str(tmp_path)))
     assert "Fastest at 2 threads: FutureLeafFirst, 2.0" in text and "target of 1.9x is not resolved" in text, text
     line = next(x for x in text.splitlines() if x.startswith("Paired by round"))

@@ -17,10 +17,9 @@ def _repo(tmp_path):
     repo = tmp_path / "repo"
     (repo / "results").mkdir(parents=True)
     (repo / "results" / "keep.txt").write_text("x\n")
-    for args in (["init", "-q"], ["add", "-A"], ["-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "start"]):
+    for args in (["init", "-q"], ["config", "user.name", "t"], ["config", "user.email", "t@t"], ["add", "-A"],
+                 ["commit", "-qm", "start"]):
         subprocess.run(["git", "-C", str(repo), *args], check=True)
-    subprocess.run(["git", "-C", str(repo), "config", "user.name", "t"], check=True)
-    subprocess.run(["git", "-C", str(repo), "config", "user.email", "t@t"], check=True)
     return repo
 
 

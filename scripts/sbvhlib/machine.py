@@ -121,13 +121,23 @@ def git_info(root=ROOT):
     if os.environ.get("SBVH_GIT_COMMIT"):
         return {"commit": os.environ["SBVH_GIT_COMMIT"], "dirty": os.environ.get("SBVH_GIT_DIRTY") == "1",
                 "branch": None, "sources": os.environ.get("SBVH_GIT_SOURCES") or None}
-    # --no-optional-locks: reading the state must not even refresh the index.
-    git = ["git", "--no-optional-locks"]
-    commit = command_output(git + ["rev-parse", "HEAD"], cwd=root)
-    status = command_output(git + ["status", "--porcelain", "--untracked-files=no"], cwd=root)
-    return {"commit": commit, "dirty": bool(status) if status is not None else None,
-            "branch": command_output(git + ["rev-parse", "--abbrev-ref", "HEAD"], cwd=root),
+    commit = command_output(_GIT + ["rev-parse", "HEAD"], cwd=root)
+    return {"commit": commit, "dirty": tree_dirty(root),
+            "branch": command_output(_GIT + ["rev-parse", "--abbrev-ref", "HEAD"], cwd=root),
             "sources": sources_id(root)}
+
+
+# --no-optional-locks: reading the state must not even refresh the index.
+_GIT = ["git", "--no-optional-locks"]
+
+
+def tree_dirty(root=ROOT, untracked=False):
+    """Whether the tree has uncommitted changes; None where git cannot tell. Every result
+    records it without untracked files (untracked=False); when_steady.py, which commits
+    results/ after a run, counts them too."""
+    status = command_output(_GIT + ["status", "--porcelain", f"--untracked-files={'all' if untracked else 'no'}"],
+                            cwd=root)
+    return bool(status) if status is not None else None
 
 
 # What a build's instructions and times depend on: the builder, its patches, the OpenMP glue
