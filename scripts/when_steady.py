@@ -16,7 +16,9 @@ process matching --not-while runs (instruction counts under valgrind take a core
 run (the resumed one, or the next command) again starts from a clean tree; its message names
 the command, the clock times and how the run ended. --deadline (UTC, ISO 8601) starts no run
 after it and interrupts the running one with SIGINT, which the sweep and the paired tools
-take as "stop after this sample, keep what is measured".
+take as "stop after this sample, keep what is measured"; a SIGINT to this process is passed
+on to the running command the same way. Both hold where it was started as a background job
+(`nohup ... &`), whose SIGINT a shell ignores.
 
 Usage: when_steady.py [--below 25] [--in-a-row 2] [--deadline 2026-12-21T23:00]
                       [--commit-results] [--label NAME] -- COMMAND [ARG ...]
@@ -80,15 +82,21 @@ def wait_until_steady(below, in_a_row, deadline, read=probe_median, sleep=time.s
 
 
 def run_once(command, repo, deadline, poll=1.0) -> int:
-    """The command in its own process group; SIGINT to the group at the deadline."""
+    """The command in its own process group; SIGINT to the group at the deadline, or when
+    this process gets one (the command, in its own session, gets no terminal's Ctrl-C)."""
     proc = subprocess.Popen(command, cwd=str(repo), start_new_session=True)
     interrupted = False
     while proc.poll() is None:
-        if deadline and not interrupted and utcnow() > deadline:
-            log("deadline: SIGINT to the run")
+        try:
+            if deadline and not interrupted and utcnow() > deadline:
+                log("deadline: SIGINT to the run")
+                os.killpg(proc.pid, signal.SIGINT)
+                interrupted = True
+            time.sleep(poll)
+        except KeyboardInterrupt:
+            log("SIGINT: passed to the run, which stops after its sample")
             os.killpg(proc.pid, signal.SIGINT)
             interrupted = True
-        time.sleep(poll)
     return INTERRUPTED if interrupted else proc.returncode
 
 
@@ -160,4 +168,9 @@ def main(argv=None, read=probe_median, sleep=time.sleep) -> int:
 
 
 if __name__ == "__main__":
+    # A shell starts a background job (`nohup ... &`) with SIGINT ignored, and an ignored
+    # signal stays ignored across exec: this process would not stop at a SIGINT, and the
+    # command, a Python program like the sweep, would never raise KeyboardInterrupt at the
+    # deadline's. A handled signal is reset to its default in the command at exec.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     sys.exit(main())

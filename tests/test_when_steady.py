@@ -4,13 +4,17 @@ is fast again; --commit-results leaves the tree clean after every run; the deadl
 from __future__ import annotations
 
 import datetime
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
 import when_steady
 from conftest import quiet
+from sbvhlib import paths
 
 
 def _repo(tmp_path):
@@ -102,6 +106,33 @@ def test_the_deadline_interrupts_the_run_and_stops_the_wait(tmp_path):
         rc = when_steady.main(["--repo", str(repo), "--not-while", "", "--deadline", past, "--", *cmd],
                               read=_readings([]), sleep=lambda s: None)
     assert rc == 0 and (tmp_path / "runs.txt").read_text() == "1"
+
+
+def test_a_sigint_reaches_the_command_even_from_a_background_job(tmp_path):
+    """Started as `nohup when_steady.py ... &` is, with SIGINT ignored (which exec keeps): a
+    SIGINT to when_steady is still passed to the command, and the command, a Python program
+    like the sweep, still gets it as KeyboardInterrupt, stops and says so."""
+    repo = _repo(tmp_path)
+    marker = tmp_path / "state.txt"
+    cmd = _script(repo, f"import time\nm = pathlib.Path({str(marker)!r})\nm.write_text('started')\n"
+                        "try:\n    time.sleep(20)\nexcept KeyboardInterrupt:\n"
+                        "    m.write_text('interrupted')\n    sys.exit(130)")
+    proc = subprocess.Popen([sys.executable, str(paths.ROOT / "scripts" / "when_steady.py"), "--repo", str(repo),
+                             "--not-while", "", "--below", "1e9", "--in-a-row", "1", "--", *cmd],
+                            stdout=subprocess.DEVNULL, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        for _ in range(300):
+            if marker.exists():
+                break
+            time.sleep(0.05)
+        assert marker.exists(), "the command did not start"
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=15) == when_steady.INTERRUPTED
+        assert marker.read_text() == "interrupted"
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
 
 
 def test_no_command_is_an_error():
