@@ -403,6 +403,22 @@ def _scale_base(pdir, factor):
                 files.write_json_atomic(path, rec)
 
 
+def test_the_host_speed_line_names_the_scenes_it_could_not_compare(fake_env):
+    """A scene that no other set of the machine holds is named as not compared, not left out
+    silently, so that a reader does not take the line for a check of every scene."""
+    fx = fake_env
+    argv = fx.args("--variants", "NoOpenMP", "--compilers", "gcc", "--threads", "1", "--no-render", "--no-noise")
+    assert run_sweep(argv) == 0
+    smoke = os.path.join(fx.results, "fake-box", "smoke")
+    other = os.path.join(fx.results, "fake-box", "bench")
+    shutil.copytree(smoke, other)
+    shutil.rmtree(os.path.join(other, "cells", "build", "beta"))
+    from sbvhlib import host_speed
+    (line,) = host_speed.report_lines(resultslib.load(fx.results, "smoke")["fake-box"])
+    assert "alpha gcc 1.00x" in line and "not compared: beta gcc (no other set holds it)" in line, line
+    assert "Within 1.5x" in line, line
+
+
 def test_a_base_far_off_the_machines_other_result_sets_is_warned_of_and_reported(fake_env):
     fx = fake_env
     fx.scenes = fx.scenes[:1]

@@ -112,10 +112,11 @@ def report_lines(mr: resultslib.MachineResults) -> list[str]:
     """The report's line for one result set: its base against the machine's other sets (those
     beside it: mr.folder is RESULTS/<machine>/<preset>)."""
     refs = references(os.path.dirname(os.path.dirname(mr.folder)), mr.name, mr.preset)
-    parts, flagged = [], []
+    parts, flagged, alone = [], [], []
     for key, (m, commit, sha) in sorted(_base_medians(mr).items(), key=lambda kv: (kv[0][0], kv[0][1])):
         ref = refs[key].on_file(sha) if key in refs else None
         if ref is None:
+            alone.append(f"{key[0]} {key[1]} ({'no other set holds it' if key not in refs else 'the others measured another file of it'})")
             continue
         r = ref.ratio(m)
         parts.append(f"{key[0]} {key[1]} {r:.2f}x ({m:.0f} ms; {ref.describe()})")
@@ -125,6 +126,8 @@ def report_lines(mr: resultslib.MachineResults) -> list[str]:
         return []
     line = (f"- host speed: the base at 1 thread here against this machine's other result sets (each set's median, "
             f"ms): {'; '.join(parts)}")
+    if alone:  # said, so that a reader does not take the missing scenes for checked ones
+        line += f"; not compared: {', '.join(alone)}"
     if not flagged:
         return [line + f". Within {SLOWER_BY:g}x of their median everywhere."]
     worst = max(flagged, key=lambda f: max(f[1], 1 / f[1]))
