@@ -70,8 +70,11 @@ def _paired(mr, scene, compiler, a, b):
     return r, ci, len(common)
 
 
-def _verdict(lo, hi, target):
-    return "met" if lo >= target else ("not met" if hi < target else "not resolved")
+def _verdict(lo, hi, target, strict=False):
+    """"met" where the interval lies at or above target ("at least 1.9x"; strictly above, for
+    strict: "faster than"), "not met" where it lies below, else "not resolved"."""
+    above = lo > target if strict else lo >= target
+    return "met" if above else ("not met" if hi < target else "not resolved")
 
 
 def _report_field(mr, scene, compiler, variant, threads, key):
@@ -181,7 +184,8 @@ def external_verdict(lo, hi, sah_ours, sah_theirs) -> str:
         return "not resolved (no SAH to compare)"
     if sah_ours > sah_theirs:
         return "not met (a worse SAH)"
-    return "met" if lo > 1.0 else ("not met (slower)" if hi < 1.0 else "not resolved")
+    verdict = _verdict(lo, hi, 1.0, strict=True)
+    return "not met (slower)" if verdict == "not met" else verdict
 
 
 def load_ceiling(mr, scene):
