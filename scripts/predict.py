@@ -143,7 +143,7 @@ def run_model(build: Path, trace: Path, delta: float, threads, costs: dict | Non
               work_scale: float = 1.0, compiler: str = "clang") -> dict:
     costs = costs or {}
     cmd = [model_exe(build), trace, "--builds", "2", "--event-overhead", f"{delta:.3f}",
-           "--threads", ",".join(str(t) for t in threads), "--work-scale", f"{work_scale:.6f}",
+           "--threads", ",".join(str(t) for t in threads), "--work-scale", repr(float(work_scale)),
            "--fork-law", FORK_LAW[compiler]]
     for key, opt in (("spawn_ns", "--spawn"), ("steal_ns", "--steal"), ("fork_ns", "--fork"),
                      ("nested_fork_ns", "--nested-fork")):
