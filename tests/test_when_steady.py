@@ -117,7 +117,7 @@ def test_a_sigint_reaches_the_command_even_from_a_background_job(tmp_path):
     cmd = _script(repo, f"import time\nm = pathlib.Path({str(marker)!r})\nm.write_text('started')\n"
                         "try:\n    time.sleep(20)\nexcept KeyboardInterrupt:\n"
                         "    m.write_text('interrupted')\n    sys.exit(130)")
-    proc = subprocess.Popen([sys.executable, str(paths.ROOT / "scripts" / "when_steady.py"), "--repo", str(repo),
+    proc = subprocess.Popen([sys.executable, str(paths.SCRIPTS / "when_steady.py"), "--repo", str(repo),
                              "--not-while", "", "--below", "1e9", "--in-a-row", "1", "--", *cmd],
                             stdout=subprocess.DEVNULL, start_new_session=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
