@@ -278,12 +278,12 @@ PRESETS = {
     # triangles for the Embree target. A round of the 6 dragon cells took 37 s on
     # intel-xeon-2c, of all 18 about 60 s; with FutureParallelTopSerialBottom's 3 cells about
     # 70 s, so the budget gives the 24 samples a cell needs for an interval of about +/-2%.
-    # hairball-300k's 7 cells add about a quarter to a round.
+    # hairball-300k's 7 cells add about a quarter to a round, FutureNodeChunks' 4 a tenth more.
     "target": Preset(
         scenes=("dragon", "hairball-300k", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
         sampling=Sampling(12, 24, 0.02), budget_s=32 * 60, compilers=("clang",),
         variants=(BASE, "TaskingOnly", "FutureLeafFirst", "FutureTaskCutoff", "FutureLeafFirstParallelTop",
-                  "FutureParallelTopSerialBottom"),
+                  "FutureParallelTopSerialBottom", "FutureNodeChunks"),
         parallel_only_from=0, embree=True),
     # The two cut-offs swept over 2^8 .. 2^16 references at 2 threads (the paper's section 7:
     # "finding an appropriate metric that can be used for tuning the task creation"):

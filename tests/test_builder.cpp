@@ -366,3 +366,26 @@ TEST(Builder, SerialBottomEqualsThePatchedRecursion) {
         EXPECT_TRUE(same_tree(reference, build(soup, p))) << "serial_bottom " << bottom;
     }
 }
+
+// One thread takes its pairs from its node chunks in the order the shared counter hands them
+// out (Builder::allocate_children), so any chunk size gives the serial base's tree, node
+// order included; an odd size counts as the even one below it, 0 and 1 as none. The tail of
+// the last chunk is never used and must not reach the tree; a second build on the same thread
+// must not take its pairs from the first build's chunk.
+TEST(Builder, NodeChunksOfOneThreadKeepTheTreeAndItsOrder) {
+    const TriangleSoup soup = scene::generate("interior", 3, 6000);
+    BuildStats reference_stats;
+    const Tree reference = build(soup, BuildParams{}, &reference_stats);
+    for (uint32_t chunk : {1u, 2u, 3u, 64u, 1000u, 1u << 20}) {
+        BuildParams p;
+        p.node_chunk = chunk;
+        for (int again = 0; again < 2; ++again) {
+            BuildStats stats;
+            const Tree tree = build(soup, p, &stats);
+            EXPECT_TRUE(same_tree(reference, tree)) << "node_chunk " << chunk;
+            EXPECT_EQ(stats.object_splits, reference_stats.object_splits) << "node_chunk " << chunk;
+            EXPECT_EQ(stats.spatial_splits, reference_stats.spatial_splits) << "node_chunk " << chunk;
+            expect_valid(soup, tree, "node chunks");
+        }
+    }
+}

@@ -26,7 +26,8 @@ nlohmann::json params_json(const sbvh::BuildParams& p) {
             {"min_leaf", p.min_leaf},             {"max_leaf", p.max_leaf},
             {"max_depth", p.max_depth},           {"slack", p.slack},
             {"task_cutoff", p.task_cutoff},       {"parallel_top", p.parallel_top},
-            {"spatial_first", p.spatial_first},   {"serial_bottom", p.serial_bottom}};
+            {"spatial_first", p.spatial_first},   {"serial_bottom", p.serial_bottom},
+            {"node_chunk", p.node_chunk}};
 }
 
 TreeHashes tree_hashes(const sbvh::Tree& tree) {

@@ -39,6 +39,7 @@ void apply_tuning(sbvh::BuildParams& p) {
     if (const std::string t = setting("SBVH_SPATIAL_FIRST"); !t.empty())
         p.spatial_first = count("SBVH_SPATIAL_FIRST", t) != 0;
     if (const std::string t = setting("SBVH_SERIAL_BOTTOM"); !t.empty()) p.serial_bottom = count("SBVH_SERIAL_BOTTOM", t);
+    if (const std::string t = setting("SBVH_NODE_CHUNK"); !t.empty()) p.node_chunk = count("SBVH_NODE_CHUNK", t);
 }
 
 }  // namespace app

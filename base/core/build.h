@@ -35,7 +35,8 @@ struct BuildParams {
                                      // unused by the serial base
     // For the variants beyond the paper (docs/variants.md); none changes the tree. The app
     // sets them from SBVH_TASK_CUTOFF, SBVH_PARALLEL_TOP, SBVH_SPATIAL_FIRST and
-    // SBVH_SERIAL_BOTTOM, or from the defaults its variant's series declares (app/tuning.cpp).
+    // SBVH_SERIAL_BOTTOM and SBVH_NODE_CHUNK, or from the defaults its variant's series
+    // declares (app/tuning.cpp).
     uint32_t task_cutoff = 4096;     // FutureTaskCutoff: no deferred task below this many references
     int64_t parallel_top = 0;        // split searches in chunks: 0 never; N, nodes of at least N
                                      // references; kParallelTopAuto, the nodes the recursion
@@ -43,6 +44,10 @@ struct BuildParams {
     bool spatial_first = false;      // search spatial splits before the overlap criterion asks
     uint32_t serial_bottom = 0;      // nodes below this many references recurse without any
                                      // tasking construct (Builder::build; 0: none)
+    uint32_t node_chunk = 0;         // each thread takes its children's node slots from chunks
+                                     // of its own of this many (made even; below 2: one pair
+                                     // at a time from the shared counter, as in the paper;
+                                     // Builder::allocate_children)
 };
 
 constexpr int64_t kParallelTopAuto = -1;

@@ -14,13 +14,26 @@
 #include "util/uninitialized_array.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 namespace sbvh {
 namespace {
 
-enum class NodeKind : uint8_t { Leaf, ObjectSplit, SpatialSplit, SlackFallback };
+// Unused: a slot of a node chunk that no pair was taken from (allocate_children).
+enum class NodeKind : uint8_t { Leaf, ObjectSplit, SpatialSplit, SlackFallback, Unused };
+
+// The slots [next, end) of the node chunk a thread takes its children's pairs from, for the
+// build `build` (a cursor left from an earlier build is stale). One per thread, since a thread
+// is what writes the nodes of its chunk; in the serial base that is one per caller.
+struct NodeCursor {
+    uint64_t build = 0;
+    uint32_t next = 0, end = 0;
+};
+thread_local NodeCursor t_node_cursor;
+std::atomic<uint64_t> g_last_build_id{0};
 
 // One build call's work: fill `node` from the references [begin, end) of the pool, which
 // may grow into [end, room_end) when a spatial split duplicates references.
@@ -47,9 +60,13 @@ private:
     void place_children(const NodeTask& task, uint32_t left_count, uint32_t right_count,
                         NodeTask& left, NodeTask& right);
     uint32_t allocate_nodes(uint32_t count);
+    uint32_t allocate_children();
+    void take_nodes(Tree& tree) const;
 
     const TriangleSoup& triangles_;
     const BuildParams params_;
+    const uint64_t build_id_ = ++g_last_build_id;
+    uint32_t node_chunk_ = 0;  // params_.node_chunk made even; 0: pairs from the shared counter
     uint64_t skipped_ = 0;
     double root_area_ = 0.0;
 
@@ -77,7 +94,13 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     staging_.reset(capacity);
     for (AxisScratch& s : scratch_) s.resize(capacity);
     // A binary tree with at most `capacity` non-empty leaves has at most 2 * capacity - 1 nodes.
-    nodes_.reset(capacity > 0 ? 2 * capacity - 1 : 0);
+    // With node chunks, each thread's last chunk may end in slots it never used; a chunk need
+    // not hold more than the whole tree, and all slots must keep to 32-bit indices.
+    const uint64_t tree_room = capacity > 0 ? 2 * capacity - 1 : 0;
+    const uint64_t threads = uint64_t(std::max(1, params.threads));
+    const uint64_t chunk = std::min({uint64_t(params.node_chunk), tree_room + 1, (0xfffffffeull - tree_room) / threads});
+    node_chunk_ = uint32_t(chunk) & ~1u;
+    nodes_.reset(tree_room > 0 ? tree_room + uint64_t(node_chunk_) * threads : 0);
     kinds_.reset(nodes_.size());
 }
 
@@ -89,6 +112,25 @@ uint32_t Builder::allocate_nodes(uint32_t count) {
         first = next_node_;
         next_node_ += count;
     }
+    return first;
+}
+
+// The slots of a node's two children. With params_.node_chunk (not in the paper) the pair comes
+// from the calling thread's own chunk of that many slots, which it takes from allocate_nodes()
+// when its last one is full: each thread then writes its nodes and their kinds in cache lines
+// of its own, and enters the critical section once a chunk instead of once a pair. One
+// thread takes pairs in the order the shared counter would, so its tree and node order are
+// the same; take_nodes() drops the slots the threads' last chunks left unused.
+uint32_t Builder::allocate_children() {
+    if (node_chunk_ == 0) return allocate_nodes(2);
+    NodeCursor& cursor = t_node_cursor;
+    if (cursor.build != build_id_ || cursor.next == cursor.end) {
+        const uint32_t first = allocate_nodes(node_chunk_);
+        std::fill_n(&kinds_[first], node_chunk_, NodeKind::Unused);
+        cursor = {build_id_, first, first + node_chunk_};
+    }
+    const uint32_t first = cursor.next;
+    cursor.next += 2;
     return first;
 }
 
@@ -277,7 +319,7 @@ void Builder::build(NodeTask task) {
         return make_leaf(task);
     if (kind != NodeKind::SpatialSplit) object_partition(task, best_object, left, right);
 
-    const uint32_t first = allocate_nodes(2);
+    const uint32_t first = allocate_children();
     Node& node = nodes_[task.node];
     node.a = left.node = first;
     node.b = right.node = first + 1;
@@ -325,7 +367,7 @@ Tree Builder::run(BuildStats* stats) {
     }
 
     // Compact the leaves' pool ranges into one reference array, in node order.
-    tree.nodes.assign(nodes_.data(), nodes_.data() + next_node_);
+    take_nodes(tree);
     for (Node& node : tree.nodes) {
         if (!node.is_leaf()) continue;
         const uint32_t first = uint32_t(tree.references.size());
@@ -347,6 +389,37 @@ Tree Builder::run(BuildStats* stats) {
         }
     }
     return tree;
+}
+
+// Copies the node slots in use into the tree, in order. Without node chunks they are
+// [0, next_node_). With them, slot 0 is the root and chunk c is [1 + c k, 1 + (c + 1) k); each
+// chunk is used from its start, and the tail a thread's last chunk left unused is dropped, the
+// children renumbered past it.
+void Builder::take_nodes(Tree& tree) const {
+    const uint32_t k = node_chunk_;
+    if (k == 0 || next_node_ <= 1) {
+        tree.nodes.assign(nodes_.data(), nodes_.data() + next_node_);
+        return;
+    }
+    const uint32_t chunks = (next_node_ - 1) / k;
+    std::vector<uint32_t> dropped_before(chunks);  // unused slots in the chunks before chunk c
+    uint32_t dropped = 0;
+    tree.nodes.reserve(next_node_);
+    tree.nodes.push_back(nodes_[0]);
+    for (uint32_t c = 0; c < chunks; ++c) {
+        const uint32_t first = 1 + c * k;
+        uint32_t used = k;
+        while (used > 0 && kinds_[first + used - 1] == NodeKind::Unused) --used;
+        tree.nodes.insert(tree.nodes.end(), nodes_.data() + first, nodes_.data() + first + used);
+        dropped_before[c] = dropped;
+        dropped += k - used;
+    }
+    if (dropped == 0) return;
+    for (Node& node : tree.nodes) {
+        if (node.is_leaf()) continue;
+        node.a -= dropped_before[(node.a - 1) / k];
+        node.b -= dropped_before[(node.b - 1) / k];
+    }
 }
 
 }  // namespace

@@ -231,6 +231,7 @@ def ceiling_lines(mr, scene, fastest, base, fastest_ms) -> list[str]:
 CUTOFF_MEANING = {
     "SBVH_TASK_CUTOFF": "references below which no task is deferred",
     "SBVH_SERIAL_BOTTOM": "references below which the recursion has no tasking construct",
+    "SBVH_NODE_CHUNK": "node slots each thread takes from the shared counter at a time",
 }
 
 
