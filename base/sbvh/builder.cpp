@@ -98,7 +98,7 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     // not hold more than the whole tree, and all slots must keep to 32-bit indices.
     const uint64_t tree_room = capacity > 0 ? 2 * capacity - 1 : 0;
     const uint64_t threads = uint64_t(std::max(1, params.threads));
-    const uint64_t chunk = std::min({uint64_t(params.node_chunk), tree_room + 1, (0xfffffffeull - tree_room) / threads});
+    const uint64_t chunk = std::min<uint64_t>({params.node_chunk, tree_room + 1, (uint64_t(0xfffffffe) - tree_room) / threads});
     node_chunk_ = uint32_t(chunk) & ~1u;
     nodes_.reset(tree_room > 0 ? tree_room + uint64_t(node_chunk_) * threads : 0);
     kinds_.reset(nodes_.size());
