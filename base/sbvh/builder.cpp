@@ -61,12 +61,12 @@ private:
                         NodeTask& left, NodeTask& right);
     uint32_t allocate_nodes(uint32_t count);
     uint32_t allocate_children();
+    uint32_t allocate_children_from_chunk();
     void take_nodes(Tree& tree) const;
+    void take_nodes_from_chunks(Tree& tree) const;
 
     const TriangleSoup& triangles_;
     const BuildParams params_;
-    const uint64_t build_id_ = ++g_last_build_id;
-    uint32_t node_chunk_ = 0;  // params_.node_chunk made even; 0: pairs from the shared counter
     uint64_t skipped_ = 0;
     double root_area_ = 0.0;
 
@@ -78,6 +78,8 @@ private:
     util::UninitializedArray<Node> nodes_;         // room for the largest possible tree
     util::UninitializedArray<NodeKind> kinds_;     // what each node became, for the report
     uint32_t next_node_ = 0;
+    const uint64_t build_id_ = ++g_last_build_id;
+    uint32_t node_chunk_ = 0;  // params_.node_chunk made even; 0: pairs from the shared counter
 };
 
 Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
@@ -121,8 +123,14 @@ uint32_t Builder::allocate_nodes(uint32_t count) {
 // of its own, and enters the critical section once a chunk instead of once a pair. One
 // thread takes pairs in the order the shared counter would, so its tree and node order are
 // the same; take_nodes() drops the slots the threads' last chunks left unused.
+// The chunk paths are out of line and cold, so that the base's code and its layout stay
+// what they were without them (a shift of the hot loops' alignment alone moved NoOpenMP's
+// time by about 2%).
 uint32_t Builder::allocate_children() {
-    if (node_chunk_ == 0) return allocate_nodes(2);
+    return node_chunk_ == 0 ? allocate_nodes(2) : allocate_children_from_chunk();
+}
+
+[[gnu::noinline, gnu::cold]] uint32_t Builder::allocate_children_from_chunk() {
     NodeCursor& cursor = t_node_cursor;
     if (cursor.build != build_id_ || cursor.next == cursor.end) {
         const uint32_t first = allocate_nodes(node_chunk_);
@@ -396,11 +404,15 @@ Tree Builder::run(BuildStats* stats) {
 // chunk is used from its start, and the tail a thread's last chunk left unused is dropped, the
 // children renumbered past it.
 void Builder::take_nodes(Tree& tree) const {
-    const uint32_t k = node_chunk_;
-    if (k == 0 || next_node_ <= 1) {
+    if (node_chunk_ == 0 || next_node_ <= 1) {
         tree.nodes.assign(nodes_.data(), nodes_.data() + next_node_);
         return;
     }
+    take_nodes_from_chunks(tree);
+}
+
+[[gnu::noinline, gnu::cold]] void Builder::take_nodes_from_chunks(Tree& tree) const {
+    const uint32_t k = node_chunk_;
     const uint32_t chunks = (next_node_ - 1) / k;
     std::vector<uint32_t> dropped_before(chunks);  // unused slots in the chunks before chunk c
     uint32_t dropped = 0;
