@@ -15,6 +15,13 @@ from sbvhlib import stats
 THREADS_32 = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]
 
 
+def test_every_variant_has_a_colour_of_its_own():
+    """A figure tells the variants apart by colour first (a group shares a line style), so no
+    two variants of the registry may share one: the palette must grow with the registry."""
+    colours = list(figures.COLORS.values())
+    assert len(colours) == len(set(colours)), sorted(figures.COLORS.items(), key=lambda kv: kv[1])
+
+
 def test_figures_from_synthetic_results(tmp_path):
     d = str(tmp_path)
     synthetic.write(d, "synth-2c", 2, [1, 2], synthetic.Model(), with_renders=False)
