@@ -100,7 +100,8 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     // not hold more than the whole tree, and all slots must keep to 32-bit indices.
     const uint64_t tree_room = capacity > 0 ? 2 * capacity - 1 : 0;
     const uint64_t threads = uint64_t(std::max(1, params.threads));
-    const uint64_t chunk = std::min<uint64_t>({params.node_chunk, tree_room + 1, (uint64_t(0xfffffffe) - tree_room) / threads});
+    const uint64_t slots_left = uint64_t(0xfffffffe) - tree_room;
+    const uint64_t chunk = std::min<uint64_t>({params.node_chunk, tree_room + 1, slots_left / threads});
     node_chunk_ = uint32_t(chunk) & ~1u;
     nodes_.reset(tree_room > 0 ? tree_room + uint64_t(node_chunk_) * threads : 0);
     kinds_.reset(nodes_.size());
@@ -123,9 +124,8 @@ uint32_t Builder::allocate_nodes(uint32_t count) {
 // of its own, and enters the critical section once a chunk instead of once a pair. One
 // thread takes pairs in the order the shared counter would, so its tree and node order are
 // the same; take_nodes() drops the slots the threads' last chunks left unused.
-// The chunk paths are out of line and cold, so that the base's code and its layout stay
-// what they were without them (a shift of the hot loops' alignment alone moved NoOpenMP's
-// time by about 2%).
+// The chunk paths are out of line and cold, so that build() compiles for the base as it did
+// without them: inline, they made NoOpenMP's build 1.6% slower on dragon (ab_compare, 1 thread).
 uint32_t Builder::allocate_children() {
     return node_chunk_ == 0 ? allocate_nodes(2) : allocate_children_from_chunk();
 }
