@@ -278,7 +278,7 @@ PRESETS = {
     # triangles for the Embree target. A round of the 6 dragon cells took 37 s on
     # intel-xeon-2c, of all 18 about 60 s; with FutureParallelTopSerialBottom's 3 cells about
     # 70 s, so the budget gives the 24 samples a cell needs for an interval of about +/-2%.
-    # hairball-300k's 7 cells add about a quarter to a round, FutureNodeChunks' 4 a tenth more.
+    # hairball-300k's 7 cells add about a quarter to a round; FutureNodeChunks adds one cell a scene.
     "target": Preset(
         scenes=("dragon", "hairball-300k", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
         sampling=Sampling(12, 24, 0.02), budget_s=32 * 60, compilers=("clang",),

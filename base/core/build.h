@@ -34,9 +34,8 @@ struct BuildParams {
     int threads = 1;                 // thread count for the variants' num_threads() clauses;
                                      // unused by the serial base
     // For the variants beyond the paper (docs/variants.md); none changes the tree. The app
-    // sets them from SBVH_TASK_CUTOFF, SBVH_PARALLEL_TOP, SBVH_SPATIAL_FIRST and
-    // SBVH_SERIAL_BOTTOM and SBVH_NODE_CHUNK, or from the defaults its variant's series
-    // declares (app/tuning.cpp).
+    // sets them from SBVH_TASK_CUTOFF, SBVH_PARALLEL_TOP, SBVH_SPATIAL_FIRST, SBVH_SERIAL_BOTTOM
+    // and SBVH_NODE_CHUNK, or from the defaults its variant's series declares (app/tuning.cpp).
     uint32_t task_cutoff = 4096;     // FutureTaskCutoff: no deferred task below this many references
     int64_t parallel_top = 0;        // split searches in chunks: 0 never; N, nodes of at least N
                                      // references; kParallelTopAuto, the nodes the recursion
