@@ -14,7 +14,7 @@ scene and the predictions judged on the others.
       Traces every variant once on FILE and writes, per variant, work_ms, span_ms, parallelism,
       burdened span, span by depth, predicted_ms (threads -> ms) and measured_ms (threads -> the
       median of the sweep's samples on this machine, where it has them), for clang and gcc.
-      A variant whose chunks follow the thread count (SBVH_PARALLEL_TOP) is also traced as one
+      A variant whose chunks follow the thread count (--parallel-top) is also traced as one
       worker told each P >= 2 of LIST (OMP_THREAD_LIMIT=1), and its time at P replays that
       graph (graph_by_threads: each one's span and parallelism).
   predict.py --all        (make predict) the calibration, then every default scene present.

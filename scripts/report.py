@@ -1217,7 +1217,7 @@ def graphs_by_threads(p) -> list[str]:
                          f"{min(ratios):.3f} .. {max(ratios):.3f}"])
     if not rows:
         return []
-    return ["", "A variant whose chunks follow the thread count (SBVH_PARALLEL_TOP, Builder::search_chunks) has a "
+    return ["", "A variant whose chunks follow the thread count (--parallel-top, Builder::search_chunks) has a "
             "graph per thread count: at P threads the model replays the graph traced as one worker told P "
             "(`OMP_THREAD_LIMIT=1 --threads P`), one traced build for each P. A single traced build varies by more "
             "than the chunks cost at one worker, so each such graph's work is scaled to equal the 1-thread graph's "

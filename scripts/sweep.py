@@ -574,14 +574,16 @@ def binary(cfg: SweepConfig, cell: Cell) -> str:
 
 def sample_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
     sc = str(cell.scene.path)
+    # A tuned spec "V@VALUE" runs V's binary with its Tunable's option set to VALUE.
+    tuned = [] if cell.variant == EMBREE else registry.spec_args(cell.variant, registry.by_name())
     if cell.kind in ("build", "noise"):
         return [exe, "build", sc, "--threads", str(cell.threads), "--warmup", str(cfg.warmup),
-                "--reps", str(cfg.reps), "--json", json_out]
+                "--reps", str(cfg.reps), "--json", json_out, *tuned]
     if cell.variant == EMBREE:  # sbvh-embree ao: the render cell's rays, Embree's tracer, no image
         r = cfg.render
         return [exe, "ao", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet",
                 *camera_args(cell.scene, cfg.manifest), "--spp", str(r.spp), "--size", r.size, "--reps", str(r.reps)]
-    cmd = [exe, "render", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet"]
+    cmd = [exe, "render", sc, "--threads", str(cell.threads), "--json", json_out, "--quiet", *tuned]
     cmd += camera_args(cell.scene, cfg.manifest)
     if cfg.device is not None:
         cmd += ["--device", str(cfg.device)]
@@ -633,11 +635,8 @@ def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir, round_index: in
         shown = {json_out: "REPORT.json", image_out: "IMAGE.png"}
         sample["command"] = [shown.get(x) or (os.path.relpath(x, ROOT) if os.path.isabs(x) and x.startswith(ROOT)
                                               else x) for x in cmd]
-        extra_env = {} if cell.variant == EMBREE else registry.spec_env(cell.variant, registry.by_name())
-        if extra_env:
-            sample["env"] = extra_env
         with probe.around() as sample["probe_ms"]:
-            done = runner.run(cmd, timeout=timeout, cwd=ROOT, env=dict(os.environ, **extra_env) if extra_env else None)
+            done = runner.run(cmd, timeout=timeout, cwd=ROOT)
         sample["wall_s"] = round(done.seconds, 3)
         if done.timed_out:
             progress = [(m.group(1), float(m.group(4))) for m in PROGRESS_RE.finditer(done.output)]

@@ -5,15 +5,18 @@
                                        variants (from patches/series.*) and their patches
   variants.py cmake --out DIR [--extra NAME=SERIES ...]
                                        prepare every variant and print them for CMake as
-                                       NAME|SOURCE_DIR|openmp-or-serial, ';'-separated
+                                       NAME|SOURCE_DIR|openmp-or-serial|GROUP, ';'-separated
   variants.py prepare --out DIR [V ...] [NAME=SERIES ...]
                                        DIR/V/base/sbvh = base/sbvh with series.V applied by
                                        quilt (redone only when base/sbvh or the patches changed)
-  variants.py check                    every patch has its DEP-3 header, touches only
-                                       base/sbvh and adds only OpenMP lines (the future
-                                       series' too); every series has its header and applies
-                                       cleanly with quilt and with `git apply --check` on a
-                                       pristine copy of base/sbvh
+  variants.py check                    the rules of docs/variants.md: every patch has its DEP-3
+                                       header and touches only base/sbvh; a patch of the paper's
+                                       series adds only OpenMP lines; every series has its header
+                                       and applies with quilt and with `git apply` on a pristine
+                                       copy of base/sbvh, each future patch with no offset or
+                                       fuzz; no two series make the same patched tree; the base
+                                       names no future patch and declares nothing that only a
+                                       future patch uses, and core/build.h names no variant
   variants.py refresh                  after an edit of base/sbvh: re-anchor every patch on
                                        the edited base (GNU patch, fuzz allowed), rewrite its
                                        diff with fresh context, keep its header, then check
@@ -22,6 +25,7 @@ SBVH_PATCHES and SBVH_BUILDER override the patches folder and base/sbvh (for the
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import re
 import shutil
@@ -53,10 +57,10 @@ def patched_files(body: str) -> list[str]:
     return [line[len("+++ b/"):].split("\t")[0] for line in body.splitlines() if line.startswith("+++ b/")]
 
 
-def check_patch(path: Path) -> list[str]:
-    """What is wrong with one patch: no line removed and none added but OpenMP directives,
-    for the paper's series and the future ones alike (an idea a pragma cannot express goes
-    into the base, whose serial form stays the reference: docs/variants.md)."""
+def check_patch(path: Path, paper: bool) -> list[str]:
+    """What is wrong with one patch: a missing DEP-3 field, a file outside base/sbvh, and for
+    a patch of the paper's series (`paper`) a removed line or an added one that is not an
+    OpenMP directive. A future patch may carry code (docs/variants.md)."""
     problems = []
     text = path.read_text(encoding="utf-8")
     header, body = split_patch(text)
@@ -67,8 +71,11 @@ def check_patch(path: Path) -> list[str]:
             problems.append(f"header lacks {f}")
     for lineno, line in enumerate(body.split("\n"), start=header.count("\n") + 1):
         if line.startswith(("+++", "---")):
-            if not re.match(rf"^(\+\+\+ b|--- a)/{re.escape(BUILDER_PREFIX)}", line):
+            new_file = line.startswith("--- /dev/null") and not paper
+            if not new_file and not re.match(rf"^(\+\+\+ b|--- a)/{re.escape(BUILDER_PREFIX)}", line):
                 problems.append(f"line {lineno}: touches a file outside {BUILDER_PREFIX}: {line}")
+            continue
+        if not paper:
             continue
         if line.startswith("-"):
             problems.append(f"line {lineno}: removes a line: {line}")
@@ -77,12 +84,44 @@ def check_patch(path: Path) -> list[str]:
     return problems
 
 
-def check_series(v: registry.Variant, patches_dir: Path) -> list[str]:
+def apply_notes(output: str) -> list[str]:
+    """GNU patch's words for a hunk it placed elsewhere than its header says, or with fuzz."""
+    return [line.strip() for line in output.splitlines() if re.search(r"\b(offset|fuzz)\b", line)]
+
+
+def patched_tree(v: registry.Variant, patches_dir: Path, work: Path) -> tuple[Path, list[str]]:
+    """work/base/sbvh = base/sbvh with the series applied by GNU patch, patch by patch with no
+    fuzz; the problems, among them each future patch placed at an offset."""
+    problems = []
+    registry.copy_builder(work)
+    for n in v.patches:
+        body = split_patch((patches_dir / n).read_text(encoding="utf-8"))[1]
+        r = subprocess.run(["patch", "-p1", "--fuzz=0", "--no-backup-if-mismatch", "--reject-file=-"], cwd=work,
+                           input=body, capture_output=True, text=True)
+        if r.returncode != 0:
+            problems.append(f"patch {n} failed: {(r.stdout + r.stderr).strip()}")
+            break
+        if registry.is_future_patch(n) and apply_notes(r.stdout + r.stderr):
+            below = " + ".join(v.patches[:v.patches.index(n)]) or "base/sbvh"
+            problems.append(f"{n} does not apply exactly on {below}: {'; '.join(apply_notes(r.stdout + r.stderr))}")
+    return work / "base" / "sbvh", problems
+
+
+def tree_digest(tree: Path) -> str:
+    h = hashlib.sha256()
+    for f in sorted(p for p in tree.rglob("*") if p.is_file()):
+        h.update(str(f.relative_to(tree)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def check_series(v: registry.Variant, patches_dir: Path) -> tuple[list[str], str | None]:
+    """What is wrong with one series, and the digest of the tree it makes."""
     problems = [f"{n} missing" for n in v.patches if not (patches_dir / n).exists()]
     if problems:
-        return problems
+        return problems, None
     with tempfile.TemporaryDirectory() as tmp:
         q, g = Path(tmp) / "quilt", Path(tmp) / "git"
+        tree, problems = patched_tree(v, patches_dir, Path(tmp) / "patch")
         registry.copy_builder(q)
         r = registry.quilt_push(q, v, patches_dir)
         if r.returncode != 0:
@@ -96,9 +135,74 @@ def check_series(v: registry.Variant, patches_dir: Path) -> list[str]:
                 break
             subprocess.run(["git", "apply", str(patches_dir / n)], cwd=g, check=True)
         if not problems:
-            for f in sorted((q / "base" / "sbvh").iterdir()):
-                if f.read_bytes() != (g / "base" / "sbvh" / f.name).read_bytes():
-                    problems.append(f"quilt and git apply disagree on {f.name}")
+            for other in (q, g):
+                if tree_digest(other / "base" / "sbvh") != tree_digest(tree):
+                    problems.append(f"quilt, git apply and GNU patch disagree on the patched tree")
+                    break
+        return problems, None if problems else tree_digest(tree)
+
+
+# An identifier of C++ source, outside comments and string literals.
+_IDENT = re.compile(r"\b[A-Za-z_]\w*\b")
+# What may stand before a name where a line declares or defines it: a type, perhaps with
+# specifiers, attributes and a class qualifier ("[[gnu::cold]] uint32_t Builder::"), or a
+# class-key. A call or any other use has nothing, an operator or a keyword before it.
+_DECLARATION = re.compile(r"^(template\s*<[^;]*>\s*)?(\[\[[^\]]*\]\]\s*)*"
+                          r"((static|inline|constexpr|const|thread_local|explicit|virtual|unsigned|signed)\s+)*"
+                          r"(struct|class|namespace|enum(\s+class)?|[\w:]*\w(<[^;=()]*>)?\s*[*&]*)\s+(\w+::\s*)*$")
+_NOT_A_TYPE = {"return", "case", "else", "new", "delete", "throw", "goto", "do", "sizeof", "co_return"}
+
+
+def code_lines(text: str) -> list[str]:
+    """The lines of C++ source with comments and string literals blanked."""
+    text = re.sub(r"/\*.*?\*/", lambda m: re.sub(r"[^\n]", " ", m.group()), text, flags=re.S)
+    text = re.sub(r'"(\\.|[^"\\])*"', '""', text)
+    return [line.split("//")[0] for line in text.splitlines()]
+
+
+def declared_only(name: str, lines: list[str]) -> bool:
+    """Whether `name` occurs in `lines` and every occurrence declares or defines it."""
+    found = False
+    for line in lines:
+        for m in re.finditer(rf"\b{re.escape(name)}\b", line):
+            found = True
+            prefix = line[:m.start()].strip()
+            first = prefix.split()[0] if prefix else ""
+            bare = re.sub(r"\b(static|inline|constexpr|const|thread_local|explicit|virtual)\b", "", prefix).strip()
+            if not bare or first in _NOT_A_TYPE or not _DECLARATION.match(prefix + " "):
+                return False
+    return found
+
+
+def check_base(patches_dir: Path, variants: list[registry.Variant]) -> list[str]:
+    """The base is the paper's builder: base/sbvh names no future patch or future variant, and
+    declares nothing that only a future patch's added lines use; core/build.h names no variant."""
+    problems = []
+    future = [v for v in variants if v.group == "future"]
+    future_patches = sorted({n for v in future for n in v.patches if registry.is_future_patch(n)})
+    names = [n.removesuffix(".patch") for n in future_patches] + [v.name for v in future]
+    base_files = sorted(p for p in paths.BUILDER.rglob("*") if p.is_file())
+    base_lines = {p: code_lines(p.read_text(encoding="utf-8")) for p in base_files}
+    for p in base_files:
+        text = p.read_text(encoding="utf-8")
+        for n in names:
+            if re.search(rf"\b{re.escape(n)}\b", text):
+                problems.append(f"base/sbvh/{p.relative_to(paths.BUILDER)} names {n}, which is beyond the paper")
+    interface = paths.ROOT / "base" / "core" / "build.h"
+    if interface.exists():
+        text = interface.read_text(encoding="utf-8")
+        for v in variants[1:]:
+            if re.search(rf"\b{re.escape(v.name)}\b", text):
+                problems.append(f"base/core/build.h names the variant {v.name}")
+    every_base_line = [line for lines in base_lines.values() for line in lines]
+    for n in future_patches:
+        body = split_patch((patches_dir / n).read_text(encoding="utf-8"))[1]
+        added = code_lines("\n".join(line[1:] for line in body.splitlines()
+                                      if line.startswith("+") and not line.startswith("+++")))
+        used = {m.group() for line in added for m in _IDENT.finditer(re.sub(r"\bnamespace\s+\w+", "", line))}
+        for name in sorted(used):
+            if declared_only(name, every_base_line):
+                problems.append(f"base/sbvh declares {name} but only {n} uses it")
     return problems
 
 
@@ -109,16 +213,28 @@ def cmd_check(patches_dir: Path) -> int:
     except registry.RegistryError as e:
         tally.fail("registry", str(e))
         return tally.finish()
+    paper_patches = {n for v in variants[1:] if v.group != "future" for n in v.patches}
     patches = sorted(patches_dir.glob("*.patch"))
     for p in patches:
-        tally.record(p.name, check_patch(p))
+        problems = check_patch(p, paper=p.name in paper_patches)
+        if p.name in paper_patches and registry.is_future_patch(p.name):
+            problems.append("a future-*.patch is in a series of the paper")
+        tally.record(p.name, problems)
     used = set()
+    digests: dict[str, str] = {registry.BASE_VARIANT: tree_digest(paths.BUILDER)}
     for v in variants[1:]:
         used.update(v.patches)
-        tally.record(f"{v.series.name} ({len(v.patches)} patches)", check_series(v, patches_dir))
+        problems, digest = check_series(v, patches_dir)
+        same = [name for name, d in digests.items() if d == digest]
+        if same:
+            problems.append(f"makes the same patched base/sbvh as {same[0]}: a variant is a set of patches")
+        if digest:
+            digests[v.name] = digest
+        tally.record(f"{v.series.name} ({len(v.patches)} patches)", problems)
     for p in patches:
         if p.name not in used:
             tally.fail(p.name, "in no series")
+    tally.record("the base (base/sbvh, core/build.h)", check_base(patches_dir, variants))
     return tally.finish()
 
 
@@ -142,8 +258,10 @@ def refresh_patch(path: Path, below: list[Path] = ()) -> str:
             raise RuntimeError(f"{path.name} no longer applies to {on}:\n{r.stdout}{r.stderr}")
         new_body = ""
         for rel in patched_files(body):
-            d = subprocess.run(["diff", "-U3", "--label", f"a/{rel}", "--label", f"b/{rel}",
-                                str(under / rel), str(work / rel)], capture_output=True, text=True)
+            created = not (under / rel).exists()  # a file the patch adds
+            d = subprocess.run(["diff", "-U3", "--label", "/dev/null" if created else f"a/{rel}", "--label", f"b/{rel}",
+                                os.devnull if created else str(under / rel), str(work / rel)],
+                               capture_output=True, text=True)
             if d.returncode not in (0, 1):
                 raise RuntimeError(f"diff failed for {rel}: {d.stderr}")
             new_body += d.stdout
@@ -226,8 +344,7 @@ def main(argv: list[str] | None = None) -> int:
             out = []
             for v in chosen:
                 prepared = registry.prepare(v, args.out, patches_dir)
-                default = " ".join(v.declared_defaults)
-                out.append(f"{v.name}|{prepared.source_dir}|{'openmp' if v.uses_openmp else 'serial'}|{default}")
+                out.append(f"{v.name}|{prepared.source_dir}|{'openmp' if v.uses_openmp else 'serial'}|{v.group}")
             print(";".join(out))
             return 0
         names, extras = parse_extras(args.variants)

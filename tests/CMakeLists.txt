@@ -1,5 +1,6 @@
-# One GoogleTest executable per tests/test_*.cpp, all against the serial base builder (the
-# Python suites, tests/test_*.py, run under pytest: `make test`).
+# One GoogleTest executable per tests/test_*.cpp, all against the serial base builder, and the
+# builders beyond the paper's in tests/future/ against their own variants (the Python suites,
+# tests/test_*.py, run under pytest: `make test`).
 # SBVH_SHARED_SCENES points at ../shared/scenes; tests that need it skip when it is absent.
 include(GoogleTest)
 get_filename_component(SBVH_SHARED_SCENES_DEFAULT "${CMAKE_SOURCE_DIR}/../shared/scenes" ABSOLUTE)
@@ -17,6 +18,38 @@ foreach(source IN LISTS TEST_SOURCES)
     SBVH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# The builders beyond the paper: tests/future/test_future_builders.cpp, compiled once, linked
+# once per future variant (each executable tests the builder it links); the chunked searches
+# against the one-chunk search, with FutureParallelTop's patched headers.
+set(future_variants "")
+foreach(entry IN LISTS SBVH_VARIANT_TABLE)
+  string(REPLACE "|" ";" fields "${entry}")
+  list(GET fields 0 variant)
+  list(GET fields 1 src)
+  list(GET fields 3 group)
+  if(group STREQUAL "future")
+    list(APPEND future_variants ${variant})
+    set(future_source_${variant} ${src})
+  endif()
+endforeach()
+if(future_variants)
+  add_library(test_future_builders_obj OBJECT future/test_future_builders.cpp)
+  target_link_libraries(test_future_builders_obj PRIVATE sbvh_core sbvh_scene GTest::gtest)
+  target_include_directories(test_future_builders_obj PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  foreach(variant IN LISTS future_variants)
+    add_executable(test_future_${variant} $<TARGET_OBJECTS:test_future_builders_obj>)
+    target_link_libraries(test_future_${variant} PRIVATE sbvh_builder_${variant} sbvh_scene sbvh_core
+                          GTest::gtest_main)
+    gtest_discover_tests(test_future_${variant} TEST_PREFIX "${variant}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endforeach()
+endif()
+if(future_source_FutureParallelTop)
+  add_executable(test_chunked_search future/test_chunked_search.cpp)
+  target_include_directories(test_chunked_search BEFORE PRIVATE ${future_source_FutureParallelTop}/..)
+  target_link_libraries(test_chunked_search PRIVATE sbvh_builder_FutureParallelTop sbvh_core GTest::gtest_main)
+  gtest_discover_tests(test_chunked_search DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()
 
 # The Embree driver's pieces (tools/embree), where it is built.
 if(TARGET sbvh_embree)

@@ -1,9 +1,11 @@
-"""The variants beyond the paper (Group: future) as built: the task cut-off's parameter and
-its extremes. check_variants.py checks every future variant's tree at its defaults; here the
-cut-off is taken to both ends (every node a task; no task at all), and bad text for it must
-be a clear error before any build."""
+"""The variants beyond the paper (Group: future) as built: their tunables as options of
+`sbvh build`. check_variants.py checks every future variant's tree at its defaults; here each
+tunable is taken to both ends (every node a task; no task at all) and must build NoOpenMP's
+tree, bad text for it must be a clear error before any build, every tunable's value is in the
+report, and a binary offers exactly the options its patches add."""
 import json
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -27,13 +29,16 @@ def tunable_variants():
     return [v for v in registry.load()[1:] if v.group == "future" and v.tunable]
 
 
-def tree_hash(exe, scene_path, tmp_path, env=None, threads=2):
+def report(exe, scene_path, tmp_path, options=(), threads=2):
     out = tmp_path / "r.json"
     p = subprocess.run([str(exe), "build", str(scene_path), "--threads", str(threads), "--verify", "--quiet",
-                        "--json", str(out)], capture_output=True, text=True, timeout=300,
-                       env=dict(os.environ, **(env or {})))
+                        "--json", str(out), *options], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
-    return json.loads(out.read_text())["tree_hash"]
+    return json.loads(out.read_text())
+
+
+def tree_hash(exe, scene_path, tmp_path, options=(), threads=2):
+    return report(exe, scene_path, tmp_path, options, threads)["tree_hash"]
 
 
 @pytest.mark.parametrize("compiler", ["gcc", "clang"])
@@ -47,8 +52,9 @@ def test_cutoff_extremes_build_the_base_tree(compiler, scene_name, tmp_path):
     for v in tunable_variants():
         exe = real_binary(compiler, v.name)
         assert exe, f"{v.name} is in the registry but not built"
-        for value in ("0", "1", "256", "4294967295"):
-            assert tree_hash(exe, path, tmp_path, {v.tunable: value}) == want, f"{v.name}@{value}"
+        top = "16777216" if v.tunable == "node-chunk" else "4294967295"  # each option's largest value
+        for value in ("0", "1", "256", top):
+            assert tree_hash(exe, path, tmp_path, [f"--{v.tunable}", value]) == want, f"{v.name}@{value}"
 
 
 @pytest.mark.parametrize("bad", ["abc", "-5", "12x", "99999999999"])
@@ -58,10 +64,47 @@ def test_bad_cutoff_is_a_clear_error(bad, tmp_path):
         if exe is None:
             pytest.skip("no clang build")
         out = tmp_path / "r.json"
-        p = subprocess.run([str(exe), "build", str(scene("tiny")), "--quiet", "--json", str(out)],
-                           capture_output=True, text=True, timeout=60, env=dict(os.environ, **{v.tunable: bad}))
-        assert p.returncode != 0 and v.tunable in p.stderr and bad in p.stderr, p.stderr
+        p = subprocess.run([str(exe), "build", str(scene("tiny")), "--quiet", "--json", str(out), f"--{v.tunable}", bad],
+                           capture_output=True, text=True, timeout=60)
+        assert p.returncode != 0 and f"--{v.tunable}" in p.stderr and bad in p.stderr, p.stderr
         assert not out.exists(), "no partial output"
+
+
+def help_options(exe):
+    p = subprocess.run([str(exe), "build", "--help"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    return set(re.findall(r"^\s+(--[a-z][a-z0-9-]*)", p.stdout, re.M))
+
+
+def patch_options(v):
+    """The options the Tunable lines of a variant's patches declare (const Tunable k...{"name", ...})."""
+    found = set()
+    for name in v.patches:
+        body = (paths.PATCHES / name).read_text().partition("\n---\n")[2]
+        found |= {f"--{m}" for m in re.findall(r'^\+const Tunable k\w+\{"([a-z0-9-]+)"', body, re.M)}
+    return found
+
+
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+def test_each_binary_offers_the_options_of_its_patches(compiler, tmp_path):
+    """A tunable is an option of `sbvh build` added by the patch that adds its code: NoOpenMP
+    and the paper's variants offer the paper's parameters only, each future variant those and
+    the tunables its patches declare, and its report gives every one's value."""
+    base = real_binary(compiler, "NoOpenMP")
+    if base is None:
+        pytest.skip("no build (make build)")
+    paper = help_options(base)
+    assert {"--threads", "--bins", "--alpha", "--max-leaf", "--slack"} <= paper
+    for v in registry.load()[1:]:
+        exe = real_binary(compiler, v.name)
+        assert exe, f"{v.name} is in the registry but not built"
+        added = help_options(exe) - paper
+        assert added == patch_options(v), f"{v.name}: offers {sorted(added)}, its patches declare {sorted(patch_options(v))}"
+        if v.tunable:
+            assert f"--{v.tunable}" in added, f"{v.name}: its series' Tunable --{v.tunable} is no option of its binary"
+        params = report(exe, scene("tiny"), tmp_path, threads=1)["params"]
+        for option in added:
+            assert option[2:].replace("-", "_") in params, f"{v.name}: the report lacks {option}'s value"
 
 
 def write_cells(root, preset, cells, rng_seed=3):
@@ -122,8 +165,8 @@ def test_beyond_section_of_the_report(tmp_path):
     # One table per swept variant, each with its own best cut-off and its own meaning.
     assert "FutureTaskCutoff on dragon" in text and "FutureParallelTopSerialBottom on dragon" in text
     task, serial = text.split("FutureParallelTopSerialBottom on dragon")
-    assert "Lowest median: **2,048**" in task and "(SBVH_TASK_CUTOFF: references below which no task" in task
-    assert "Lowest median: **8,192**" in serial and "(SBVH_SERIAL_BOTTOM: references below which the recursion" in serial
+    assert "Lowest median: **2,048**" in task and "(--task-cutoff: references below which no task" in task
+    assert "Lowest median: **8,192**" in serial and "(--serial-bottom: references below which the recursion" in serial
     assert "**no**" not in text
 
 
@@ -415,19 +458,19 @@ def test_model_takes_final_tasks_as_included(cutoff, all_tasks, tmp_path):
     if not (tool.exists() and model.exists() and real_binary("clang", "FutureTaskCutoff")):
         pytest.skip("no clang build with the trace tool")
 
-    def graph(variant, env):
+    def graph(variant, options):
         trace, out = tmp_path / f"{variant}.csv", tmp_path / f"{variant}.json"
         p = subprocess.run([str(real_binary("clang", variant)), "build", str(scene("interior-10k")), "--threads", "1",
-                            "--warmup", "0", "--reps", "1", "--quiet"], capture_output=True, text=True, timeout=300,
-                           env=dict(os.environ, OMP_TOOL_LIBRARIES=str(tool), SBVH_TASK_TRACE=str(trace), **env))
+                            "--warmup", "0", "--reps", "1", "--quiet", *options], capture_output=True, text=True,
+                           timeout=300, env=dict(os.environ, OMP_TOOL_LIBRARIES=str(tool), SBVH_TASK_TRACE=str(trace)))
         assert p.returncode == 0, p.stderr
         p = subprocess.run([str(model), str(trace), "--builds", "1", "--threads", "1,2", "--json", str(out)],
                            capture_output=True, text=True, timeout=300)
         assert p.returncode == 0, p.stderr
         return json.loads(out.read_text())
 
-    g = graph("FutureTaskCutoff", {"SBVH_TASK_CUTOFF": cutoff})
+    g = graph("FutureTaskCutoff", ["--task-cutoff", cutoff])
     if all_tasks:
-        assert g["tasks"] == graph("Tasks", {})["tasks"] > 0
+        assert g["tasks"] == graph("Tasks", [])["tasks"] > 0
     else:
         assert g["tasks"] == 6

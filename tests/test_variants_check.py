@@ -1,8 +1,10 @@
 """The variant registry and `variants.py check` / `refresh`: the checker must reject what the
-project forbids in a patch or a series (a removed line, an added line that is not an OpenMP
-directive, a missing DEP-3 header, a file outside base/sbvh, a series without its header, a
-series that does not apply) and pass the untouched patches/; refresh must re-anchor every
-patch after an edit of the base so that the check passes again with the same pragmas."""
+project forbids in a patch or a series (in a patch of the paper's series a removed line or an
+added line that is not an OpenMP directive; a missing DEP-3 header, a file outside base/sbvh,
+a series without its header, a series that does not apply, a future patch placed at an offset,
+two series that make one patched tree, a base that names a future patch or declares what only
+a future patch uses) and pass the untouched patches/; refresh must re-anchor every patch after
+an edit of the base so that the check passes again with the same changes."""
 import os
 import re
 import shutil
@@ -138,67 +140,109 @@ def test_refresh_re_anchors_patches_after_a_base_edit(tmp_path, patches):
     assert rc == 0 and out.count("up to date") == len(list(patches.glob("*.patch"))), out
 
 
-def test_future_patches_follow_the_same_rule(patches):
-    """The future series' patches add only OpenMP lines, like the paper's: what a pragma
-    cannot express goes into the base (future-leaf-first's test is the base's
-    may_become_leaf), so a code line added to one fails the check."""
+def test_future_patches_may_carry_code_and_the_papers_may_not(patches):
+    """A future patch adds code (future-serial-bottom's plain recursion), which the check
+    allows; the same line in a patch of the paper's series is rejected, and so is a
+    future-*.patch in a series of the paper."""
     rc, out = run("check", patches)
-    assert rc == 0 and "ok   future-leaf-first.patch" in out, out
-    mutate(patches / "future-leaf-first.patch", "+    #pragma omp task if(!may_become_leaf(left))\n",
-           "+    #pragma omp task if(!may_become_leaf(left))\n+    int unused = 0;\n")
+    assert rc == 0 and "ok   future-serial-bottom.patch" in out, out
+    body = (patches / "future-serial-bottom.patch").read_text()
+    assert "+    if (n < serial_bottom_) {" in body, "the test case is stale"
+    mutate(patches / "recursive-tasks.patch", "+    #pragma omp task\n     build(left);",
+           "+    #pragma omp task\n+    if (n < 2) return;\n     build(left);")
     rc, out = run("check", patches)
-    assert rc != 0 and "adds a line that is not an OpenMP directive" in out, out
+    assert rc != 0 and "adds a line that is not an OpenMP directive: +    if (n < 2) return;" in out, out
+    shutil.copy(paths.PATCHES / "recursive-tasks.patch", patches / "recursive-tasks.patch")
+    (patches / "series.Tasks").write_text((patches / "series.Tasks").read_text() + "future-leaf-first.patch\n")
+    rc, out = run("check", patches)
+    assert rc != 0 and "a future-*.patch is in a series of the paper" in out, out
+
+
+def test_a_future_patch_at_an_offset_is_rejected(tmp_path, patches):
+    """Each future patch must apply exactly where its hunks say, on the patches below it: one
+    more line at the top of the base moves every hunk, which GNU patch and quilt accept with
+    an offset. The paper's patches may move (their context lines follow the base); a future
+    one may not."""
+    builder = tmp_path / "sbvh"
+    shutil.copytree(paths.BUILDER, builder)
+    mutate(builder / "builder.cpp", "namespace sbvh {\n", "namespace sbvh {\n// One more line.\n")
+    rc, out = run("check", patches, builder)
+    assert rc != 0 and "future-parallel-top.patch does not apply exactly on" in out and "offset 1 line" in out, out
+    assert "ok   series.Tasks" in out, out
+
+
+def test_two_series_of_one_tree_are_rejected(patches):
+    """A variant is a set of patches, never a setting: a series that makes the same patched
+    base/sbvh as another is rejected, naming the other."""
+    (patches / "series.FutureTwin").write_text((patches / "series.FutureParallelTop").read_text())
+    rc, out = run("check", patches)
+    assert rc != 0 and "makes the same patched base/sbvh as FutureParallelTop" in out, out
+
+
+def test_the_base_holds_nothing_beyond_the_paper(tmp_path, patches):
+    """The base names no future patch or variant, and declares nothing that only a future
+    patch uses: a hook for a future patch put into base/sbvh is rejected, by name."""
+    builder = tmp_path / "sbvh"
+    shutil.copytree(paths.BUILDER, builder)
+    rc, out = run("check", patches, builder)
+    assert rc == 0, out
+    src = builder / "builder.cpp"
+    text = src.read_text()
+    mutate(src, "void Builder::make_leaf(", "// For future-node-chunks.\nvoid Builder::make_leaf(")
+    rc, out = run("check", patches, builder)
+    assert rc != 0 and "builder.cpp names future-node-chunks, which is beyond the paper" in out, out
+    src.write_text(text)
+    # A helper the base declares and never calls, which a future patch would call: the
+    # patch's hunks still apply (the helper sits before the first of them in the file).
+    mutate(src, "enum class NodeKind", "inline uint32_t spare_hook(uint32_t n) { return n; }\n\nenum class NodeKind")
+    mutate(patches / "future-serial-bottom.patch", "+    if (n < serial_bottom_) {",
+           "+    if (spare_hook(n) < serial_bottom_) {")
+    rc, out = run("check", patches, builder)
+    assert "base/sbvh declares spare_hook but only future-serial-bottom.patch uses it" in out, out
+    assert rc != 0
 
 
 def test_tuned_specs():
-    """"V@VALUE" runs V's binary with V's Tunable variable set; a value needs a Tunable, and
-    the value must be a non-negative integer."""
+    """"V@VALUE" runs V's binary with its Tunable's option set to VALUE; a value needs a
+    Tunable, and the value must be a non-negative integer."""
     vs = registry.by_name()
     tunable = [v for v in vs.values() if v.tunable]
     assert tunable, "no variant declares a Tunable: FutureTaskCutoff should"
-    v = tunable[0]
+    v = vs["FutureTaskCutoff"]
+    assert v.tunable == "task-cutoff"
     assert registry.parse_spec(f"{v.name}@512") == (v.name, 512)
-    assert registry.spec_env(f"{v.name}@512", vs) == {v.tunable: "512"}
-    assert registry.spec_env(v.name, vs) == {}
+    assert registry.spec_args(f"{v.name}@512", vs) == ["--task-cutoff", "512"]
+    assert registry.spec_args(v.name, vs) == []
     assert paths.sbvh_binary("b", "gcc", f"{v.name}@512") == paths.sbvh_binary("b", "gcc", v.name)
     for bad in (f"{v.name}@-1", f"{v.name}@x", f"{v.name}@", "TaskingOnly@8", "Nope@8"):
         with pytest.raises(registry.RegistryError):
-            registry.spec_env(bad, vs)
+            registry.spec_args(bad, vs)
 
 
-def test_tunable_must_name_an_environment_variable(patches):
+def test_tunable_must_name_an_option(patches):
     series = patches / "series.FutureTaskCutoff"
-    mutate(series, "# Tunable: SBVH_TASK_CUTOFF", "# Tunable: not a variable")
-    with pytest.raises(registry.RegistryError, match="Tunable"):
+    mutate(series, "# Tunable: task-cutoff", "# Tunable: SBVH_TASK_CUTOFF")
+    with pytest.raises(registry.RegistryError, match="is not an option name"):
         registry.load(patches)
 
 
-def test_settings_are_fixed_defaults_beside_the_tunable(patches):
-    """"# Setting: VAR=VALUE ..." fixes parameters the Tunable does not sweep; both reach the
-    binary as one space-separated string (variants.py cmake). A malformed item, or one that
-    sets the Tunable or another Setting's variable again, is a registry error naming it."""
-    v = registry.by_name()["FutureParallelTopSerialBottom"]
-    assert v.tunable == "SBVH_SERIAL_BOTTOM" and v.settings == ("SBVH_PARALLEL_TOP=auto",)
-    assert v.declared_defaults == ("SBVH_SERIAL_BOTTOM=4096", "SBVH_PARALLEL_TOP=auto")
-    assert registry.by_name()["FutureTaskCutoff"].declared_defaults == ()
-    series = patches / "series.FutureParallelTopSerialBottom"
-    for bad, says in (("SBVH_PARALLEL_TOP", "is not VAR=VALUE"), ("sbvh_x=1", "is not VAR=VALUE"),
-                      ("SBVH_SERIAL_BOTTOM=8", "second time"), ("SBVH_PARALLEL_TOP=auto SBVH_PARALLEL_TOP=0",
-                                                                  "second time")):
-        shutil.copy(paths.PATCHES / series.name, series)
-        mutate(series, "# Setting: SBVH_PARALLEL_TOP=auto", f"# Setting: {bad}")
-        with pytest.raises(registry.RegistryError, match=says):
-            registry.load(patches)
+def test_a_series_header_has_no_settings(patches):
+    """A setting in a series header would make a variant of a setting: an unknown field, the
+    old "# Setting:" among them, is a registry error naming the line."""
+    series = patches / "series.FutureNodeChunks"
+    mutate(series, "# Tunable: node-chunk", "# Tunable: node-chunk\n# Setting: serial-bottom=4096")
+    with pytest.raises(registry.RegistryError, match=r"series.FutureNodeChunks:\d+: '# Setting:' is not a field"):
+        registry.load(patches)
 
 
-def test_cmake_table_carries_every_declared_default(tmp_path):
-    """The variant table CMake reads gives each binary its Tunable's default and its Settings."""
+def test_cmake_table_gives_each_variant_its_folder_runtime_and_group(tmp_path):
     p = subprocess.run(VARIANTS_PY + ["cmake", "--out", str(tmp_path)], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     table = {e.split("|")[0]: e.split("|") for e in p.stdout.strip().split(";")}
-    assert table["FutureParallelTopSerialBottom"][3] == "SBVH_SERIAL_BOTTOM=4096 SBVH_PARALLEL_TOP=auto"
-    assert table["FutureParallelTop"][3] == "SBVH_PARALLEL_TOP=auto"
-    assert table["NoOpenMP"][3] == ""
+    assert set(table) == set(registry.names())
+    assert table["NoOpenMP"][1:] == [str(paths.BUILDER), "serial", "serial"]
+    assert table["FutureNodeChunks"][2:] == ["openmp", "future"]
+    assert (Path(table["FutureNodeChunks"][1]) / "chunks.h").exists()
 
 
 @pytest.mark.parametrize("doc", ["README.md", "docs/variants.md"])

@@ -8,6 +8,7 @@
 // (render_timing.h), then replay the rays through cache models when asked (locality/).
 #include "app/cmd_render.h"
 
+#include "app/build_command.h"
 #include "app/build_options.h"
 #include "app/commands.h"
 #include "app/render_camera.h"
@@ -206,7 +207,7 @@ void run_render(const RenderCommand& c) {
     j["load_ms"] = load_ms;
     j["build_ms"] = build_ms;
     j["build"] = stats_json(stats);
-    j["params"] = params_json(c.params);
+    j["params"] = params_json(c.params, sbvh::builder_tunables());
     j["threads"] = c.params.threads;
     add_tree_fields(j, tree_hashes(built), nullptr);  // as built, whatever --relayout says
     j["relayout"] = {{"kind", c.relayout}};
@@ -312,7 +313,7 @@ void add_render_command(CLI::App& app) {
                     "NAME:LINE:L1:L1WAYS:L2:L2WAYS[:UNITS] for --locality, repeatable "
                     "(default gpu:128:128K:8:3M:16:16 and cpu:64:32K:8:1M:16:1)");
     cmd->add_flag("--quiet", c->quiet, "No summary on stdout");
-    add_build_options(cmd, c->params);
+    add_build_options(cmd, c->params, sbvh::builder_tunables());
     cmd->callback([c] { run_render(*c); });
 }
 

@@ -1,5 +1,6 @@
 // sbvh verify: build a scene's tree (or read a dump) and run the independent checks of
 // sbvh::verify_tree on it.
+#include "app/build_command.h"
 #include "app/build_options.h"
 #include "app/commands.h"
 #include "app/dump.h"
@@ -61,7 +62,7 @@ void run_verify(const VerifyCommand& c) {
         j["error_count"] = r.error_count;
         j[c.dump_path.empty() ? "scene" : "dump"] = c.dump_path.empty() ? c.scene_path : c.dump_path;
         j["variant"] = variant_name();
-        if (c.dump_path.empty()) j["params"] = params_json(c.params);
+        if (c.dump_path.empty()) j["params"] = params_json(c.params, sbvh::builder_tunables());
         j["seed"] = c.seed;
         j["triangles"] = r.triangles;
         j["skipped_triangles"] = r.skipped_triangles;
@@ -99,7 +100,7 @@ void add_verify_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--seed", c->seed, "Seed of the random rays and points")->capture_default_str();
     cmd->add_option("--json", c->json_path, "Write the report as JSON");
-    add_build_options(cmd, c->params);
+    add_build_options(cmd, c->params, sbvh::builder_tunables());
     cmd->callback([c] { run_verify(*c); });
 }
 

@@ -14,7 +14,6 @@ void add_generate_command(CLI::App& app);  // cmd_generate.cpp: procedural GLB s
 
 // What this binary is, for --version and the JSON reports (its runtime: app/runtime.h).
 std::string variant_name();          // variant_name.cpp, compiled once per variant
-std::string variant_default_setting(); // "VAR=VALUE ..." its series declares (# Tunable, # Setting), or ""
 std::string compiler_description();  // report.cpp
 
 }  // namespace app

@@ -20,16 +20,6 @@ std::string compiler_description() {
 #endif
 }
 
-nlohmann::json params_json(const sbvh::BuildParams& p) {
-    return {{"traversal_cost", p.traversal_cost}, {"intersection_cost", p.intersection_cost},
-            {"spatial_bins", p.spatial_bins},     {"alpha", p.alpha},
-            {"min_leaf", p.min_leaf},             {"max_leaf", p.max_leaf},
-            {"max_depth", p.max_depth},           {"slack", p.slack},
-            {"task_cutoff", p.task_cutoff},       {"parallel_top", p.parallel_top},
-            {"spatial_first", p.spatial_first},   {"serial_bottom", p.serial_bottom},
-            {"node_chunk", p.node_chunk}};
-}
-
 TreeHashes tree_hashes(const sbvh::Tree& tree) {
     return {util::hex64(sbvh::tree_structure_hash(tree)), util::hex64(sbvh::tree_order_hash(tree))};
 }

@@ -1,5 +1,5 @@
-// Pieces every JSON report shares: the builder's parameters and statistics, and the median
-// of repeated timings. Reports are written with util::write_file_atomically.
+// Pieces every JSON report shares: the builder's statistics and the median of repeated
+// timings (the parameters: app/build_command.h). Reports are written with util::write_file_atomically.
 #pragma once
 
 #include "core/build.h"
@@ -13,7 +13,6 @@
 
 namespace app {
 
-nlohmann::json params_json(const sbvh::BuildParams& params);
 nlohmann::json stats_json(const sbvh::BuildStats& stats);
 
 double median(std::vector<double> values);

@@ -12,6 +12,9 @@
 #include "core/triangle.h"
 
 #include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
 
 namespace sbvh {
 
@@ -33,23 +36,31 @@ struct BuildParams {
                                      // as a fraction of the triangle count
     int threads = 1;                 // thread count for the variants' num_threads() clauses;
                                      // unused by the serial base
-    // For the variants beyond the paper (docs/variants.md); none changes the tree. The app
-    // sets them from SBVH_TASK_CUTOFF, SBVH_PARALLEL_TOP, SBVH_SPATIAL_FIRST, SBVH_SERIAL_BOTTOM
-    // and SBVH_NODE_CHUNK, or from the defaults its variant's series declares (app/tuning.cpp).
-    uint32_t task_cutoff = 4096;     // FutureTaskCutoff: no deferred task below this many references
-    int64_t parallel_top = 0;        // split searches in chunks: 0 never; N, nodes of at least N
-                                     // references; kParallelTopAuto, the nodes the recursion
-                                     // leaves threads idle for (Builder::search_chunks)
-    bool spatial_first = false;      // search spatial splits before the overlap criterion asks
-    uint32_t serial_bottom = 0;      // nodes below this many references recurse without any
-                                     // tasking construct (Builder::build; 0: none)
-    uint32_t node_chunk = 0;         // each thread takes its children's node slots from chunks
-                                     // of its own of this many (made even; below 2: one pair
-                                     // at a time from the shared counter, as in the paper;
-                                     // Builder::allocate_children)
+    // Values of the builder's tunables (builder_tunables()) by name; one not named here takes
+    // its default.
+    std::map<std::string, int64_t> tunables;
 };
 
-constexpr int64_t kParallelTopAuto = -1;
+// A knob of the code that a patch beyond the paper adds to the builder: it changes how the
+// tree is built, never the tree. The paper's builder has none; a patch that adds one lists it
+// in builder_tunables(), and `sbvh build` offers it as the option --<name>.
+struct Tunable {
+    const char* name;                // option name, e.g. "node-chunk"; JSON key "node_chunk"
+    const char* help;
+    int64_t default_value;
+    int64_t min_value, max_value;
+    const char* word = nullptr;      // a word the option takes for word_value, e.g. "auto"
+    int64_t word_value = 0;
+};
+
+// The tunables of the builder this binary links, defined beside its build().
+const std::vector<Tunable>& builder_tunables();
+
+// The value of `t` in `params`: the one set there, else its default.
+inline int64_t tunable_value(const BuildParams& params, const Tunable& t) {
+    const auto it = params.tunables.find(t.name);
+    return it == params.tunables.end() ? t.default_value : it->second;
+}
 
 struct BuildStats {
     uint64_t triangles = 0;          // input triangles

@@ -1,9 +1,9 @@
 // The SBVH build recursion (the paper's Algorithm 1) over one up-front reference pool.
 //
-// The places the OpenMP patches touch are marked "PATCHES:" below (the paper's four: loops
-// (3) and (4), calls (1) and (2), node allocation; plus the root call that opens the
-// parallel region); each names the patches of patches/ that insert pragmas there, and
-// patches/series.<Variant> says which patches each variant stacks (docs/variants.md).
+// The places the paper's OpenMP patches touch are marked "PATCHES:" below (loops (3) and (4),
+// calls (1) and (2), node allocation, and the root call that opens the parallel region);
+// each names the patches of patches/ that insert pragmas there, and patches/series.<Variant>
+// says which patches each variant stacks (docs/variants.md).
 // Everything the parallel parts share is either read-only (triangles, parameters) or split
 // into disjoint parts: each build call owns its pool range and the same range of every
 // scratch array, and each axis search owns its scratch and result slot.
@@ -14,7 +14,6 @@
 #include "util/uninitialized_array.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -22,18 +21,7 @@
 namespace sbvh {
 namespace {
 
-// Unused: a slot of a node chunk that no pair was taken from (allocate_children).
-enum class NodeKind : uint8_t { Leaf, ObjectSplit, SpatialSplit, SlackFallback, Unused };
-
-// The slots [next, end) of the node chunk a thread takes its children's pairs from, for the
-// build `build` (a cursor left from an earlier build is stale). One per thread, since a thread
-// is what writes the nodes of its chunk; in the serial base that is one per caller.
-struct NodeCursor {
-    uint64_t build = 0;
-    uint32_t next = 0, end = 0;
-};
-thread_local NodeCursor t_node_cursor;
-std::atomic<uint64_t> g_last_build_id{0};
+enum class NodeKind : uint8_t { Leaf, ObjectSplit, SpatialSplit, SlackFallback };
 
 // One build call's work: fill `node` from the references [begin, end) of the pool, which
 // may grow into [end, room_end) when a spatial split duplicates references.
@@ -53,17 +41,12 @@ public:
 private:
     void build(NodeTask task);
     bool may_become_leaf(const NodeTask& task) const;
-    uint32_t search_chunks(uint32_t n) const;
     void make_leaf(const NodeTask& task);
     bool spatial_partition(const NodeTask& task, const SpatialSplit& split, NodeTask& left, NodeTask& right);
     void object_partition(const NodeTask& task, const ObjectSplit& split, NodeTask& left, NodeTask& right);
     void place_children(const NodeTask& task, uint32_t left_count, uint32_t right_count,
                         NodeTask& left, NodeTask& right);
     uint32_t allocate_nodes(uint32_t count);
-    uint32_t allocate_children();
-    uint32_t allocate_children_from_chunk();
-    void take_nodes(Tree& tree) const;
-    void take_nodes_from_chunks(Tree& tree) const;
 
     const TriangleSoup& triangles_;
     const BuildParams params_;
@@ -78,8 +61,6 @@ private:
     util::UninitializedArray<Node> nodes_;         // room for the largest possible tree
     util::UninitializedArray<NodeKind> kinds_;     // what each node became, for the report
     uint32_t next_node_ = 0;
-    const uint64_t build_id_ = ++g_last_build_id;
-    uint32_t node_chunk_ = 0;  // params_.node_chunk made even; 0: pairs from the shared counter
 };
 
 Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
@@ -96,14 +77,7 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     staging_.reset(capacity);
     for (AxisScratch& s : scratch_) s.resize(capacity);
     // A binary tree with at most `capacity` non-empty leaves has at most 2 * capacity - 1 nodes.
-    // With node chunks, each thread's last chunk may end in slots it never used; a chunk need
-    // not hold more than the whole tree, and all slots must keep to 32-bit indices.
-    const uint64_t tree_room = capacity > 0 ? 2 * capacity - 1 : 0;
-    const uint64_t threads = uint64_t(std::max(1, params.threads));
-    const uint64_t slots_left = uint64_t(0xfffffffe) - tree_room;
-    const uint64_t chunk = std::min<uint64_t>({params.node_chunk, tree_room + 1, slots_left / threads});
-    node_chunk_ = uint32_t(chunk) & ~1u;
-    nodes_.reset(tree_room > 0 ? tree_room + uint64_t(node_chunk_) * threads : 0);
+    nodes_.reset(capacity > 0 ? 2 * capacity - 1 : 0);
     kinds_.reset(nodes_.size());
 }
 
@@ -115,30 +89,6 @@ uint32_t Builder::allocate_nodes(uint32_t count) {
         first = next_node_;
         next_node_ += count;
     }
-    return first;
-}
-
-// The slots of a node's two children. With params_.node_chunk (not in the paper) the pair comes
-// from the calling thread's own chunk of that many slots, which it takes from allocate_nodes()
-// when its last one is full: each thread then writes its nodes and their kinds in cache lines
-// of its own, and enters the critical section once a chunk instead of once a pair. One
-// thread takes pairs in the order the shared counter would, so its tree and node order are
-// the same; take_nodes() drops the slots the threads' last chunks left unused.
-// The chunk paths are out of line and cold, so that build() compiles for the base as it did
-// without them: inline, they made NoOpenMP's build 1.6% slower on dragon (ab_compare, 1 thread).
-uint32_t Builder::allocate_children() {
-    return node_chunk_ == 0 ? allocate_nodes(2) : allocate_children_from_chunk();
-}
-
-[[gnu::noinline, gnu::cold]] uint32_t Builder::allocate_children_from_chunk() {
-    NodeCursor& cursor = t_node_cursor;
-    if (cursor.build != build_id_ || cursor.next == cursor.end) {
-        const uint32_t first = allocate_nodes(node_chunk_);
-        std::fill_n(&kinds_[first], node_chunk_, NodeKind::Unused);
-        cursor = {build_id_, first, first + node_chunk_};
-    }
-    const uint32_t first = cursor.next;
-    cursor.next += 2;
     return first;
 }
 
@@ -237,26 +187,9 @@ bool Builder::spatial_partition(const NodeTask& task, const SpatialSplit& split,
 }
 
 // Only a node of at most max_leaf references (or at max_depth) can become a leaf, and only its
-// own search decides whether it does. PATCHES: future-leaf-first spawns no deferred task for
-// such a child.
+// own search decides whether it does.
 bool Builder::may_become_leaf(const NodeTask& task) const {
     return task.size() <= params_.max_leaf || task.depth >= params_.max_depth;
-}
-
-// How many chunks each axis search of a node of n references runs over (chunks.h): one,
-// unless params_.parallel_top asks for more. Chunks pay where the recursion leaves threads
-// idle, so kParallelTopAuto takes the nodes of more than a 1/threads share of the triangles
-// (fewer of those than threads are ever in flight) and of at least 65536 references; N takes
-// every node of at least N references. Up to four chunks per thread, of at least 8192
-// references each, keep the threads busy without letting each chunk's radix counts (3 x
-// 2048) outweigh its references. PATCHES: future-parallel-top runs the chunks as tasks.
-uint32_t Builder::search_chunks(uint32_t n) const {
-    const int64_t top = params_.parallel_top;
-    if (params_.threads < 2 || top == 0) return 1;
-    const bool chunked = top == kParallelTopAuto
-                             ? n >= 65536 && uint64_t(n) * uint64_t(params_.threads) > triangles_.size()
-                             : top > 0 && n >= uint64_t(top);
-    return chunked ? std::clamp(n / 8192u, 2u, 4u * uint32_t(params_.threads)) : 1;
 }
 
 void Builder::build(NodeTask task) {
@@ -266,7 +199,6 @@ void Builder::build(NodeTask task) {
 
     const Reference* refs = &pool_[task.begin];
     const uint32_t b = task.begin;
-    const uint32_t chunks = search_chunks(n);
 
     // PATCHES: loop (3) of Algorithm 2. axis-tasks makes each iteration a task and waits
     // after the loop, axis-taskloop makes the loop a taskloop, axis-parallel-for a (nested)
@@ -275,19 +207,8 @@ void Builder::build(NodeTask task) {
     ObjectSplit object[3];
     for (int axis = 0; axis < 3; ++axis) {
         object[axis] = find_object_split(refs, n, axis, &scratch_[axis].keys[b],
-                                         &scratch_[axis].keys_tmp[b], &scratch_[axis].suffix[b], chunks);
+                                         &scratch_[axis].keys_tmp[b], &scratch_[axis].suffix[b]);
     }
-
-    // PATCHES: future-concurrent-splits makes these searches tasks beside loop (3)'s. Where
-    // spatial_first asks, the spatial searches start before the overlap criterion below is
-    // known; the criterion then takes their results or drops them (the base searches only
-    // where it asks).
-    SpatialSplit early[3];
-    for (int axis = 0; params_.spatial_first && axis < 3; ++axis) {
-        early[axis] = find_spatial_split(refs, n, task.bounds, axis, params_.spatial_bins,
-                                         triangles_.data(), chunks);
-    }
-
     ObjectSplit best_object = object[0];
     for (int axis = 1; axis < 3; ++axis)
         if (object[axis].cost < best_object.cost) best_object = object[axis];
@@ -295,14 +216,12 @@ void Builder::build(NodeTask task) {
     // PATCHES: loop (4) of Algorithm 3, parallelised by the same patches as loop (3).
     SpatialSplit spatial[3];
     const double overlap = intersect(best_object.left, best_object.right).area();
-    const bool spatial_asked = overlap > params_.alpha * root_area_;
-    if (spatial_asked && !params_.spatial_first) {
+    if (overlap > params_.alpha * root_area_) {
         for (int axis = 0; axis < 3; ++axis) {
             spatial[axis] = find_spatial_split(refs, n, task.bounds, axis, params_.spatial_bins,
-                                               triangles_.data(), chunks);
+                                               triangles_.data());
         }
     }
-    if (spatial_asked && params_.spatial_first) std::copy(early, early + 3, spatial);
     SpatialSplit best_spatial = spatial[0];
     for (int axis = 1; axis < 3; ++axis)
         if (spatial[axis].cost < best_spatial.cost) best_spatial = spatial[axis];
@@ -327,21 +246,12 @@ void Builder::build(NodeTask task) {
         return make_leaf(task);
     if (kind != NodeKind::SpatialSplit) object_partition(task, best_object, left, right);
 
-    const uint32_t first = allocate_children();
+    const uint32_t first = allocate_nodes(2);
     Node& node = nodes_[task.node];
     node.a = left.node = first;
     node.b = right.node = first + 1;
     node.count = 0;
     kinds_[task.node] = kind;
-
-    // Below params_.serial_bottom references (none by default) the subtree is plain
-    // recursion: no patch touches these two calls, so a variant that sets it runs the many
-    // small nodes at the bottom of the tree with no tasking construct at all.
-    if (n < params_.serial_bottom) {
-        build(left);
-        build(right);
-        return;
-    }
 
     // PATCHES: lines (1) and (2) of Algorithm 1. recursive-tasks makes each call a task;
     // the children share nothing but read-only input.
@@ -375,7 +285,7 @@ Tree Builder::run(BuildStats* stats) {
     }
 
     // Compact the leaves' pool ranges into one reference array, in node order.
-    take_nodes(tree);
+    tree.nodes.assign(nodes_.data(), nodes_.data() + next_node_);
     for (Node& node : tree.nodes) {
         if (!node.is_leaf()) continue;
         const uint32_t first = uint32_t(tree.references.size());
@@ -399,46 +309,18 @@ Tree Builder::run(BuildStats* stats) {
     return tree;
 }
 
-// Copies the node slots in use into the tree, in order. Without node chunks they are
-// [0, next_node_). With them, slot 0 is the root and chunk c is [1 + c k, 1 + (c + 1) k); each
-// chunk is used from its start, and the tail a thread's last chunk left unused is dropped, the
-// children renumbered past it.
-void Builder::take_nodes(Tree& tree) const {
-    if (node_chunk_ == 0 || next_node_ <= 1) {
-        tree.nodes.assign(nodes_.data(), nodes_.data() + next_node_);
-        return;
-    }
-    take_nodes_from_chunks(tree);
-}
-
-[[gnu::noinline, gnu::cold]] void Builder::take_nodes_from_chunks(Tree& tree) const {
-    const uint32_t k = node_chunk_;
-    const uint32_t chunks = (next_node_ - 1) / k;
-    std::vector<uint32_t> dropped_before(chunks);  // unused slots in the chunks before chunk c
-    uint32_t dropped = 0;
-    tree.nodes.reserve(next_node_);
-    tree.nodes.push_back(nodes_[0]);
-    for (uint32_t c = 0; c < chunks; ++c) {
-        const uint32_t first = 1 + c * k;
-        uint32_t used = k;
-        while (used > 0 && kinds_[first + used - 1] == NodeKind::Unused) --used;
-        tree.nodes.insert(tree.nodes.end(), nodes_.data() + first, nodes_.data() + first + used);
-        dropped_before[c] = dropped;
-        dropped += k - used;
-    }
-    if (dropped == 0) return;
-    for (Node& node : tree.nodes) {
-        if (node.is_leaf()) continue;
-        node.a -= dropped_before[(node.a - 1) / k];
-        node.b -= dropped_before[(node.b - 1) / k];
-    }
-}
-
 }  // namespace
 
 Tree build(const TriangleSoup& triangles, const BuildParams& params, BuildStats* stats) {
     Builder builder(triangles, params);
     return builder.run(stats);
+}
+
+// The paper's builder has no tunables; a patch that adds one lists it here.
+const std::vector<Tunable>& builder_tunables() {
+    static const std::vector<Tunable> tunables = {
+    };
+    return tunables;
 }
 
 }  // namespace sbvh

@@ -39,9 +39,8 @@ struct ObjectSplit {
 
 // Sorts the n references by centroid along `axis` in `scratch` (slots [0, n) of the
 // pointers given) and sweeps every split position. Equal costs prefer the more balanced split,
-// so that piles of identical references still halve. Every step runs over `chunks` chunks of
-// the range (chunks.h) and returns the same split and order, bit for bit, for any count.
+// so that piles of identical references still halve.
 ObjectSplit find_object_split(const Reference* refs, uint32_t n, int axis,
-                              SortKey* keys, SortKey* keys_tmp, Bounds* suffix, uint32_t chunks = 1);
+                              SortKey* keys, SortKey* keys_tmp, Bounds* suffix);
 
 }  // namespace sbvh

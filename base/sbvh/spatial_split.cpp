@@ -1,11 +1,8 @@
 #include "spatial_split.h"
 
-#include "chunks.h"
-
 #include <algorithm>
 #include <cmath>
 #include <new>
-#include <vector>
 
 namespace sbvh {
 namespace {
@@ -30,13 +27,12 @@ int bin_of(float x, float lo, double scale, int bins) {
     return int(std::clamp(t, 0.0, double(bins - 1)));
 }
 
-// Chops the references [begin, end) into the bins between the planes plane[0..bins]: grows
-// box[i] by each one's part in bin i and counts it in entries[] of its first bin and exits[]
-// of its last.
-void bin_references(const Reference* refs, uint32_t begin, uint32_t end, const Triangle* triangles, int axis,
-                    const float* plane, int bins, double scale, Bounds* box, uint32_t* entries, uint32_t* exits) {
+// Chops the n references into the bins between the planes plane[0..bins]: grows box[i] by
+// each one's part in bin i and counts it in entries[] of its first bin and exits[] of its last.
+void bin_references(const Reference* refs, uint32_t n, const Triangle* triangles, int axis, const float* plane,
+                    int bins, double scale, Bounds* box, uint32_t* entries, uint32_t* exits) {
     const float lo = plane[0];
-    for (uint32_t r = begin; r < end; ++r) {
+    for (uint32_t r = 0; r < n; ++r) {
         const Reference& ref = refs[r];
         const int first = bin_of(ref.box.lo[axis], lo, scale, bins);
         const int last = std::max(first, bin_of(ref.box.hi[axis], lo, scale, bins));
@@ -56,7 +52,7 @@ float bin_plane(float lo, float hi, int bins, int i) {
 }
 
 SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds& bounds, int axis,
-                                int bins, const Triangle* triangles, uint32_t chunks) {
+                                int bins, const Triangle* triangles) {
     SpatialSplit best;
     bins = std::clamp(bins, kMinSpatialBins, kMaxSpatialBins);
     const float lo = bounds.lo[axis], hi = bounds.hi[axis];
@@ -68,30 +64,7 @@ SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds&
     for (int i = 0; i <= bins; ++i) plane[i] = bin_plane(lo, hi, bins, i);
     const double scale = double(bins) / (double(hi) - double(lo));
 
-    // The first chunk bins into the arrays above, each further chunk into its own (a cache
-    // line or more apart), merged after them in chunk order.
-    const size_t stride = size_t(bins) + 16;
-    std::vector<Bounds> more_box(size_t(chunks - 1) * stride);
-    std::vector<uint32_t> more_entries(more_box.size()), more_exits(more_box.size());
-    for_each_chunk(chunks, [&](uint32_t c) {
-        Bounds* box = bin_box.data();
-        uint32_t* enter = entries.data();
-        uint32_t* leave = exits.data();
-        if (c > 0) {
-            const size_t at = size_t(c - 1) * stride;
-            box = &more_box[at];
-            enter = &more_entries[at];
-            leave = &more_exits[at];
-        }
-        bin_references(refs, chunk_begin(n, chunks, c), chunk_begin(n, chunks, c + 1), triangles, axis, plane,
-                       bins, scale, box, enter, leave);
-    });
-    for (size_t at = 0; at < more_box.size(); at += stride)
-        for (int i = 0; i < bins; ++i) {
-            bin_box[i].grow(more_box[at + i]);
-            entries[i] += more_entries[at + i];
-            exits[i] += more_exits[at + i];
-        }
+    bin_references(refs, n, triangles, axis, plane, bins, scale, bin_box.data(), entries.data(), exits.data());
 
     // Right to left: boxes and exit counts of the bins right of each plane.
     Bounds acc;

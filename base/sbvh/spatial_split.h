@@ -20,11 +20,9 @@ struct SpatialSplit {
 };
 
 // Chops each reference into `bins` equal slabs of `bounds` along `axis` by clipping its
-// triangle at every slab plane it crosses, then sweeps the planes between bins. The references
-// are binned in `chunks` chunks (chunks.h), whose bins are merged in order: the same split, bit
-// for bit, for any count.
+// triangle at every slab plane it crosses, then sweeps the planes between bins.
 SpatialSplit find_spatial_split(const Reference* refs, uint32_t n, const Bounds& bounds, int axis,
-                                int bins, const Triangle* triangles, uint32_t chunks = 1);
+                                int bins, const Triangle* triangles);
 
 // The plane between bins i-1 and i of `bins` slabs over [lo, hi] (i = 0..bins).
 float bin_plane(float lo, float hi, int bins, int i);

@@ -229,9 +229,9 @@ def ceiling_lines(mr, scene, fastest, base, fastest_ms) -> list[str]:
 
 # What each swept parameter's value means, for the cut-off tables and figure.
 CUTOFF_MEANING = {
-    "SBVH_TASK_CUTOFF": "references below which no task is deferred",
-    "SBVH_SERIAL_BOTTOM": "references below which the recursion has no tasking construct",
-    "SBVH_NODE_CHUNK": "node slots each thread takes from the shared counter at a time",
+    "task-cutoff": "references below which no task is deferred",
+    "serial-bottom": "references below which the recursion has no tasking construct",
+    "node-chunk": "node slots each thread takes from the shared counter at a time",
 }
 
 
@@ -250,7 +250,7 @@ def swept_specs(mr) -> dict[str, list[tuple[int, str]]]:
 def cutoff_meaning(name: str) -> str:
     v = registry.by_name().get(name)
     tunable = v.tunable if v else None
-    return f"{tunable}: {CUTOFF_MEANING.get(tunable, 'its value')}"
+    return f"--{tunable}: {CUTOFF_MEANING.get(tunable, 'its value')}"
 
 
 def cutoff_table(mr) -> list[str]:

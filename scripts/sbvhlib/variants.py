@@ -7,14 +7,14 @@ base/sbvh itself. Each series file starts with comment lines that describe the v
     # Group: tasking | axis-only | future
     # Paper: where the paper defines it (e.g. "section 4.2"), or "no"
     # Order: its position in the paper's list of section 4.2 (sorts tables and figures)
-    # Tunable: ENV_VAR[=DEFAULT] (optional: the one parameter the variant reads from the
-    #          environment, and the value its binary takes when the variable is unset)
-    # Setting: ENV_VAR=VALUE ... (optional: further parameters the variant fixes, compiled
-    #          into its binary like the Tunable's default but never swept)
+    # Tunable: option (optional: the `sbvh build` option, added by the variant's top patch,
+    #          that the sweep's spec "V@VALUE" sets; its default lives in that patch)
 
-A tunable variant is run as the spec "V@VALUE" (V's binary with ENV_VAR=VALUE), which the
-sweep treats as a variant of its own (parse_spec, spec_env). The header is followed by
-patch file names, one per line (quilt reads the same file and skips comments).
+A tunable variant is run as the spec "V@VALUE" (V's binary with --option VALUE), which the
+sweep treats as a variant of its own (parse_spec, spec_args). The header is followed by
+patch file names, one per line (quilt reads the same file and skips comments). A patch
+named future-*.patch belongs to the variants beyond the paper and may carry code; the
+paper's patches add only OpenMP lines (scripts/variants.py check).
 CMake (through `variants.py cmake`), the Makefile (`variants.py list --names`), every script
 and the figures read the variants from here, so adding a series file adds a variant
 everywhere."""
@@ -38,10 +38,17 @@ EMBREE = "Embree"
 BASELINES = (EMBREE,)
 GROUPS = ("serial", "tasking", "axis-only", "future", "test")
 FIELDS = ("Summary", "Group", "Paper", "Order")
-OPTIONAL_FIELDS = ("Tunable", "Setting")
+OPTIONAL_FIELDS = ("Tunable",)
 _FIELD_RE = re.compile(r"^#\s*([A-Z][A-Za-z-]*):\s*(.*?)\s*$")
-# A Tunable is VAR or VAR=VALUE, a Setting item VAR=VALUE (what app/tuning.cpp reads).
-_VAR, _VALUE = r"[A-Z][A-Z0-9_]*", r"[A-Za-z0-9]+"
+_OPTION = r"[a-z][a-z0-9]*(-[a-z0-9]+)*"  # a Tunable: an option name without its "--"
+# The patch whose chunked searches follow the thread count (Builder::search_chunks), so that
+# a variant with it has another task graph at P threads than at one.
+THREAD_DEPENDENT_GRAPH_PATCH = "future-parallel-top.patch"
+
+
+def is_future_patch(name: str) -> bool:
+    """A patch of the variants beyond the paper: it may carry code, not only OpenMP lines."""
+    return name.startswith("future-")
 
 
 class RegistryError(Exception):
@@ -57,23 +64,13 @@ class Variant:
     order: int
     patches: tuple[str, ...] = ()   # in stacking order
     series: Path | None = None      # None for the base
-    tunable: str | None = None      # the environment variable of its one parameter
-    tunable_default: str | None = None  # the value its binary takes when that is unset
-    settings: tuple[str, ...] = ()  # "VAR=VALUE" parameters its series fixes (# Setting)
-
-    @property
-    def declared_defaults(self) -> tuple[str, ...]:
-        """Every "VAR=VALUE" its binary takes when VAR is unset: the Tunable's default and
-        the Settings (app/tuning.cpp reads them, compiled in as one space-separated string)."""
-        tunable = (f"{self.tunable}={self.tunable_default}",) if self.tunable_default else ()
-        return tunable + self.settings
+    tunable: str | None = None      # the option "V@VALUE" sets (without its "--")
 
     @property
     def graph_depends_on_threads(self) -> bool:
         """Its split searches run in chunks whose number and reach follow the thread count
-        (SBVH_PARALLEL_TOP among its declared defaults; Builder::search_chunks), so its task
-        graph at P threads is not that of one thread."""
-        return any(d.startswith("SBVH_PARALLEL_TOP=") for d in self.declared_defaults)
+        (Builder::search_chunks), so its task graph at P threads is not that of one thread."""
+        return THREAD_DEPENDENT_GRAPH_PATCH in self.patches
 
     @property
     def is_base(self) -> bool:
@@ -113,7 +110,11 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
             continue
         if text.startswith("#"):
             m = _FIELD_RE.match(text)
-            if m and m.group(1) in FIELDS + OPTIONAL_FIELDS:
+            if m and m.group(1) not in FIELDS + OPTIONAL_FIELDS:
+                raise RegistryError(f"{path}:{lineno}: '# {m.group(1)}:' is not a field of a series header "
+                                    f"(fields: {', '.join(FIELDS + OPTIONAL_FIELDS)}; a variant is its patches, "
+                                    f"and a setting is an option of the patch that adds its code)")
+            if m:
                 meta[m.group(1)] = m.group(2)
             continue
         patches.append(text.split()[0])
@@ -129,23 +130,10 @@ def parse_series(path: Path | str, name: str | None = None, require_fields: bool
         raise RegistryError(f"{path}: Order '{meta['Order']}' is not an integer") from None
     if not patches:
         raise RegistryError(f"{path}: names no patch")
-    tunable, default = meta.get("Tunable"), None
-    if tunable is not None:
-        m = re.fullmatch(rf"({_VAR})(?:=({_VALUE}))?", tunable)
-        if not m:
-            raise RegistryError(f"{path}: Tunable '{tunable}' is not an environment variable name (VAR or VAR=VALUE)")
-        tunable, default = m.group(1), m.group(2)
-    settings = tuple(meta.get("Setting", "").split())
-    seen = {tunable}
-    for item in settings:
-        var = item.partition("=")[0]
-        if not re.fullmatch(rf"{_VAR}={_VALUE}", item):
-            raise RegistryError(f"{path}: Setting '{item}' is not VAR=VALUE")
-        if var in seen:
-            raise RegistryError(f"{path}: Setting '{item}' sets {var} a second time (or fixes the Tunable)")
-        seen.add(var)
-    return Variant(name, meta.get("Summary", ""), group, meta.get("Paper", "no"), order, tuple(patches), path,
-                   tunable, default, settings)
+    tunable = meta.get("Tunable")
+    if tunable is not None and not re.fullmatch(_OPTION, tunable):
+        raise RegistryError(f"{path}: Tunable '{tunable}' is not an option name (such as task-cutoff)")
+    return Variant(name, meta.get("Summary", ""), group, meta.get("Paper", "no"), order, tuple(patches), path, tunable)
 
 
 # load()'s parsed registries, by folder and the name, time and size of every series file, so
@@ -205,10 +193,10 @@ def check_spec(spec: str, variants: dict[str, Variant]) -> Variant:
     return v
 
 
-def spec_env(spec: str, variants: dict[str, Variant]) -> dict[str, str]:
-    """The environment a spec's runs add: {TUNABLE: VALUE} for "V@VALUE", else nothing."""
+def spec_args(spec: str, variants: dict[str, Variant]) -> list[str]:
+    """The options a spec's runs add: ["--TUNABLE", "VALUE"] for "V@VALUE", else none."""
     v, (_, value) = check_spec(spec, variants), parse_spec(spec)
-    return {v.tunable: str(value)} if value is not None else {}
+    return [f"--{v.tunable}", str(value)] if value is not None else []
 
 
 def by_name(patches_dir: Path | str | None = None) -> dict[str, Variant]:

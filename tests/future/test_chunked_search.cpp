@@ -1,5 +1,6 @@
-// The split searches over several chunks of a node's references (sbvh/chunks.h) against the
-// one-chunk search the base runs: the same split, boxes, costs and sorted order, bit for bit,
+// FutureParallelTop's split searches over several chunks of a node's references
+// (patches/future-parallel-top.patch: sbvh/chunks.h, compiled here from that variant's patched
+// copy) against its one-chunk search: the same split, boxes, costs and sorted order, bit for bit,
 // for every chunk count, including one reference per chunk and empty chunks. The inputs mix
 // signed zeros (min and max must keep whichever zero the one-chunk growth keeps), exact ties,
 // all-equal centroids and sizes on both sides of the radix sort's switch at 512 references.
