@@ -382,8 +382,8 @@ TEST(Render, SamplingIsReproducibleAndCosineWeighted) {
     const int count = 200000;
     for (int i = 0; i < count; ++i) {
         uint32_t s1 = rt::sample_state(uint32_t(i), 3, 11), s2 = rt::sample_state(uint32_t(i), 3, 11);
-        const vec3 d = rt::cosine_direction(n, s1);
-        ASSERT_EQ(d, rt::cosine_direction(n, s2));
+        const vec3 d = rt::cosine_direction(n, &s1);
+        ASSERT_EQ(d, rt::cosine_direction(n, &s2));
         ASSERT_NEAR(glm::length(d), 1.0f, 1e-5f);
         mean_cos += glm::dot(d, n);
     }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "render/camera.h"
+#include "render/kernels/ao_common.h"
 #include "core/bounds.h"
 
 #include <cstdint>
@@ -11,10 +12,10 @@
 
 namespace rt {
 
-// The kernel's unit of work (kernels/ao.cl's BLOCK_W, BLOCK_H, PACKET): one work-item renders
-// a 4 x 2 block of pixels, tracing their primary rays as one packet of 8 and then each hit
-// pixel's AO rays in packets of 8.
-constexpr int kBlockWidth = 4, kBlockHeight = 2, kPacketRays = 8;
+// The kernel's unit of work (kernels/ao_common.h): one work-item renders a 4 x 2 block of
+// pixels, tracing their primary rays as one packet of 8 and then each hit pixel's AO rays in
+// packets of 8.
+constexpr int kBlockWidth = AO_BLOCK_W, kBlockHeight = AO_BLOCK_H, kPacketRays = AO_PACKET;
 
 struct AoParams {
     int width = 64, height = 64;

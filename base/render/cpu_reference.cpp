@@ -1,16 +1,15 @@
 #include "render/cpu_reference.h"
 
-
 namespace rt {
 
 RayHit closest_hit(const GpuBvh& bvh, const sbvh::Ray& ray) {
     NoFetchWatch none;
-    return closest_hit_watched(bvh, ray, none);
+    return traverse<Query::Closest>(bvh, ray, none);
 }
 
 bool occluded(const GpuBvh& bvh, const sbvh::Ray& ray) {
     NoFetchWatch none;
-    return occluded_watched(bvh, ray, none);
+    return traverse<Query::Any>(bvh, ray, none).hit;
 }
 
 AoImage render_cpu(const GpuBvh& bvh, const CameraRays& cam, const AoParams& p, int threads) {

@@ -1,6 +1,6 @@
-// The CPU reference tracer: the kernel's rays and traversal in C++ over the same GpuBvh,
-// with the tests of core/intersect.h, so that an OpenCL image can be checked pixel by
-// pixel. Also the single-ray queries the tests aim at edges and vertices.
+// The CPU reference tracer: the kernel's rays and queries in C++ over the same GpuBvh
+// (render/traversal.h), with the tests of core/intersect.h, so that an OpenCL image can be
+// checked pixel by pixel and an OpenCL hit ray by ray.
 #pragma once
 
 #include "render/ao_types.h"

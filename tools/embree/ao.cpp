@@ -82,7 +82,7 @@ rt::AoImage AoScene::render(const rt::CameraRays& cam, const rt::AoParams& p, in
         int open = 0;
         for (int s = 0; s < p.spp; ++s) {
             uint32_t state = rt::sample_state(pixel, uint32_t(s), p.seed);
-            const glm::vec3 d = rt::cosine_direction(n, state);
+            const glm::vec3 d = rt::cosine_direction(n, &state);
             RTCRay r{};
             r.org_x = org.x;
             r.org_y = org.y;
