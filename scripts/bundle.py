@@ -5,7 +5,8 @@ its preset, in one folder that runs on a machine where nothing can be installed.
 
   run.sh                             the sweep (preset manycore); checks Python first
   bin/<compiler>/base/sbvh-<V>       stripped; DT_RPATH $ORIGIN/../../../lib (the Makefile's PORTABLE_CMAKE)
-  bin/<compiler>/base/kernels/ao.cl  the OpenCL kernel, where the renderer looks beside the binary
+  bin/<compiler>/base/kernels/       the OpenCL kernel (ao.cl and the ao_common.h it includes), where
+                                     the renderer looks beside the binary
   lib/                               every library ldd finds except glibc's own
   repo/                              what sweep.py reads: scripts/, patches/, scenes/*.json
   shared/scenes/                     the preset's shared scenes, where repo/ expects ../shared/scenes
@@ -114,7 +115,8 @@ def main(argv=None):
         src = Path(args.build) / f"portable-{c}" / "base"
         dst = out / "bin" / c / "base"
         (dst / "kernels").mkdir(parents=True)
-        shutil.copy2(paths.BASE / "render" / "kernels" / "ao.cl", dst / "kernels" / "ao.cl")
+        for kernel_file in sorted((paths.BASE / "render" / "kernels").iterdir()):
+            shutil.copy2(kernel_file, dst / "kernels" / kernel_file.name)
         for v in registry.names():
             exe = src / f"sbvh-{v}"
             if not os.access(exe, os.X_OK):

@@ -144,7 +144,8 @@ def test_the_bundle_carries_every_library_and_fits_the_transfer():
             if name.split(".so")[0] in ("libc", "libm", "libdl", "libpthread", "librt"):
                 continue
             assert os.path.realpath(where).startswith(lib + os.sep), f"{exe}: {name} from {where}, not lib/"
-        assert (exe.parent / "kernels" / "ao.cl").is_file()
+        for kernel_file in ("ao.cl", "ao_common.h"):
+            assert (exe.parent / "kernels" / kernel_file).is_file(), kernel_file
 
 
 def test_run_sh_lists_the_cells_or_says_what_python_lacks(tmp_path):

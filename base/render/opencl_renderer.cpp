@@ -124,6 +124,29 @@ std::string read_text(const std::string& path) {
     return ss.str();
 }
 
+// The kernel's text with each `#include "name"` line replaced by the file beside it. OpenCL
+// implementations cache built programs by their source text, and not all of them look
+// into included files, so a changed header must change the text itself.
+std::string kernel_source(const std::string& path) {
+    const size_t slash = path.rfind('/');
+    const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+    const std::string file = path.substr(dir.size());
+    const std::string directive = "#include \"";
+    std::istringstream in(read_text(path));
+    std::string out, line;
+    for (int number = 1; std::getline(in, line); ++number) {
+        if (line.compare(0, directive.size(), directive) == 0 && line.size() > directive.size() + 1 &&
+            line.back() == '"') {
+            const std::string name = line.substr(directive.size(), line.size() - directive.size() - 1);
+            out += "#line 1 \"" + name + "\"\n" + read_text(dir + name) + "\n#line " + std::to_string(number + 1) +
+                   " \"" + file + "\"\n";
+        } else {
+            out += line + '\n';
+        }
+    }
+    return out;
+}
+
 }  // namespace
 
 std::vector<ClDeviceInfo> list_cl_devices() {
@@ -237,7 +260,7 @@ OpenClRenderer::OpenClRenderer(int device_index, const std::string& kernel_path)
     Impl& m = *impl_;
     m.kernel_path = kernel_path.empty() ? find_kernel_file() : kernel_path;
     if (!file_exists(m.kernel_path)) throw std::runtime_error("render: kernel file " + m.kernel_path + " not found");
-    m.source = read_text(m.kernel_path);
+    m.source = kernel_source(m.kernel_path);
     m.platform = devices[size_t(device_index)].platform;
     m.device = devices[size_t(device_index)].device;
     m.info = devices[size_t(device_index)].info;
@@ -365,6 +388,9 @@ std::vector<RayHit> OpenClRenderer::trace(const std::vector<sbvh::Ray>& rays, bo
     std::vector<cl_float4> packed(2 * rays.size());
     for (size_t i = 0; i < rays.size(); ++i) {
         const sbvh::Ray& r = rays[i];
+        if (r.tmin != 0.0f)
+            throw std::invalid_argument("render: ray " + std::to_string(i) + " starts at tmin " + std::to_string(r.tmin) +
+                                        "; the kernel traces rays from 0, as the renderer does");
         packed[2 * i] = {{r.org.x, r.org.y, r.org.z, r.tmin}};
         packed[2 * i + 1] = {{r.dir.x, r.dir.y, r.dir.z, r.tmax}};
     }
@@ -396,8 +422,10 @@ std::vector<RayHit> OpenClRenderer::trace(const std::vector<sbvh::Ray>& rays, bo
     set(sizeof(cl_mem), &id_buf);
     set(sizeof(count), &count);
     set(sizeof(any), &any);
+    // A work-item per kPacketRays rays.
     const size_t local = 64;
-    const size_t global = (rays.size() + local - 1) / local * local;
+    const size_t items = (rays.size() + kPacketRays - 1) / kPacketRays;
+    const size_t global = (items + local - 1) / local * local;
     check(clEnqueueNDRangeKernel(m.queue, m.trace_kernel, 1, nullptr, &global, &local, 0, nullptr, nullptr),
           "clEnqueueNDRangeKernel(trace)");
     std::vector<cl_float> t(rays.size());

@@ -55,8 +55,12 @@ public:
     // Renders with the uploaded tree; throws std::runtime_error on invalid params.
     AoImage render(const CameraRays& camera, const AoParams& params, ClTiming* timing = nullptr);
 
-    // Traces single rays with the kernel's closest-hit (or any-hit) walk; for tests.
-    // RayHit::slot is not filled in; for any_hit, `hit` alone says whether it is blocked.
+    // Traces rays through the kernel's traversal, closest hit (or any hit); for tests. Each
+    // run of kPacketRays rays (from index 0 on, in steps of kPacketRays) that share their
+    // origin and tmax goes as one packet, as a block's primary rays or a pixel's AO rays do
+    // in render(); other rays go alone. RayHit::slot is not filled in; for any_hit, `hit`
+    // alone says whether it is blocked. Throws std::invalid_argument for a ray whose tmin
+    // is not 0.
     std::vector<RayHit> trace(const std::vector<sbvh::Ray>& rays, bool any_hit);
 
     // Work-group size in work-items (each a 4 x 2 pixel block); 8 x 8 by default, which
