@@ -1,7 +1,8 @@
 // The OpenCL ambient-occlusion renderer against its CPU reference: same images on several
-// scenes, images independent of the tree's node order, no leaks through shared edges and
-// vertices of closed meshes, and bad arguments rejected. OpenCL tests skip (with a message)
-// on machines without an OpenCL platform.
+// scenes, the kernel's traversal hit for hit with the CPU's, images independent of the
+// tree's node order, no leaks through shared edges and vertices of closed meshes, and bad
+// arguments rejected. OpenCL tests skip (with a message) on machines without an OpenCL
+// platform.
 #include "app/cmd_render.h"
 #include "app/render_camera.h"
 #include "app/runtime.h"
@@ -32,6 +33,7 @@
 #include <numeric>
 #include <optional>
 #include <random>
+#include <sstream>
 #include <string>
 
 // The tests link the serial base's identity (sbvh_identity_NoOpenMP): variant_name() is
@@ -452,11 +454,57 @@ TEST(OpenCl, RejectsBadDeviceAndMissingKernel) {
         EXPECT_NE(std::string(e.what()).find("/nonexistent-kernel-dir/ao.cl"), std::string::npos) << e.what();
     }
     if (old) setenv("SBVH_KERNEL_DIR", saved.c_str(), 1); else unsetenv("SBVH_KERNEL_DIR");
+    // The header ao.cl includes is read from beside it.
+    const std::filesystem::path lone = std::filesystem::path(SBVH_TEST_TMP) / "lone-kernel";
+    std::filesystem::create_directories(lone);
+    std::filesystem::copy_file(rt::find_kernel_file(), lone / "ao.cl", std::filesystem::copy_options::overwrite_existing);
+    try {
+        rt::OpenClRenderer r(0, (lone / "ao.cl").string());
+        ADD_FAILURE() << "a kernel without its header was accepted";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find((lone / "ao_common.h").string()), std::string::npos) << e.what();
+    }
     rt::OpenClRenderer r(0);
     rt::AoParams p;
     p.spp = 0;
     r.upload(rt::make_gpu_bvh(sbvh::Tree{}, TriangleSoup{}));
     EXPECT_THROW(r.render(rt::camera_rays(rt::Camera{}, 4, 4), p), std::runtime_error);
+}
+
+uint32_t float_bits(float f) {
+    uint32_t u;
+    std::memcpy(&u, &f, sizeof u);
+    return u;
+}
+
+// The kernel's trace through its packet traversal against rt::closest_hit / rt::occluded:
+// the same hit or miss for every ray, and for closest hits the same triangle and the same t,
+// bit for bit. Names the first few rays that differ.
+size_t count_disagreements(rt::OpenClRenderer& cl, const rt::GpuBvh& bvh, const std::vector<sbvh::Ray>& rays,
+                           bool any_hit, const std::string& what) {
+    const std::vector<rt::RayHit> got = cl.trace(rays, any_hit);
+    size_t differ = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+        rt::RayHit ref;
+        if (any_hit) {
+            ref.hit = rt::occluded(bvh, rays[i]);
+        } else {
+            ref = rt::closest_hit(bvh, rays[i]);
+        }
+        const bool same = ref.hit == got[i].hit &&
+                          (any_hit || !ref.hit ||
+                           (ref.triangle == got[i].triangle && float_bits(ref.t) == float_bits(got[i].t)));
+        if (same) continue;
+        const auto describe = [&](const rt::RayHit& r) {
+            std::ostringstream out;
+            out << (r.hit ? "hit" : "miss");
+            if (r.hit && !any_hit) out << " triangle " << r.triangle << " t " << std::hexfloat << r.t;
+            return out.str();
+        };
+        if (++differ <= 5)
+            ADD_FAILURE() << what << ", ray " << i << ": CPU " << describe(ref) << ", OpenCL " << describe(got[i]);
+    }
+    return differ;
 }
 
 TEST(OpenCl, ClosedMeshesHaveNoLeaksAtEdgesAndVertices) {
@@ -466,19 +514,13 @@ TEST(OpenCl, ClosedMeshesHaveNoLeaksAtEdgesAndVertices) {
         cl->upload(b.bvh);
         for (const vec3 org : {vec3(0.0f), vec3(0.013f, -0.021f, 0.034f)}) {
             const std::vector<sbvh::Ray> rays = rays_at_edges_and_vertices(b.soup, org);
-            const std::vector<rt::RayHit> hits = cl->trace(rays, false);
-            const std::vector<rt::RayHit> blocked = cl->trace(rays, true);
-            size_t missed = 0, unblocked = 0, disagree = 0;
-            for (size_t i = 0; i < rays.size(); ++i) {
-                missed += !hits[i].hit;
-                unblocked += !blocked[i].hit;
-                const rt::RayHit ref = rt::closest_hit(b.bvh, rays[i]);
-                disagree += ref.hit != hits[i].hit || ref.t != hits[i].t || ref.triangle != hits[i].triangle;
-            }
-            const char* what = sphere ? "sphere" : "cube";
+            size_t missed = 0, unblocked = 0;
+            for (const rt::RayHit& h : cl->trace(rays, false)) missed += !h.hit;
+            for (const rt::RayHit& h : cl->trace(rays, true)) unblocked += !h.hit;
+            const std::string what = sphere ? "sphere" : "cube";
             EXPECT_EQ(missed, 0u) << what << ", closest hit, of " << rays.size() << " rays";
             EXPECT_EQ(unblocked, 0u) << what << ", any hit, of " << rays.size() << " rays";
-            EXPECT_EQ(disagree, 0u) << what << ": OpenCL hits (t, triangle) differ from the CPU reference's";
+            EXPECT_EQ(count_disagreements(*cl, b.bvh, rays, false, what), 0u);
         }
     }
 }
@@ -581,11 +623,97 @@ TEST(OpenCl, AxisAlignedRaysMatchCpuReference) {
         EXPECT_EQ(cpu.primary_hits, 1u);
         EXPECT_EQ(gpu.pixels, cpu.pixels) << eye.x << " " << eye.y;
         const sbvh::Ray ray{eye, vec3(0, 0, -1), 0.0f, std::numeric_limits<float>::infinity()};
-        const rt::RayHit ref = rt::closest_hit(b.bvh, ray), got = cl->trace({ray}, false)[0];
-        EXPECT_TRUE(ref.hit);
-        EXPECT_EQ(got.t, ref.t);
-        EXPECT_EQ(got.triangle, ref.triangle);
+        EXPECT_TRUE(rt::closest_hit(b.bvh, ray).hit);
+        EXPECT_EQ(count_disagreements(*cl, b.bvh, {ray}, false, "axis-aligned"), 0u);
     }
+}
+
+// ---- the kernel's traversal against the CPU's, ray by ray ------------------------------
+
+// A scene as `sbvh render` sees it: framed (scaled by a power of two where it must be), its
+// camera in render units, its AO parameters.
+struct FramedScene {
+    std::string name;
+    rt::GpuBvh bvh;
+    rt::CameraRays camera;
+    rt::AoParams params;
+};
+
+FramedScene framed_scene(const std::string& name, const TriangleSoup& soup, const std::optional<rt::Camera>& camera,
+                         int w, int h, int spp) {
+    const rt::Framing f = rt::frame_scene(rt::scene_bounds(soup));
+    FramedScene s{name, rt::make_gpu_bvh(sbvh::build(soup, sbvh::BuildParams{}), soup, f.scale_exp), {}, {}};
+    const rt::Camera cam =
+        camera ? rt::scaled_camera(*camera, f) : rt::framed_camera(f, float(w) / float(h), name);
+    s.camera = rt::camera_rays(cam, w, h);
+    s.params = rt::framed_ao_params(f, w, h, spp, 0.0, name);
+    s.params.seed = 11;
+    return s;
+}
+
+// The generated scenes of scenes/manifest.json up to 10k triangles (the stiff cases among
+// them: copies, degenerate, coplanar, huge, tiny, far, mixed scales, spanning slivers, a single
+// triangle), with their cameras, and the renderer tests' own scenes.
+std::vector<FramedScene> agreement_scenes(int w, int h, int spp) {
+    const std::string manifest = std::string(SBVH_SOURCE_DIR) + "/scenes/manifest.json";
+    std::vector<FramedScene> out;
+    const nlohmann::json entries = nlohmann::json::parse(std::ifstream(manifest))["scenes"];
+    for (const nlohmann::json& e : entries) {
+        if (!e.contains("generator") || e["generator"]["triangles"].get<uint64_t>() > 10000) continue;
+        const nlohmann::json& g = e["generator"];
+        const std::string name = e["name"];
+        const TriangleSoup soup = scene::generate(g["kind"], g["seed"], g["triangles"]);
+        // tiny's camera (coordinates ~1e-30) is degenerate in scene units; it is framed instead.
+        std::optional<rt::Camera> camera;
+        try {
+            camera = app::manifest_camera(manifest, name + ".glb");
+        } catch (const std::runtime_error&) {
+        }
+        out.push_back(framed_scene(name, soup, camera, w, h, spp));
+    }
+    for (const NamedScene& s : test_scenes()) out.push_back(framed_scene(s.name, s.soup, s.camera, w, h, spp));
+    return out;
+}
+
+// Every primary ray of a small image and every AO ray of its hit pixels, as the renderer
+// forms them, traced by both traversals with both queries. Consecutive primary rays share
+// the camera and go as packets of 8; 12 AO rays a pixel make runs of 8 that share one AO
+// origin (a packet) and runs that straddle two pixels (traced as one-lane packets).
+TEST(OpenCl, TraversalAgreesWithCpuHitForHit) {
+    REQUIRE_OPENCL(cl);
+    const int w = 48, h = 32, spp = 12;
+    size_t primary_hits = 0, ao_rays = 0, ao_hits = 0;
+    for (const FramedScene& s : agreement_scenes(w, h, spp)) {
+        cl->upload(s.bvh);
+        std::vector<sbvh::Ray> primary, ao;
+        rt::NoFetchWatch none;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                primary.push_back(rt::primary_ray(s.camera, x, y));
+                const rt::PrimaryHit hit = rt::trace_primary(s.bvh, s.camera, s.params, x, y, none);
+                if (!hit.hit) continue;
+                ++primary_hits;
+                for (int k = 0; k < spp; ++k) ao.push_back(rt::ao_ray(hit, s.params, uint32_t(y * w + x), k));
+            }
+        ao_rays += ao.size();
+        for (const sbvh::Ray& r : ao) ao_hits += rt::occluded(s.bvh, r);
+        for (const bool any_hit : {false, true}) {
+            const std::string query = any_hit ? "any hit" : "closest hit";
+            EXPECT_EQ(count_disagreements(*cl, s.bvh, primary, any_hit, s.name + ", primary rays, " + query), 0u);
+            EXPECT_EQ(count_disagreements(*cl, s.bvh, ao, any_hit, s.name + ", AO rays, " + query), 0u);
+        }
+    }
+    // The rays exercise both answers: primary hits, and AO rays blocked and open.
+    EXPECT_GT(primary_hits, 1000u);
+    EXPECT_GT(ao_hits, ao_rays / 20);
+    EXPECT_LT(ao_hits, ao_rays - ao_rays / 20);
+    std::printf("[ note     ] %zu primary hits, %zu AO rays, %zu of them blocked\n", primary_hits, ao_rays, ao_hits);
+}
+
+TEST(OpenCl, TraceRefusesRaysThatStartPastZero) {
+    REQUIRE_OPENCL(cl);
+    cl->upload(build(lattice_cube(2, false)).bvh);
+    EXPECT_THROW(cl->trace({sbvh::Ray{vec3(0.0f), vec3(0, 0, 1), 0.5f, 10.0f}}, false), std::invalid_argument);
 }
 
 TEST(OpenCl, RepeatedRendersAreIdentical) {
