@@ -124,9 +124,10 @@ std::string read_text(const std::string& path) {
     return ss.str();
 }
 
-// The kernel's text with each `#include "name"` line replaced by the file beside it. OpenCL
-// implementations cache built programs by their source text, and not all of them look
-// into included files, so a changed header must change the text itself.
+// The kernel's text with each `#include "name"` line replaced by the file beside it, so that
+// the build needs no include path. OpenCL implementations cache built programs by their
+// source text, and not all of them look into included files: a changed header must change
+// the text itself.
 std::string kernel_source(const std::string& path) {
     const size_t slash = path.rfind('/');
     const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
