@@ -26,6 +26,12 @@ if(SBVH_SANITIZE_THREAD)
   add_compile_options(-fsanitize=thread -g -O1)
   add_link_options(-fsanitize=thread)
 endif()
+# The internal checks of base/util/check.h (SBVH_DCHECK) in every target: the race check's
+# build; the test suites link checked builders of their own (base/CMakeLists.txt).
+option(SBVH_DCHECKS "Compile the internal checks (SBVH_DCHECK) into every target" OFF)
+if(SBVH_DCHECKS)
+  add_compile_definitions(SBVH_DCHECKS)
+endif()
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 

@@ -108,7 +108,7 @@ check-variants: scenes
 # ThreadSanitizer + Archer over every OpenMP variant (clang/libomp), plus a racy canary.
 race-check:
 	cmake -S . -B $(BUILD)/tsan -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \
-	  -DSBVH_SANITIZE_THREAD=ON -DSBVH_BUILD_TESTS=OFF \
+	  -DSBVH_SANITIZE_THREAD=ON -DSBVH_DCHECKS=ON -DSBVH_BUILD_TESTS=OFF \
 	  -DSBVH_VARIANTS="$$($(VARIANTS_PY) list --openmp --names | tr ' ' ';')" \
 	  -DSBVH_EXTRA_SERIES=RaceCanary=$(abspath tests/race-canary.series) \
 	  -DSBVH_VARIANT_ROOT=$(abspath $(BUILD))/variants > /dev/null

@@ -82,6 +82,19 @@ foreach(entry IN LISTS SBVH_VARIANT_TABLE)
 
   add_executable(sbvh-${variant} $<TARGET_OBJECTS:sbvh_main>)
   target_link_libraries(sbvh-${variant} PRIVATE sbvh_identity_${variant} sbvh_app sbvh_builder_${variant})
+
+  # The C++ tests (tests/CMakeLists.txt) link the builders they test compiled once more with
+  # the internal checks of util/check.h, which the timed binaries leave out.
+  list(GET fields 3 group)
+  if(SBVH_BUILD_TESTS AND (group STREQUAL "serial" OR group STREQUAL "future"))
+    add_library(sbvh_builder_${variant}_checked STATIC ${builder_sources})
+    target_include_directories(sbvh_builder_${variant}_checked PRIVATE ${src}/..)
+    target_compile_definitions(sbvh_builder_${variant}_checked PRIVATE SBVH_DCHECKS)
+    target_link_libraries(sbvh_builder_${variant}_checked PUBLIC sbvh_core)
+    if(runtime STREQUAL "openmp")
+      target_link_libraries(sbvh_builder_${variant}_checked PUBLIC OpenMP::OpenMP_CXX)
+    endif()
+  endif()
 endforeach()
 
 # The race check's probe of the tool itself (see tests/archer_nested_probe.cpp).

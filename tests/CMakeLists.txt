@@ -11,8 +11,9 @@ list(FILTER TEST_SOURCES EXCLUDE REGEX "/test_embree\\.cpp$")  # below, where Em
 foreach(source IN LISTS TEST_SOURCES)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE sbvh_identity_NoOpenMP sbvh_app sbvh_builder_NoOpenMP sbvh_model GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE
+  target_link_libraries(${name} PRIVATE sbvh_identity_NoOpenMP sbvh_app sbvh_builder_NoOpenMP_checked sbvh_model
+                        GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE SBVH_DCHECKS
     SBVH_SHARED_SCENES="${SBVH_SHARED_SCENES}"
     SBVH_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
     SBVH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -35,11 +36,12 @@ foreach(entry IN LISTS SBVH_VARIANT_TABLE)
 endforeach()
 if(future_variants)
   add_library(test_future_builders_obj OBJECT future/test_future_builders.cpp)
+  target_compile_definitions(test_future_builders_obj PRIVATE SBVH_DCHECKS)
   target_link_libraries(test_future_builders_obj PRIVATE sbvh_core sbvh_scene GTest::gtest)
   target_include_directories(test_future_builders_obj PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   foreach(variant IN LISTS future_variants)
     add_executable(test_future_${variant} $<TARGET_OBJECTS:test_future_builders_obj>)
-    target_link_libraries(test_future_${variant} PRIVATE sbvh_builder_${variant} sbvh_scene sbvh_core
+    target_link_libraries(test_future_${variant} PRIVATE sbvh_builder_${variant}_checked sbvh_scene sbvh_core
                           GTest::gtest_main)
     gtest_discover_tests(test_future_${variant} TEST_PREFIX "${variant}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endforeach()
@@ -47,14 +49,15 @@ endif()
 if(future_source_FutureParallelTop)
   add_executable(test_chunked_search future/test_chunked_search.cpp)
   target_include_directories(test_chunked_search BEFORE PRIVATE ${future_source_FutureParallelTop}/..)
-  target_link_libraries(test_chunked_search PRIVATE sbvh_builder_FutureParallelTop sbvh_core GTest::gtest_main)
+  target_compile_definitions(test_chunked_search PRIVATE SBVH_DCHECKS)
+  target_link_libraries(test_chunked_search PRIVATE sbvh_builder_FutureParallelTop_checked sbvh_core GTest::gtest_main)
   gtest_discover_tests(test_chunked_search DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
 
 # The Embree driver's pieces (tools/embree), where it is built.
 if(TARGET sbvh_embree)
   add_executable(test_embree test_embree.cpp)
-  target_link_libraries(test_embree PRIVATE sbvh_embree sbvh_identity_NoOpenMP sbvh_app sbvh_builder_NoOpenMP
+  target_link_libraries(test_embree PRIVATE sbvh_embree sbvh_identity_NoOpenMP sbvh_app sbvh_builder_NoOpenMP_checked
                         GTest::gtest_main)
   gtest_discover_tests(test_embree DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()

@@ -78,3 +78,17 @@ def test_hot_functions_move_nothing_unaligned_on_the_stack(compiler):
             if moves:
                 found[f"{variant} {function}"] = moves
     assert not found, f"{compiler}: unaligned 16-byte stack moves in hot code (see this file's docstring): {found}"
+
+
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+def test_timed_binaries_carry_no_internal_checks(compiler):
+    """SBVH_DCHECK is compiled only into the test builds (base/util/check.h): no variant's timed
+    binary may reach util::check_failed, which every check that is compiled in calls."""
+    if not shutil.which("nm"):
+        pytest.skip("no nm")
+    built = [v for v in registry.names() if real_binary(compiler, v)]
+    if not built:
+        pytest.skip(f"no {compiler} build")
+    for v in built:
+        p = subprocess.run(["nm", "-C", str(real_binary(compiler, v))], capture_output=True, text=True, check=True)
+        assert "util::check_failed" not in p.stdout, f"{compiler} sbvh-{v} has internal checks compiled in"

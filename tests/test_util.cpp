@@ -1,9 +1,12 @@
-// The small helpers of base/util: the hashes against their published test vectors, and
-// atomic writes that leave the old file or the whole new one, never a part or a temporary.
+// The small helpers of base/util: the hashes against their published test vectors, atomic
+// writes that leave the old file or the whole new one, never a part or a temporary, and the
+// internal checks that the test builds compile in.
 #include "util/atomic_file.h"
+#include "util/check.h"
 #include "util/hash.h"
 #include "util/resource_usage.h"
 #include "util/stopwatch.h"
+#include "util/uninitialized_array.h"
 
 #include "temp_files.h"
 
@@ -165,4 +168,17 @@ TEST(ResourceUsage, ABusyLoopIsCpuTimeOfThisProcess) {
     ASSERT_TRUE(d.machine_valid) << "/proc/stat unreadable";
     EXPECT_GE(d.steal_ms, 0.0);
     EXPECT_GE(d.foreign_cpu_ms, 0.0);
+}
+
+// The test builds have the internal checks (SBVH_DCHECKS, tests/CMakeLists.txt): an index past
+// a work array's end aborts with the condition and its place instead of reading past it.
+TEST(InternalChecks, AreCompiledIntoTheTestsAndAbortWithThePlace) {
+#if !defined(SBVH_DCHECKS)
+    FAIL() << "the tests are compiled without SBVH_DCHECKS";
+#endif
+    util::UninitializedArray<int> a(3);
+    a[2] = 7;
+    EXPECT_EQ(a[2], 7);
+    EXPECT_DEATH(a[3] = 1, "uninitialized_array.h:[0-9]+: internal check failed: i < size_");
+    EXPECT_DEATH(SBVH_CHECK(a.size() == 4), "internal check failed: a.size\\(\\) == 4");
 }

@@ -11,6 +11,7 @@
 #include "object_split.h"
 #include "reference.h"
 #include "spatial_split.h"
+#include "util/check.h"
 #include "util/uninitialized_array.h"
 
 #include <algorithm>
@@ -89,6 +90,7 @@ uint32_t Builder::allocate_nodes(uint32_t count) {
         first = next_node_;
         next_node_ += count;
     }
+    SBVH_DCHECK(uint64_t(first) + count <= nodes_.size());
     return first;
 }
 
@@ -105,6 +107,7 @@ void Builder::make_leaf(const NodeTask& task) {
 void Builder::place_children(const NodeTask& task, uint32_t left_count, uint32_t right_count,
                              NodeTask& left, NodeTask& right) {
     const uint64_t used = uint64_t(left_count) + right_count;
+    SBVH_DCHECK(left_count > 0 && right_count > 0 && used <= task.room_end - task.begin);
     const uint64_t free_room = (task.room_end - task.begin) - used;
     const uint32_t left_room = uint32_t(free_room * left_count / used);
     left.begin = task.begin;
@@ -118,6 +121,7 @@ void Builder::place_children(const NodeTask& task, uint32_t left_count, uint32_t
 
 void Builder::object_partition(const NodeTask& task, const ObjectSplit& split, NodeTask& left, NodeTask& right) {
     const uint32_t n = task.size();
+    SBVH_DCHECK(split.valid() && split.left_count > 0 && split.left_count < n);
     Reference* staged = &staging_[task.begin];
     for (uint32_t i = 0; i < n; ++i) staged[i] = pool_[task.begin + split.order[i].index];
     place_children(task, split.left_count, n - split.left_count, left, right);
@@ -176,6 +180,7 @@ bool Builder::spatial_partition(const NodeTask& task, const SpatialSplit& split,
             put_right(r);
         }
     }
+    SBVH_DCHECK(uint64_t(nl) + nr <= worst_case);  // the two ends of the staging range never met
     if (nl == 0 || nr == 0) return false;
 
     place_children(task, nl, nr, left, right);

@@ -5,6 +5,8 @@
 // in parallel where that code runs in parallel, and slack never used is never touched.
 #pragma once
 
+#include "util/check.h"
+
 #include <cstddef>
 #include <cstdlib>
 #include <memory>
@@ -37,8 +39,14 @@ public:
     size_t size() const { return size_; }
     T* data() { return data_.get(); }
     const T* data() const { return data_.get(); }
-    T& operator[](size_t i) { return data_.get()[i]; }
-    const T& operator[](size_t i) const { return data_.get()[i]; }
+    T& operator[](size_t i) {
+        SBVH_DCHECK(i < size_);
+        return data_.get()[i];
+    }
+    const T& operator[](size_t i) const {
+        SBVH_DCHECK(i < size_);
+        return data_.get()[i];
+    }
     T* begin() { return data(); }
     T* end() { return data() + size_; }
 
