@@ -25,6 +25,7 @@ SBVH_PATCHES and SBVH_BUILDER override the patches folder and base/sbvh (for the
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import hashlib
 import os
 import re
@@ -222,9 +223,11 @@ def cmd_check(patches_dir: Path) -> int:
         tally.record(p.name, problems)
     used = set()
     digests: dict[str, str] = {registry.BASE_VARIANT: tree_digest(paths.BUILDER)}
-    for v in variants[1:]:
+    # The series apply in temporary folders of their own: at once, one per core.
+    with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        checked = list(pool.map(lambda v: check_series(v, patches_dir), variants[1:]))
+    for v, (problems, digest) in zip(variants[1:], checked):
         used.update(v.patches)
-        problems, digest = check_series(v, patches_dir)
         same = [name for name, d in digests.items() if d == digest]
         if same:
             problems.append(f"makes the same patched base/sbvh as {same[0]}: a variant is a set of patches")
