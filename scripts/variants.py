@@ -3,6 +3,9 @@
 
   variants.py list [--names] [--openmp]
                                        variants (from patches/series.*) and their patches
+  variants.py markdown                 the variant table (variant, group, patches in order,
+                                       Tunable) with the counts of variants and binaries, as the
+                                       Markdown that README.md and docs/variants.md hold
   variants.py cmake --out DIR [--extra NAME=SERIES ...]
                                        prepare every variant and print them for CMake as
                                        NAME|SOURCE_DIR|openmp-or-serial|GROUP, ';'-separated
@@ -314,6 +317,7 @@ def main(argv: list[str] | None = None) -> int:
     lp = sub.add_parser("list")
     lp.add_argument("--names", action="store_true", help="names only, one line, space-separated")
     lp.add_argument("--openmp", action="store_true", help="only the variants that use OpenMP")
+    sub.add_parser("markdown")
     cp = sub.add_parser("cmake")
     cp.add_argument("--out", required=True)
     cp.add_argument("--extra", nargs="*", default=[], metavar="NAME=SERIES")
@@ -339,6 +343,9 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 for v in shown:
                     print(f"{v.name:18} {v.group:9} {' + '.join(v.patches) or '(base/sbvh itself)'}")
+            return 0
+        if args.cmd == "markdown":
+            print(registry.markdown(list(known.values())), end="")
             return 0
         if args.cmd == "cmake":
             _, extras = parse_extras(args.extra)
