@@ -30,7 +30,7 @@ def test_markdown_subcommand_prints_the_registry_table():
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert p.stdout == registry.markdown(registry.load())
-    rows = [line.split("|")[1].strip() for line in p.stdout.splitlines() if line.startswith("| ")][2:]
+    rows = [line.split("|")[1].strip() for line in p.stdout.splitlines() if line.startswith("| ")][1:]
     assert rows == registry.names()
 
 
