@@ -62,15 +62,25 @@ def one_sample(exe, scene, threads, warmup, reps, timeout, guard: host_speed.Gua
             "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
 
 
-def verdict(a, b, margin):
-    r, (lo, hi) = stats.ratio(b, a)
+def verdict(a, b, margin, statistic="unpaired", level=0.95):
+    """B / A against 1 + margin. "unpaired": the two-sample Hodges-Lehmann ratio (the tool's
+    rule from the start); "paired": the Hodges-Lehmann ratio of the rounds' B / A pairs
+    (stats.paired_ratio), which lets what a round's two samples share (the host's speed in
+    that minute) cancel. `level` is the two-sided interval's; its upper end is a one-sided
+    bound at 1 - (1 - level) / 2."""
+    if statistic == "paired":   # a and b: paired.paired_values, one of each per round
+        r, (lo, hi) = stats.paired_ratio(b, a, level)
+    else:
+        r, (lo, hi) = stats.ratio(b, a, level)
     if hi < 1 + margin:
         word = "within"
     elif lo > 1 + margin:
         word = "slower"
     else:
         word = "not resolved"
-    return {"ratio_b_over_a": r, "ci95": [lo, hi], "margin": margin, "verdict": word}
+    res = {"ratio_b_over_a": r, "margin": margin, "verdict": word, "statistic": statistic, "level": level}
+    res["ci95" if level == 0.95 else "ci"] = [lo, hi]
+    return res
 
 
 def main(argv=None):
@@ -88,6 +98,10 @@ def main(argv=None):
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--reps", type=int, default=1)
     ap.add_argument("--margin", type=float, default=0.02)
+    ap.add_argument("--statistic", choices=("unpaired", "paired"), default="unpaired",
+                    help="the ratio's estimate: two-sample (default) or of the rounds' pairs")
+    ap.add_argument("--level", type=float, default=0.95,
+                    help="the two-sided interval's level (default 0.95)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--label", default="ab")
     ap.add_argument("--machine")
@@ -119,11 +133,12 @@ def main(argv=None):
     fresh = {"label": args.label, "a": args.a, "b": args.b, "a_sha256": files.sha256_of(args.a),
              "b_sha256": files.sha256_of(args.b), "scene": scene, "scene_sha256": files.sha256_now(scene),
              "threads": args.threads, "warmup": args.warmup,
-             "reps": args.reps, "seed": args.seed, "git": meta["git"], "machine": meta["name"],
+             "reps": args.reps, "seed": args.seed, "statistic": args.statistic, "level": args.level, "git": meta["git"], "machine": meta["name"],
              "cpu_model": meta["cpu_model"], **commits, "rounds": []}
     # A resumed run must measure the same two binaries (by their bytes) the same way.
-    state = paired.resume_or_start(out, fresh, ("a", "b", "a_sha256", "b_sha256", "scene", "threads", "warmup", "reps"),
-                                   "ab_compare.py")
+    state = paired.resume_or_start(out, fresh, ("a", "b", "a_sha256", "b_sha256", "scene", "threads", "warmup", "reps",
+                                                 "statistic", "level"),
+                                   "ab_compare.py", defaults={"statistic": "unpaired", "level": 0.95})
     timeout = 600.0
     guard = host_speed.Guard(args.results, meta["name"], scene_name, fresh["scene_sha256"], args.slow_host_ok)
 
@@ -134,14 +149,19 @@ def main(argv=None):
     def after_round(state):
         a, b = paired.valid_values(state, "a"), paired.valid_values(state, "b")
         state["a_ms"], state["b_ms"] = a, b
-        state["result"] = verdict(a, b, args.margin) if a and b else None
+        if args.statistic == "paired":
+            state["a_pairs_ms"], state["b_pairs_ms"] = pa, pb = paired.paired_values(state, ("a", "b"))
+            state["result"] = verdict(pa, pb, args.margin, "paired", args.level) if pa else None
+        else:
+            state["result"] = verdict(a, b, args.margin, "unpaired", args.level) if a and b else None
         samples = [s for r in state["rounds"] for arm in ("a", "b") for s in r["samples"][arm]]
         state["same_tree"] = len({s["tree_hash"] for s in samples}) == 1
         state["same_order"] = len({s["tree_order_hash"] for s in samples}) == 1
         write_json_atomic(out, state)
         res = state["result"] or {}
         print(f"round {len(state['rounds'])}/{args.rounds}: A {stats.median(a):.0f} ms, B {stats.median(b):.0f} ms, "
-              f"B/A {res.get('ratio_b_over_a', float('nan')):.4f} {res.get('ci95')}", file=sys.stderr, flush=True)
+              f"B/A {res.get('ratio_b_over_a', float('nan')):.4f} {res.get('ci95', res.get('ci'))}", file=sys.stderr,
+              flush=True)
 
     return paired.measure(state, ("a", "b"), sample, args.rounds, args.seed, after_round, "ab_compare.py",
                           ("label", "same_tree", "same_order", "result"), "the two binaries built different trees")

@@ -397,6 +397,57 @@ def test_ab_compare_tells_a_tree_from_its_numbering(tmp_path):
         assert rc == 1 and not json.loads(out.read_text())["same_tree"], "another tree"
 
 
+def test_ab_compare_paired_statistic(tmp_path):
+    """--statistic paired judges the rounds' B / A pairs (a round's two samples share the host's
+    speed, which cancels), at --level; a round without an undisturbed sample of both arms is
+    left out of the pairs; the statistic and level are recorded, and a file measured under
+    another one is not resumed, while a file from before they were recorded counts as the
+    unpaired 95% rule it was."""
+    import random
+    import unittest.mock as mock
+
+    import ab_compare
+    from sbvhlib import paired
+    # The host's speed moves from round to round by up to 30%; B is 1% faster within a round.
+    rng = random.Random(3)
+    speeds = [1.0 + 0.3 * rng.random() for _ in range(40)]
+    a = [1000.0 * s * (1 + 0.003 * rng.uniform(-1, 1)) for s in speeds]
+    b = [990.0 * s * (1 + 0.003 * rng.uniform(-1, 1)) for s in speeds]
+    pv = ab_compare.verdict(a, b, 0.02, "paired", 0.9667)
+    uv = ab_compare.verdict(a, b, 0.02, "unpaired", 0.9667)
+    assert pv["verdict"] == "within" and pv["ci"][1] < 1.0 < uv["ci"][1], (pv, uv)
+    assert uv["verdict"] == "not resolved" and pv["level"] == 0.9667 and "ci95" not in pv
+    assert ab_compare.verdict(a, [1.05 * x for x in a], 0.02, "paired")["verdict"] == "slower"
+    state = {"rounds": [{"samples": {"a": [{"value": 1.0, "disturbed": False}], "b": [{"value": 2.0, "disturbed": True},
+                                                                                      {"value": 3.0, "disturbed": False}]}},
+                        {"samples": {"a": [{"value": 4.0, "disturbed": True}], "b": [{"value": 5.0, "disturbed": False}]}}]}
+    assert paired.paired_values(state, ("a", "b")) == ([1.0], [3.0])
+
+    exe = tmp_path / "A"
+    exe.write_text("#!/bin/sh\nexit 1\n")
+    exe.chmod(0o755)
+    values = iter([1000.0, 990.0] * 20)
+
+    def fake_sample(*_):
+        return {"value": next(values), "disturbed": False, "disturbance": [], "cpu_ms": 1.0, "steal_ms": 0.0,
+                "tree_hash": "t", "tree_order_hash": "o"}
+
+    out = tmp_path / "ab.json"
+    argv = ["--a", str(exe), "--b", str(exe), "--scene", str(scene("tiny")), "--out", str(out)]
+    with mock.patch.object(ab_compare, "one_sample", side_effect=fake_sample), quiet():
+        assert ab_compare.main(argv + ["--rounds", "6", "--statistic", "paired", "--level", "0.9"]) == 0
+        d = json.loads(out.read_text())
+        assert d["statistic"] == "paired" and d["result"]["statistic"] == "paired" and len(d["a_pairs_ms"]) == 6
+        with pytest.raises(SystemExit, match="statistic"):
+            ab_compare.main(argv + ["--rounds", "7"])
+        d.pop("statistic"), d.pop("level")   # written before the two were recorded: the unpaired 95% rule
+        out.write_text(json.dumps(d))
+        with pytest.raises(SystemExit, match="statistic"):
+            ab_compare.main(argv + ["--rounds", "7", "--statistic", "paired", "--level", "0.9"])
+        assert ab_compare.main(argv + ["--rounds", "7"]) == 0
+        assert "ci95" in json.loads(out.read_text())["result"]
+
+
 def test_ceiling_judges_each_copy_by_its_siblings():
     """scripts/ceiling.py: a copy that ran beside its sibling throughout counts; one whose
     sibling did not overlap it, one beside a third process, one off its CPU or stolen from

@@ -23,18 +23,20 @@ def timed_reps(report: dict) -> list[dict]:
     return [r for r in report.get("rep_usage", []) if not r.get("warmup")]
 
 
-def resume_or_start(out: str, fresh: dict, keys: tuple[str, ...], tool: str) -> dict:
+def resume_or_start(out: str, fresh: dict, keys: tuple[str, ...], tool: str, defaults: dict | None = None) -> dict:
     """The stored state at `out` to resume, or `fresh` where there is none; refused where any
     of `keys` (what decides what a sample measures: binaries, scene, settings) differs from
     fresh, or the scene file's SHA-256 does (where both name one), so that no run mixes the
-    rounds of two measurements."""
+    rounds of two measurements. `defaults`: what a key meant in a file written before it was
+    recorded."""
     state = read_json(out)
     if state is None:
         return fresh
     again = "give another --out (or --label), or remove it to start again"
     for key in keys:
-        if state.get(key) != fresh[key]:
-            raise SystemExit(f"{tool}: {out} holds rounds measured with {key}={state.get(key)!r}, not "
+        held = state.get(key, (defaults or {}).get(key))
+        if held != fresh[key]:
+            raise SystemExit(f"{tool}: {out} holds rounds measured with {key}={held!r}, not "
                              f"{fresh[key]!r}; {again}")
     why = measured_on_another_scene_file(state.get("scene_sha256"), fresh.get("scene_sha256"))
     if why:
@@ -71,6 +73,18 @@ def run_rounds(state: dict, arms: tuple[str, str], sample: Callable[[str], dict]
 def valid_values(state: dict, arm: str) -> list[float]:
     """The values of an arm's undisturbed samples, over every round."""
     return [s["value"] for r in state["rounds"] for s in r["samples"][arm] if not s["disturbed"]]
+
+
+def paired_values(state: dict, arms: tuple[str, str]) -> tuple[list[float], list[float]]:
+    """Each round's undisturbed value of either arm (the last, where a disturbed sample was
+    measured again), for the rounds that have one of both: pairs in round order."""
+    x, y = [], []
+    for r in state["rounds"]:
+        got = [[s["value"] for s in r["samples"][arm] if not s["disturbed"]] for arm in arms]
+        if got[0] and got[1]:
+            x.append(got[0][-1])
+            y.append(got[1][-1])
+    return x, y
 
 
 def measure(state: dict, arms: tuple[str, str], sample: Callable[[str], dict], rounds: int, seed: int,
