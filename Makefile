@@ -25,7 +25,7 @@ SCALE ?= default
 MACHINE ?=
 SWEEP_ARGS ?=
 BUNDLE ?= $(BUILD)/bundle
-.PHONY: all deps variants configure build scenes beyond target test test-python check-variants check-patches race-check \
+.PHONY: all deps variants configure build scenes beyond target test lint test-python check-variants check-patches race-check \
 	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict ceiling \
 	instructions
 
@@ -37,7 +37,8 @@ deps:
 	  echo "installing:" $$missing; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
 	else echo "all Debian packages present"; fi
-	@$(PYTHON) -c "import matplotlib, numpy, scipy, tqdm, pytest" 2>/dev/null || $(PYTHON) -m pip install -q -r scripts/requirements.txt
+	@($(PYTHON) -c "import matplotlib, numpy, scipy, tqdm, pytest" && $(PYTHON) -m ruff --version) >/dev/null 2>&1 || \
+	  $(PYTHON) -m pip install -q -r scripts/requirements.txt
 
 # CMake prepares the patched copies of base/sbvh itself (scripts/variants.py cmake) and
 # prepares them again whenever base/sbvh or patches/ change.
@@ -87,7 +88,7 @@ check-patches:
 	$(VARIANTS_PY) check
 
 # Every test and check; README "Tests" says what each finds and how long it takes.
-test: check-patches scenes portable-check
+test: lint check-patches scenes portable-check
 	@for c in $(COMPILERS); do echo "== ctest ($$c)"; \
 	  (cd $(BUILD)/$$c && ctest --output-on-failure -j $(JOBS)) || exit 1; done
 	$(MAKE) test-python
@@ -96,6 +97,10 @@ test: check-patches scenes portable-check
 	$(PYTHON) scripts/sweep.py --preset smoke --force --build $(BUILD) --results $(BUILD)/smoke-results --no-progress
 	$(PYTHON) scripts/figures.py --results $(BUILD)/smoke-results
 	$(PYTHON) scripts/report.py --results $(BUILD)/smoke-results
+
+# The Python's style and unused or undefined names (pyproject.toml says which rules).
+lint:
+	$(PYTHON) -m ruff check scripts tests
 
 test-python:
 	SBVH_BUILD=$(abspath $(BUILD)) $(PYTHON) -m pytest -q tests

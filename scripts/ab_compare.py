@@ -6,7 +6,7 @@ NoOpenMP tree bit for bit the same and its 1-thread time within 2%).
 Samples follow the sweep's rules: a sample is one process (`BINARY build SCENE` with its
 warm-up and timed builds, the median of its timed builds), the two arms take turns in an
 order shuffled afresh each round, every rep records wall, CPU, steal and foreign CPU time,
-and a disturbed sample (sweep.rep_disturbance) is measured again, at most twice a round.
+and a disturbed sample (rep_disturbance) is measured again, at most twice a round.
 The verdict is the Hodges-Lehmann ratio B / A with its distribution-free 95% interval:
 "within" when the whole interval lies below 1 + margin, "slower" when it lies above it,
 else "not resolved". Both arms must build the same tree (tree_hash, the structure); whether
@@ -36,14 +36,13 @@ import os
 import sys
 import tempfile
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import sweep  # noqa: E402
-from sbvhlib import commit_build  # noqa: E402
-from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import files, host_speed, paired, paths, probe, runner, stats  # noqa: E402
-from sbvhlib import scenes as scenelib  # noqa: E402
-from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
-from sbvhlib.variants import BASE_VARIANT  # noqa: E402
+from sbvhlib import commit_build, files, host_speed, paired, paths, probe, runner, stats
+from sbvhlib import machine as machinelib
+from sbvhlib import scenes as scenelib
+from sbvhlib.disturbance import rep_disturbance
+from sbvhlib.files import read_json, write_json_atomic
+from sbvhlib.variants import BASE_VARIANT
+
 
 def one_sample(exe, scene, threads, warmup, reps, timeout, guard: host_speed.Guard | None = None):
     with tempfile.TemporaryDirectory(prefix="ab-") as tmp:
@@ -55,7 +54,7 @@ def one_sample(exe, scene, threads, warmup, reps, timeout, guard: host_speed.Gua
         if report is None:
             raise SystemExit(f"ab_compare.py: {exe} build {scene} failed ({done.returncode}): {done.output[-1500:]}")
     timed = paired.timed_reps(report)
-    why = [w for r in timed for w in sweep.rep_disturbance(r, threads)]
+    why = [w for r in timed for w in rep_disturbance(r, threads)]
     return {"value": report["build_ms_median"], "disturbed": bool(why), "disturbance": why[:4],
             "tree_hash": report.get("tree_hash"), "tree_order_hash": report.get("tree_order_hash"),
             **paired.usage_totals(timed), "probe_ms": probe_ms, **(guard.judge(report) if guard else {}),
@@ -133,7 +132,8 @@ def main(argv=None):
     fresh = {"label": args.label, "a": args.a, "b": args.b, "a_sha256": files.sha256_of(args.a),
              "b_sha256": files.sha256_of(args.b), "scene": scene, "scene_sha256": files.sha256_now(scene),
              "threads": args.threads, "warmup": args.warmup,
-             "reps": args.reps, "seed": args.seed, "statistic": args.statistic, "level": args.level, "git": meta["git"], "machine": meta["name"],
+             "reps": args.reps, "seed": args.seed, "statistic": args.statistic, "level": args.level,
+             "git": meta["git"], "machine": meta["name"],
              "cpu_model": meta["cpu_model"], **commits, "rounds": []}
     # A resumed run must measure the same two binaries (by their bytes) the same way.
     state = paired.resume_or_start(out, fresh, ("a", "b", "a_sha256", "b_sha256", "scene", "threads", "warmup", "reps",

@@ -26,11 +26,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import sweep  # noqa: E402
-from sbvhlib import machine, paths  # noqa: E402
-from sbvhlib import scenes as scenelib  # noqa: E402
-from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib import machine, paths
+from sbvhlib import scenes as scenelib
+from sbvhlib import variants as registry
+from sbvhlib.presets import PRESETS
 
 # glibc's libraries: every Linux has them, matched to its own loader, so they stay behind.
 GLIBC = re.compile(r"^(linux-vdso|ld-linux[-\w.]*|lib(c|m|dl|pthread|rt|resolv|util|mvec))\.so")
@@ -145,7 +144,7 @@ def main(argv=None):
     # The preset's shared scenes (generated ones can be made there: scripts/scenes.py).
     catalog = scenelib.catalog()
     carried = []
-    for name in sweep.PRESETS[args.preset].scenes:
+    for name in PRESETS[args.preset].scenes:
         sc = catalog.get(name)
         if sc is None or sc.source != "shared":
             continue

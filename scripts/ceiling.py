@@ -34,25 +34,24 @@ import os
 import sys
 import tempfile
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import sweep  # noqa: E402
-from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import files, host_speed, paired, paths, probe, runner, stats  # noqa: E402
-from sbvhlib import scenes as scenelib  # noqa: E402
-from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
+from sbvhlib import files, host_speed, paired, paths, probe, runner, stats
+from sbvhlib import machine as machinelib
+from sbvhlib import scenes as scenelib
+from sbvhlib.disturbance import DISTURBED, rep_disturbance
+from sbvhlib.files import read_json, write_json_atomic
 
 TIMEOUT_S = 900.0
 
 
 def sibling_disturbance(rep: dict, siblings: int) -> list[str]:
     """Why one timed rep of a copy that ran beside `siblings` others does not count: it was
-    off its CPU or stolen from (sweep.rep_disturbance at 1 thread, foreign time aside), or the
+    off its CPU or stolen from (rep_disturbance at 1 thread, foreign time aside), or the
     CPU time of other processes during it was not that of its siblings running throughout."""
-    why = sweep.rep_disturbance(dict(rep, foreign_cpu_ms=None), 1)
+    why = rep_disturbance(dict(rep, foreign_cpu_ms=None), 1)
     wall, foreign = rep.get("wall_ms") or 0.0, rep.get("foreign_cpu_ms")
     if foreign is None:
         return why + ["no foreign CPU time recorded"]
-    slack = max(sweep.DISTURBED["foreign"] * wall, sweep.DISTURBED["foreign_floor_ms"])
+    slack = max(DISTURBED["foreign"] * wall, DISTURBED["foreign_floor_ms"])
     expected = siblings * wall
     if foreign < expected - slack:
         why.append(f"siblings overlapped only {foreign:.0f} of {expected:.0f} ms")
@@ -81,7 +80,7 @@ def one_sample(exe, scene, copies, warmup, reps, guard: host_speed.Guard | None 
     why = []
     for report in reports:
         for rep in paired.timed_reps(report):
-            why += sibling_disturbance(rep, copies - 1) if copies > 1 else sweep.rep_disturbance(rep, 1)
+            why += sibling_disturbance(rep, copies - 1) if copies > 1 else rep_disturbance(rep, 1)
     values = [r["build_ms_median"] for r in reports]
     timed = [rep for r in reports for rep in paired.timed_reps(r)]
     return {"value": sum(values) / len(values), "copies_ms": values, "disturbed": bool(why), "disturbance": why[:4],

@@ -47,11 +47,10 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sbvhlib import paths, runner, scenes  # noqa: E402
-from sbvhlib.progress import bar as progressbar  # noqa: E402
-from sbvhlib import variants as registry  # noqa: E402
-from sbvhlib.tally import Tally  # noqa: E402
+from sbvhlib import paths, runner, scenes
+from sbvhlib import variants as registry
+from sbvhlib.progress import bar as progressbar
+from sbvhlib.tally import Tally
 
 MEDIUM = 50_000   # triangles from which a scene is "medium"
 LARGE = 500_000   # and "large"

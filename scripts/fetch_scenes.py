@@ -27,9 +27,8 @@ import urllib.parse
 import urllib.request
 import zipfile
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib.files import copy_file_atomic, read_json, sha256_of, write_json_atomic  # noqa: E402
-from sbvhlib.paths import FETCH_CONFIG, ROOT  # noqa: E402
+from sbvhlib.files import copy_file_atomic, read_json, sha256_of, write_json_atomic
+from sbvhlib.paths import FETCH_CONFIG, ROOT
 
 
 class FetchError(Exception):

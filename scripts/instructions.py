@@ -30,12 +30,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib import callgrind, paths, progress, provenance, runner  # noqa: E402
-from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import scenes as sceneslib  # noqa: E402
-from sbvhlib import variants as registry  # noqa: E402
-from sbvhlib.files import read_json, sha256_now, write_json_atomic  # noqa: E402
+from sbvhlib import callgrind, paths, progress, provenance, runner
+from sbvhlib import machine as machinelib
+from sbvhlib import scenes as sceneslib
+from sbvhlib import variants as registry
+from sbvhlib.files import read_json, sha256_now, write_json_atomic
 
 SCHEMA = 1
 ENV = {"OMP_WAIT_POLICY": "passive", "KMP_BLOCKTIME": "0"}

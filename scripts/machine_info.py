@@ -5,11 +5,9 @@ name under results/ that its sweeps use, with --name).
 Usage: machine_info.py [--build build] [--machine NAME] [--name]"""
 import argparse
 import json
-import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib import machine  # noqa: E402
+from sbvhlib import machine
 
 
 def main():

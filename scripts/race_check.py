@@ -33,10 +33,9 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sbvhlib import paths, runner  # noqa: E402
-from sbvhlib import variants as registry  # noqa: E402
-from sbvhlib.tally import Tally  # noqa: E402
+from sbvhlib import paths, runner
+from sbvhlib import variants as registry
+from sbvhlib.tally import Tally
 
 SCENES = [paths.GENERATED_SCENES / "interior-10k.glb", paths.GENERATED_SCENES / "spanning.glb"]
 NESTED_REGION_PATCH = "axis-parallel-for.patch"  # opens a parallel for in each split search
@@ -104,7 +103,8 @@ def main():
         probe_reports.append(r.races)
     nested_judgeable = not any(probe_reports)
     print(f"note: race-free nested-region probe, {PROBE_RUNS} runs: {probe_reports} reports -> nested regions "
-          f"inside tasks are {'judged' if nested_judgeable else 'NOT judgeable by this tool; their nested runs are inconclusive'}")
+          "inside tasks are " + ('judged' if nested_judgeable else
+                                 'NOT judgeable by this tool; their nested runs are inconclusive'))
     runs = []
     for v in openmp:
         runs.append((v.name, {}))

@@ -12,12 +12,10 @@ import argparse
 import os
 import re
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sbvhlib import paths, runner  # noqa: E402
-from sbvhlib import scenes as scenelib  # noqa: E402
-from sbvhlib.files import read_json, write_json_atomic  # noqa: E402
+from sbvhlib import paths, runner
+from sbvhlib import scenes as scenelib
+from sbvhlib.files import read_json, write_json_atomic
 
 ROOT = str(paths.ROOT)
 DEFAULT_MANIFEST = str(paths.MANIFEST)

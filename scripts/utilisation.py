@@ -19,15 +19,13 @@ so a busy fraction is an upper bound on useful work; waits are not inflated by i
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib import machine as machinelib  # noqa: E402
-from sbvhlib import paths  # noqa: E402
-from sbvhlib.files import write_json_atomic  # noqa: E402
+from sbvhlib import machine as machinelib
+from sbvhlib import paths, traced_build
+from sbvhlib.files import write_json_atomic
 
 # ompt_sync_region_t
 SYNC_KINDS = {1: "barrier", 2: "barrier", 3: "barrier", 4: "barrier", 5: "taskwait", 6: "taskgroup",
@@ -170,10 +168,9 @@ def utilisation(path: Path, builds: int = 2, bins: int = 20) -> dict:
 
 def traced_run(variant: str, scene: Path, threads: int, compiler: str, build: Path, trace: Path) -> dict:
     """One traced process (a warm-up and one timed build), run as predict.py runs its traces."""
-    import predict
     if compiler != "clang":
         raise SystemExit("utilisation.py: only the clang builds can be traced (libgomp has no OMPT)")
-    s = predict.build_once(build, compiler, variant, scene, threads, trace)
+    s = traced_build.build_once(build, compiler, variant, scene, threads, trace)
     if s is None:
         raise SystemExit(f"utilisation.py: the traced {variant} build of {scene} timed out")
     return s

@@ -38,10 +38,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sbvhlib import paths  # noqa: E402
-from sbvhlib import variants as registry  # noqa: E402
-from sbvhlib.tally import Tally  # noqa: E402
+from sbvhlib import paths
+from sbvhlib import variants as registry
+from sbvhlib.tally import Tally
 
 if os.environ.get("SBVH_BUILDER"):
     paths.BUILDER = Path(os.environ["SBVH_BUILDER"]).resolve()
@@ -141,7 +140,7 @@ def check_series(v: registry.Variant, patches_dir: Path) -> tuple[list[str], str
         if not problems:
             for other in (q, g):
                 if tree_digest(other / "base" / "sbvh") != tree_digest(tree):
-                    problems.append(f"quilt, git apply and GNU patch disagree on the patched tree")
+                    problems.append("quilt, git apply and GNU patch disagree on the patched tree")
                     break
         return problems, None if problems else tree_digest(tree)
 

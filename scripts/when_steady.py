@@ -35,8 +35,7 @@ import subprocess
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from sbvhlib import machine, paths, probe  # noqa: E402
+from sbvhlib import machine, paths, probe
 
 RESUMABLE = 3          # the slowed-host rule's exit status: the same command resumes the run
 DIRTY = 5

@@ -1,5 +1,5 @@
-"""Shared pieces of the Python test suites (run with `python3 -m pytest tests`): the scripts'
-folder on sys.path, a fake sbvh binary that writes the JSON the real ones write, and an
+"""Shared pieces of the Python test suites (run with `python3 -m pytest tests`; pyproject.toml
+puts scripts/ and tests/ on the import path): a fake sbvh binary that writes the JSON the real ones write, and an
 environment of fake builds and scenes for the sweep tests."""
 from __future__ import annotations
 
@@ -8,17 +8,14 @@ import io
 import json
 import os
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import numpy as np
+import pytest
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from sbvhlib import paths  # noqa: E402
-from sbvhlib import variants as registry  # noqa: E402
+from sbvhlib import paths
+from sbvhlib import variants as registry
 
 ROOT = str(paths.ROOT)
 
@@ -89,7 +86,8 @@ if cmd == "build":
             times.append(ms)
     rep = {"build_ms": times, "build_ms_median": sorted(times)[len(times) // 2], "sah": 12.5, "triangles": 100,
            "references": 110, "nodes": 99, "leaves": 50, "depth": 9, "variant": variant, "compiler": compiler,
-           "threads": threads, "openmp_runtime": rt, "tree_hash": "dcba" if fault["other_tree"] else "abcd", "tree_order_hash": order,
+           "threads": threads, "openmp_runtime": rt, "tree_hash": "dcba" if fault["other_tree"] else "abcd",
+           "tree_order_hash": order,
            "scene": scene, "scene_name": os.path.basename(scene), "rep_usage": rep_usage}
     if "--verify" in args:
         rep["verify"] = {"ok": not fault["bad_verify"], "errors": ["node 3: planted"] if fault["bad_verify"] else []}

@@ -2,8 +2,8 @@
 of a fake build (conftest.FakeEnv): a build that fails or does not verify, a different tree,
 a serial-recursion variant whose node order moved, a different rendered image; and pass a
 fake build without faults."""
-import io
 import contextlib
+import io
 
 import pytest
 
@@ -50,7 +50,9 @@ def test_large_scenes_take_every_variant_with_one_compiler_and_the_base_with_all
     once per compiler; a large one every variant with the large compilers only, the base with
     every compiler (verified on each); the largest scenes come first."""
     from pathlib import Path
-    from sbvhlib import scenes, variants as registry
+
+    from sbvhlib import scenes
+    from sbvhlib import variants as registry
     small = scenes.Scene("small", Path("/s.glb"), "generated", 1_000)
     medium = scenes.Scene("medium", Path("/m.glb"), "shared", check_variants.MEDIUM)
     large = scenes.Scene("large", Path("/l.glb"), "shared", check_variants.LARGE)

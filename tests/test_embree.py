@@ -13,18 +13,16 @@ import re
 import shutil
 import struct
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
+import figures
+import report
+import sweep
 from conftest import ROOT, quiet, real_binary
 from sbvhlib import meshconv, paths
 from sbvhlib import results as resultslib
-
-import figures  # noqa: E402
-import report  # noqa: E402
-import sweep  # noqa: E402
 
 SCENE = paths.GENERATED_SCENES / "interior-10k.glb"
 
@@ -171,7 +169,7 @@ def test_configures_without_embree(tmp_path):
         pytest.skip("no cmake")
     build = tmp_path / "build"
     r = run(["cmake", "-S", ROOT, "-B", build, "-DSBVH_WITH_EMBREE=OFF", "-DSBVH_BUILD_TESTS=OFF",
-             f"-DSBVH_VARIANTS=NoOpenMP", f"-DSBVH_VARIANT_ROOT={tmp_path / 'variants'}"])
+             "-DSBVH_VARIANTS=NoOpenMP", f"-DSBVH_VARIANT_ROOT={tmp_path / 'variants'}"])
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     assert "Embree driver (tools/embree/sbvh-embree): not built (SBVH_WITH_EMBREE=OFF)" in r.stdout
     assert not (build / "tools" / "embree").exists()

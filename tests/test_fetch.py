@@ -16,6 +16,7 @@ import fetch_scenes
 from conftest import quiet, real_binary
 from sbvhlib import files, meshconv
 
+
 def small_obj(path):
     with open(path, "w") as f:
         f.write("# quad and a triangle with negative indices\no quad\n"

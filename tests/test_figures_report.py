@@ -10,6 +10,7 @@ import figures
 import report
 import synthetic
 from conftest import quiet
+from sbvhlib import figures as figlib
 from sbvhlib import stats
 
 THREADS_32 = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]
@@ -18,8 +19,8 @@ THREADS_32 = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]
 def test_every_variant_has_a_colour_of_its_own():
     """A figure tells the variants apart by colour first (a group shares a line style), so no
     two variants of the registry may share one: the palette must grow with the registry."""
-    colours = list(figures.COLORS.values())
-    assert len(colours) == len(set(colours)), sorted(figures.COLORS.items(), key=lambda kv: kv[1])
+    colours = list(figlib.COLORS.values())
+    assert len(colours) == len(set(colours)), sorted(figlib.COLORS.items(), key=lambda kv: kv[1])
 
 
 def test_figures_from_synthetic_results(tmp_path):
@@ -144,3 +145,55 @@ def test_hierarchical_ratio_matches_the_plain_two_level_bootstrap():
         assert lo <= r <= hi or stat == "cv"
         width = ref_hi - ref_lo
         assert abs(lo - ref_lo) < 0.05 * width and abs(hi - ref_hi) < 0.05 * width, (stat, lo, hi, ref_lo, ref_hi)
+
+
+def test_every_figure_labels_its_axes_plainly_and_has_a_legend(tmp_path, monkeypatch):
+    """Issue 41, item 6: every plotted panel of every figure has its axis labels, a title (its
+    own or the figure's) and a legend; a log axis's tick labels are plain numbers (1, 2, 4, 8,
+    0.5), never 6x10^0. Inspects the figures themselves, drawn, not only their files."""
+    import re
+    d = str(tmp_path)
+    synthetic.write(d, "synth-32c", 32, THREADS_32, synthetic.Model(seed=2, timed_out=[("gcc", "ParallelFor", 32)]))
+    seen = []
+    real_save = figlib.save
+
+    def inspect(fig, out_dir, name, written):
+        fig.canvas.draw()
+        seen.append(name)
+        for ax in fig.axes:
+            if not ax.get_visible() or not ax.axison or not (ax.lines or ax.collections or ax.patches):
+                continue   # an image panel or an empty grid cell
+            where = f"{name}, panel {ax.get_title()!r}"
+            assert ax.get_xlabel(), f"{where}: no x label"
+            assert ax.get_title() or (fig._suptitle and fig._suptitle.get_text()), f"{where}: no title"
+            row_has_y = any(a.get_ylabel() for a in fig.axes if a.get_position().y0 == ax.get_position().y0)
+            assert ax.get_ylabel() or row_has_y, f"{where}: no y label in its row"
+            legend = ax.get_legend() or (fig.legends[0] if fig.legends else None)
+            # A categorical axis (box plots per variant) names its series in its tick labels instead.
+            names = [t.get_text() for t in ax.get_xticklabels() if t.get_text()]
+            categorical = bool(names) and not any(re.fullmatch(r"[-0-9.,\u2212 ]+", t) for t in names)
+            assert categorical or (legend is not None and legend.get_texts()), f"{where}: no legend"
+            for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
+                if scale != "log":
+                    continue
+                labels = [t.get_text() for t in axis.get_ticklabels(which="both") if t.get_visible() and t.get_text()]
+                assert labels, f"{where}: a log axis without tick labels"
+                bad = [t for t in labels if not re.fullmatch(r"-?[0-9]+(\.[0-9]+)?", t)]
+                assert not bad, f"{where}: log tick labels {bad} are not plain numbers"
+        real_save(fig, out_dir, name, written)
+
+    monkeypatch.setattr(figlib, "save", inspect)
+    with quiet():
+        assert figures.main(["--results", d]) == 0
+    assert any(n.startswith("fig7_build_time_clang") for n in seen) and len(seen) >= 8, seen
+
+
+def test_a_panel_missing_points_says_why():
+    """A scene's panel that lacks the 1-thread points the others have says so, and why where
+    the preset leaves them out on large scenes; any other gap is named."""
+    panels = {"dragon": {("Tasks", 2)}, "bunny": {("Tasks", 1), ("Tasks", 2)}}
+    notes = figlib.missing_note(panels, "default")
+    assert list(notes) == ["dragon"] and "1-thread" in notes["dragon"] and "500,000 triangles" in notes["dragon"]
+    assert figlib.missing_note(panels, None) == {"dragon": "not measured on this scene: Tasks at 1"}
+    assert figlib.missing_note({"a": {("Tasks", 2)}, "b": {("Tasks", 2)}}, "default") == {}
+    assert figlib.plain_number(6.0) == "6" and figlib.plain_number(0.25) == "0.25" and figlib.plain_number(1e6) == "1000000"

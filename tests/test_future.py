@@ -111,6 +111,7 @@ def write_cells(root, preset, cells, rng_seed=3):
     """Cells as sweep.py writes them: {(scene, variant, threads): true median ms}, 6 samples
     each with 2% noise; every tree the base's unless the variant's name says "Wrong"."""
     import numpy as np
+
     from sbvhlib import files
     rng = np.random.default_rng(rng_seed)
     pdir = os.path.join(root, "synth-2c", preset)
@@ -252,6 +253,7 @@ def test_the_target_is_also_judged_paired_by_round(tmp_path):
     round: the unpaired interval of 4000 / 1950 = 2.05x holds 1.9 ("not resolved"), while the
     ratio paired by round lies above it ("met"), and the line says how many rounds it pairs."""
     import numpy as np
+
     from sbvhlib import beyond
     write_cells(str(tmp_path), "target", {("dragon", "NoOpenMP", 1): 4000.0, ("dragon", "TaskingOnly", 2): 2400.0,
                                           ("dragon", "FutureLeafFirst", 2): 1950.0})

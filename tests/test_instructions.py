@@ -8,9 +8,8 @@ import shutil
 
 import pytest
 
-from sbvhlib import callgrind, files, paths, work_counts
-
 import instructions  # scripts/ is on the path (conftest)
+from sbvhlib import callgrind, files, paths, work_counts
 
 # main (in prog) costs 5 + 7 of its own and calls memset (in libc) once, whose inclusive cost
 # 100 on the line after `calls=` is not main's; memset's own cost is 100; a second visit to
@@ -204,8 +203,9 @@ def test_an_unknown_scene_is_refused(tmp_path):
 def test_same_sources_asks_git_about_the_builder_paths_only(tmp_path):
     """Two commits that differ only outside the builder's sources have the same sources; one
     that changes base/ does not; a commit git does not have cannot be judged."""
-    from sbvhlib import machine
     import subprocess
+
+    from sbvhlib import machine
 
     def git(*args):
         return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,

@@ -56,6 +56,7 @@ def test_a_scene_collapsed_to_a_point_is_an_error_naming_it(tmp_path):
     if exe is None:
         pytest.skip("needs sbvh-NoOpenMP (make)")
     import numpy as np
+
     from sbvhlib import meshconv
     scene = tmp_path / "point.glb"
     meshconv.write_glb(scene, np.full((3, 3), 1e7, dtype=np.float32), np.array([[0, 1, 2]], dtype=np.uint32))

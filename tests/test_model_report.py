@@ -11,6 +11,7 @@ import figures
 import report
 from conftest import quiet
 from sbvhlib import model as modellib
+from sbvhlib import report as reportlib
 from sbvhlib.files import write_json_atomic
 
 THREADS = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128]
@@ -61,7 +62,7 @@ def write(root, s8, error, cal_error=0.9):
 
 
 def verdicts(p):
-    return {row[0]: row[2] for row in report.predicted_verdicts(p)}
+    return {row[0]: row[2] for row in reportlib.predicted_verdicts(p)}
 
 
 def test_validation_errors_leave_the_calibration_scene_out(tmp_path):
@@ -114,7 +115,7 @@ def test_the_target_is_met_only_when_all_its_cells_are_judged(tmp_path):
             write_json_atomic(os.path.join(str(root), "m-16c", "model", "hairball-200k.json"),
                               scene("hairball-200k", 4.0, hairball_error))
             p = modellib.load(str(root))["m-16c"]
-        return [x for x in report.model_section({"m-16c": p}) if x.startswith("Target (issue 10)")]
+        return [x for x in reportlib.model_section({"m-16c": p}) if x.startswith("Target (issue 10)")]
 
     lines = target_lines(tmp_path / "a")
     assert len(lines) == 2 and all(x.endswith("**not tested in full**.") for x in lines), lines
@@ -136,7 +137,7 @@ def test_graphs_of_p_threads_get_their_own_table_and_the_beyond_note(tmp_path):
             "work_ms": BASE_MS, "raw_work_ratio": r, "traced_ms": 990.0}
         for t, r in (("2", 1.04), ("16", 0.98), ("64", 1.01))})
     d["variants"]["FutureLeafFirstParallelTop"] = variant(tasking_curve(5.0), 0.0)
-    text = "\n".join(report.graphs_by_threads(p))
+    text = "\n".join(reportlib.graphs_by_threads(p))
     row = next(x for x in text.splitlines() if "FutureParallelTop" in x)
     assert "1,000 / 2,000 / 9,000 / 33,000" in row and "50 / 200 / 25 / 6" in row and "0.980 .. 1.040" in row
     assert "FutureLeafFirstParallelTop" not in text, "no graphs of P threads: no row"

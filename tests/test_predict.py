@@ -149,7 +149,7 @@ class FakeSweep:
 def test_sweep_times_of_another_tree_are_not_the_prediction_s_measurement():
     """measured_ms compares a prediction with the sweep only where the sweep built the traced
     tree: a sweep of an older base (another tree_hash) is left out, not mixed in."""
-    import predict
+    from sbvhlib import prediction as predict
 
     mr = FakeSweep()
     assert set(predict.measured(mr, "s", "clang", "Tasks")) == {"1", "2"}, "no tree given: every cell"
@@ -161,7 +161,7 @@ def test_sweep_times_of_another_tree_are_not_the_prediction_s_measurement():
 def test_remeasure_puts_a_later_sweep_beside_a_stored_prediction(tmp_path):
     """--remeasure (make reproduce, after its sweep): the sweep's medians of the traced tree go
     beside a stored prediction, replacing stale ones; the prediction itself is left as it was."""
-    import predict
+    from sbvhlib import prediction as predict
 
     pred = {"schema": predict.SCHEMA, "scene": "s", "variants": {v: {
         "tree_hash": "new", "predicted_ms": {"1": 90.0, "2": 50.0}, "measured_ms": {"1": 1.0},

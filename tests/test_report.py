@@ -4,8 +4,8 @@ and a 2-thread machine alone. The report must give each claim the verdict its mo
 never the opposite one, and say "cannot be tested" where the threads are missing."""
 import pytest
 
-import report
 import synthetic
+from sbvhlib import report
 
 THREADS_32 = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]
 ALL = ["1", "2", "3", "4a", "4b", "5a", "5b", "5c", "5d", "5e", "6a", "6b", "6c", "7a", "7b", "8", "9"]
@@ -91,6 +91,40 @@ def test_a_machine_with_only_the_beyond_presets_gives_no_paper_verdict(tmp_path)
         (tmp_path / machine / preset / "cells").mkdir(parents=True)
     assert sorted(resultslib.load(str(tmp_path))) == ["study-2c"]
     assert sorted(resultslib.load(str(tmp_path), "beyond")) == ["beyond-2c"]
+
+
+def test_the_first_screen_names_what_each_verdict_rests_on(tmp_path, monkeypatch):
+    """Issue 41, item 4: beside every verdict, the result set, project commit and dates it comes
+    from (the machine that decides it); then plain sentences counting how the claims fell and
+    saying which result set was measured with an older builder than today's."""
+    from sbvhlib import result_basis
+    monkeypatch.setattr(result_basis, "builder_changes_since", lambda commit, root=None: 3)
+    v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], synthetic.Model(holds=True)),
+                                  ("synth-32c", 32, THREADS_32, synthetic.Model(holds=True, seed=2))])
+    head = text.split("## Predicted")[0].split("## Machines")[0]
+    rows = [r for r in head.splitlines() if r.startswith("| ") and not r.startswith("| #")]
+    assert len(rows) == len(ALL), rows
+    for r in rows:  # every claim decided by the 32-thread set, which can test all of them
+        assert "`results/synth-32c/default` at fffffff" in r and "(on synth" not in r, r
+    assert "rests on" in head.splitlines()[[i for i, r in enumerate(head.splitlines()) if r.startswith("| #")][0]]
+    assert f"Of the paper's {len(ALL)} claims and parts of claims: *holds* {len(ALL)} (" in head
+    assert "3 commits since then change the builder's sources (base, patches" in head and "`results/synth-2c/default`" in head
+    # A 2-thread set alone: its scaling claims wait for a many-core machine, and say so.
+    monkeypatch.setattr(result_basis, "builder_changes_since", lambda commit, root=None: 0)
+    _, text = verdicts(tmp_path / "two", [("synth-2c", 2, [1, 2], synthetic.Model(holds=True))])
+    head = text.split("## Machines")[0]
+    assert "go to 2 threads" in head and "older builder" not in head
+    assert f"*cannot be tested on this machine* {len(NEED_MANY)} (" in head
+
+
+def test_a_result_set_knows_whether_the_builder_changed_since():
+    from sbvhlib import result_basis
+    assert result_basis.builder_changes_since("HEAD") == 0
+    assert result_basis.builder_changes_since("f" * 40) is None   # not in this repository
+    b = result_basis.basis("m", "default", [{"git": {"commit": "a" * 40, "dirty": True},
+                                             "samples": [{"started": "2026-12-02T10:00:00+00:00"},
+                                                         {"started": "2026-12-01T09:00:00+00:00"}]}])
+    assert b.short() == "`results/m/default` at aaaaaaa (dirty), 2026-12-01..2026-12-02" and b.staleness() is None
 
 
 # ---------------------------------------------------------------- how one claim is decided

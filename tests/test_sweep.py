@@ -5,7 +5,6 @@ without taking any sample twice, cell files are atomic, time-outs are kept as lo
 and two real cells when build/gcc/base/sbvh-NoOpenMP exists."""
 import contextlib
 import io
-import json
 import os
 import shutil
 import signal
@@ -18,8 +17,12 @@ import pytest
 
 import sweep
 from conftest import ROOT, FakeEnv, quiet, real_binary
-from sbvhlib import files, paths, provenance
+from sbvhlib import disturbance, files, paths, presets, provenance
+from sbvhlib import machine as machinelib
 from sbvhlib import results as resultslib
+from sbvhlib import scenes as scenelib
+from sbvhlib import sweep as sweeplib
+from sbvhlib.sweep import cells as sweep_cells
 
 
 def run_sweep(argv):
@@ -102,7 +105,7 @@ def test_disturbed_samples_are_measured_again_and_left_out(fake_env, monkeypatch
     recs = records(fx)
     tasks = recs["build/alpha/gcc/Tasks/t002.json"]
     # Every sample of Tasks is disturbed: each round measures it 1 + RETRIES times.
-    assert len(tasks["samples"]) == 2 * (1 + sweep.RETRIES)
+    assert len(tasks["samples"]) == 2 * (1 + sweep_cells.RETRIES)
     assert all(s["disturbed"] and "steal" in s["disturbance"][0] for s in tasks["samples"])
     assert [s["retry_of"] is not None for s in tasks["samples"]] == [False, True, True] * 2
     assert tasks["precision"]["disturbed_samples"] == 6
@@ -114,12 +117,12 @@ def test_disturbed_samples_are_measured_again_and_left_out(fake_env, monkeypatch
 
 def test_rep_disturbance_thresholds():
     quiet_rep = {"wall_ms": 1000, "cpu_ms": 995, "steal_ms": 10, "foreign_cpu_ms": 20}
-    assert sweep.rep_disturbance(quiet_rep, 1) == []
-    assert sweep.rep_disturbance(dict(quiet_rep, steal_ms=80), 2)[0].startswith("steal")
-    assert sweep.rep_disturbance(dict(quiet_rep, foreign_cpu_ms=150), 2)[0].startswith("other processes")
-    assert sweep.rep_disturbance(dict(quiet_rep, cpu_ms=700), 1)[0].startswith("off the CPU")
-    assert sweep.rep_disturbance(dict(quiet_rep, cpu_ms=700), 2) == [], "off-CPU time only counts at 1 thread"
-    assert sweep.rep_disturbance({"wall_ms": 40, "cpu_ms": 40, "steal_ms": 10, "foreign_cpu_ms": 20}, 1) == [], \
+    assert disturbance.rep_disturbance(quiet_rep, 1) == []
+    assert disturbance.rep_disturbance(dict(quiet_rep, steal_ms=80), 2)[0].startswith("steal")
+    assert disturbance.rep_disturbance(dict(quiet_rep, foreign_cpu_ms=150), 2)[0].startswith("other processes")
+    assert disturbance.rep_disturbance(dict(quiet_rep, cpu_ms=700), 1)[0].startswith("off the CPU")
+    assert disturbance.rep_disturbance(dict(quiet_rep, cpu_ms=700), 2) == [], "off-CPU time only counts at 1 thread"
+    assert disturbance.rep_disturbance({"wall_ms": 40, "cpu_ms": 40, "steal_ms": 10, "foreign_cpu_ms": 20}, 1) == [], \
         "below the jiffy floors nothing is called a disturbance"
 
 
@@ -156,7 +159,7 @@ def test_dry_run_and_list_run_nothing(fake_env):
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
         assert sweep.main(fx.args("--dry-run", "--no-noise")) == 0
     assert not fx.calls() and not fx.cells(), "dry run ran or wrote something"
-    lines = [l for l in out.getvalue().splitlines() if l.startswith("pending")]
+    lines = [ln for ln in out.getvalue().splitlines() if ln.startswith("pending")]
     # smoke: 2 scenes x 2 compilers x (1 + 7 x 2) builds, 8 renders, 5 relayout renders (the
     # base and the 4 variants whose recursion is parallel), 1 convergence
     assert len(lines) == 60 + 8 + 5 + 1, f"expected 74 pending cells, listed {len(lines)}"
@@ -167,8 +170,8 @@ def test_kinds_select_cells(fake_env):
     out = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
         assert sweep.main(fx.args("--dry-run", "--kinds", "render", "relayout")) == 0
-    lines = [l for l in out.getvalue().splitlines() if l.startswith("pending")]
-    assert len(lines) == 8 + 5 and all(" render/" in l or " relayout/" in l for l in lines), lines
+    lines = [ln for ln in out.getvalue().splitlines() if ln.startswith("pending")]
+    assert len(lines) == 8 + 5 and all(" render/" in ln or " relayout/" in ln for ln in lines), lines
 
 
 def test_timeout_is_recorded_as_a_lower_bound_and_kept(fake_env, monkeypatch):
@@ -262,11 +265,11 @@ def test_manycore_preset_cells(fake_env):
     """A 16-core machine: dragon; the base at 1 thread, the tasking variants at 2-16 (claims 1, 2,
     4), the axis-only ones at 3 and 16 (claim 6 compares those), ParallelFor at 2, 8, 16 (7)."""
     fx = fake_env
-    p = sweep.PRESETS["manycore"]
+    p = presets.PRESETS["manycore"]
     assert p.scenes == ("dragon",) and p.threads == (1, 2, 4, 8, 12, 16)
     args = sweep.parse_args(["--preset", "manycore", "--build", fx.build, "--scenes", fx.scenes[0]])
-    cfg, scenes, _ = sweep.configure(args)
-    cells = sweep.make_cells(cfg, scenes)
+    cfg, scenes, _ = sweeplib.configure(args)
+    cells = sweeplib.make_cells(cfg, scenes)
     got = sorted((c.kind, c.compiler, c.variant, c.threads) for c in cells)
     want = sorted([("build", c, "NoOpenMP", 1) for c in ("gcc", "clang")] +
                   [("build", c, v, t) for c in ("gcc", "clang") for v in MANYCORE_TASKING for t in (2, 4, 8, 12, 16)] +
@@ -275,19 +278,19 @@ def test_manycore_preset_cells(fake_env):
     assert got == want
     assert cfg.warmup == 0 and cfg.reps == 1 and cfg.render is None and cfg.noise is None
     # --threads replaces every variant's thread counts, as it does elsewhere.
-    cfg, scenes, _ = sweep.configure(sweep.parse_args(["--preset", "manycore", "--build", fx.build, "--scenes",
+    cfg, scenes, _ = sweeplib.configure(sweep.parse_args(["--preset", "manycore", "--build", fx.build, "--scenes",
                                                        fx.scenes[0], "--threads", "1", "4"]))
-    assert {c.threads for c in sweep.make_cells(cfg, scenes) if c.variant == "NoTaskingFor"} == {1, 4}
+    assert {c.threads for c in sweeplib.make_cells(cfg, scenes) if c.variant == "NoTaskingFor"} == {1, 4}
 
 
 def test_target_preset_cells(fake_env):
     """Issue 12's targets: dragon, the base at 1 thread, the variants they compare at 2 only,
     clang, and Embree at 2 where its driver is built."""
     fx = fake_env
-    cfg, scenes, _ = sweep.configure(sweep.parse_args(["--preset", "target", "--build", fx.build, "--scenes",
+    cfg, scenes, _ = sweeplib.configure(sweep.parse_args(["--preset", "target", "--build", fx.build, "--scenes",
                                                        fx.scenes[0]]))
-    got = sorted((c.compiler, c.variant, c.threads) for c in sweep.make_cells(cfg, scenes) if c.kind == "build")
-    want = [("clang", "NoOpenMP", 1)] + [("clang", v, 2) for v in sweep.PRESETS["target"].variants[1:]]
+    got = sorted((c.compiler, c.variant, c.threads) for c in sweeplib.make_cells(cfg, scenes) if c.kind == "build")
+    want = [("clang", "NoOpenMP", 1)] + [("clang", v, 2) for v in presets.PRESETS["target"].variants[1:]]
     if cfg.embree:
         want.append((cfg.embree, "Embree", 2))
     assert got == sorted(want)
@@ -304,19 +307,19 @@ def test_manycore_results_are_the_study_of_their_machine(fake_env):
 
 
 def test_manycore_preset_ends_within_9_minutes():
-    p = sweep.PRESETS["manycore"]
+    p = presets.PRESETS["manycore"]
     # No sample starts after budget_s and none outlives its time-out (time-outs are clipped to
     # [timeout_min, timeout_max]); the rest is the sweep's start (machine probe) and its end.
     assert p.budget_s + max(p.timeout_min, p.timeout_max) + 15 <= 9 * 60
     # A timed-out gcc ParallelFor sample bounds the build below by timeout_factor x the base
     # (one timed build, no warm-up): at least claim 7a's 2x with 10% to spare for the base's spread.
     assert p.warmup + p.reps == 1 and p.timeout_factor >= 2.0 * 1.1
-    cfg = sweep.configure(sweep.parse_args(["--preset", "manycore", "--scenes", __file__]))[0]
-    scene = sweep.scenelib.Scene("dragon", None, "shared", 871414)
+    cfg = sweeplib.configure(sweep.parse_args(["--preset", "manycore", "--scenes", __file__]))[0]
+    scene = scenelib.Scene("dragon", None, "shared", 871414)
     for base in (None, 10.0, 4500.0, 1e6):
         for v in ("NoOpenMP", "ParallelFor"):
-            cell = sweep.Cell("build", scene, "gcc", v, 16, p.sampling)
-            assert sweep.sample_timeout(cfg, cell, base) <= p.timeout_max
+            cell = sweeplib.Cell("build", scene, "gcc", v, 16, p.sampling)
+            assert sweeplib.sample_timeout(cfg, cell, base) <= p.timeout_max
 
 
 def test_machine_of_a_copy_without_git_or_cmake_cache(fake_env, monkeypatch):
@@ -334,11 +337,11 @@ def test_machine_of_a_copy_without_git_or_cmake_cache(fake_env, monkeypatch):
 
 
 def test_thread_ladder_and_machine_name():
-    assert sweep.thread_ladder(2) == [1, 2]
-    assert sweep.thread_ladder(8) == list(range(1, 9))
-    lad = sweep.thread_ladder(56)
+    assert presets.thread_ladder(2) == [1, 2]
+    assert presets.thread_ladder(8) == list(range(1, 9))
+    lad = presets.thread_ladder(56)
     assert lad[:8] == list(range(1, 9)) and lad[-1] == 56 and 20 in lad, lad
-    assert sweep.parse_threads(["1-3", "8,16"]) == [1, 2, 3, 8, 16]
+    assert presets.parse_threads(["1-3", "8,16"]) == [1, 2, 3, 8, 16]
     from sbvhlib import machine
     assert machine.cpu_slug("Intel(R) Xeon(R) w7-3465X") == "intel-xeon-w7-3465x"
     assert machine.cpu_slug("Intel(R) Core(TM) i7-6700K CPU @ 4.00GHz") == "intel-core-i7-6700k"
@@ -377,7 +380,7 @@ def test_every_sample_records_the_host_probe(fake_env):
     """Each sample carries the host-speed probe (sbvhlib/probe.py) timed before and after its
     process, and the report summarises it: its spread, and Spearman's rho of the samples'
     times (over their cells' medians) against it."""
-    import report
+    from sbvhlib import report
     fx = fake_env
     fx.scenes = fx.scenes[:1]
     argv = fx.args("--variants", "NoOpenMP", "--compilers", "gcc", "--threads", "1", "--no-render", "--no-noise")
@@ -590,7 +593,7 @@ def test_cells_measured_from_other_builder_sources_start_again(fake_env, monkeyp
     assert provenance.measured_from_other_sources(dict(old, dirty=True), now) is None, "a dirty tree: git cannot tell"
     assert provenance.measured_from_other_sources({}, now) is None
     # This run's tree as clean and without `sources` too, whatever the checkout's state.
-    monkeypatch.setattr(sweep.machinelib, "git_info", lambda root=None: {"commit": "e" * 40, "dirty": False,
+    monkeypatch.setattr(machinelib, "git_info", lambda root=None: {"commit": "e" * 40, "dirty": False,
                                                                           "branch": "main", "sources": None})
     assert run_sweep(argv) == 0 and len(fx.calls()) == 3 * first, "git said the sources differ"
     monkeypatch.setattr(provenance.machine, "same_sources", lambda a, b: None)

@@ -7,9 +7,8 @@ import sys
 
 import pytest
 
-from sbvhlib import paths
-
 import utilisation as ut  # scripts/ is on the path (conftest)
+from sbvhlib import paths
 
 HEADER = "# sbvh task trace v2\nthread,t_ns,event,a,b,c,d,site\n"
 # Build 1: region 10 on thread 0 alone, [100, 200]; then the serial set-up of build 2, and
@@ -110,7 +109,7 @@ def test_a_real_two_thread_trace_adds_up(tmp_path):
 def test_the_report_shows_the_ranges_over_runs(tmp_path):
     """report.py's section from results/<machine>/utilisation/*.json: one row per machine, scene,
     compiler, variant and thread count, with the range over its runs."""
-    import report
+    from sbvhlib import report
 
     assert report.utilisation_section(str(tmp_path)) == [], "no utilisation folder: no section"
     folder = tmp_path / "m" / "utilisation"

@@ -115,7 +115,7 @@ def test_refresh_re_anchors_patches_after_a_base_edit(tmp_path, patches):
             assert r.returncode == 0, r.stdout + r.stderr
             lines = (work / "base" / "sbvh" / "builder.cpp").read_text().splitlines()
             # each pragma with the next line, which says where it went
-            out[v.name] = [(l.strip(), lines[i + 1].strip()) for i, l in enumerate(lines) if "#pragma omp" in l]
+            out[v.name] = [(ln.strip(), lines[i + 1].strip()) for i, ln in enumerate(lines) if "#pragma omp" in ln]
         return out
 
     before = added_pragmas(patches, builder)

@@ -23,6 +23,7 @@ from pathlib import Path
 from . import paths
 from .variants import BASE_VARIANT
 
+
 class BuildError(Exception):
     pass
 
@@ -69,7 +70,8 @@ def binary(rev: str, compiler: str = "clang", variant: str = BASE_VARIANT, build
             src.parent.mkdir(parents=True, exist_ok=True)
             shutil.move(str(part), str(src))  # whole or not at all: a half export is never taken for one
     progress(f"building {name} of {sha[:12]} with {compiler} in {out}")
-    steps = [["cmake", "-S", str(src), "-B", str(out), "-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_CXX_COMPILER={paths.CXX[compiler]}",
+    steps = [["cmake", "-S", str(src), "-B", str(out), "-DCMAKE_BUILD_TYPE=Release",
+              f"-DCMAKE_CXX_COMPILER={paths.CXX[compiler]}",
               f"-DSBVH_VARIANTS={variant}", "-DSBVH_BUILD_TESTS=OFF", "-DSBVH_WITH_EMBREE=OFF",
               f"-DSBVH_VARIANT_ROOT={out / 'variants'}"],
              ["cmake", "--build", str(out), "-j", str(jobs), "--target", name]]

@@ -1,7 +1,7 @@
 """Is the host as fast as when this machine's other result sets were measured?
 
 A host that runs the VM's CPUs slower takes no time away from it, so neither steal nor other
-processes' CPU shows it (sweep.rep_disturbance). On intel-xeon-2c on 2026-12-20 every cell of
+processes' CPU shows it (sbvhlib/disturbance.py). On intel-xeon-2c on 2026-12-20 every cell of
 a target run took 2.0-3.7x as long as two days before, with a median steal of 10 ms a rep
 (results/intel-xeon-2c/slow-host-target). What every result set of a machine has in common is
 the base built at 1 thread, so its median in one set is set against its medians in the
@@ -116,7 +116,8 @@ def report_lines(mr: resultslib.MachineResults) -> list[str]:
     for key, (m, commit, sha) in sorted(_base_medians(mr).items(), key=lambda kv: (kv[0][0], kv[0][1])):
         ref = refs[key].on_file(sha) if key in refs else None
         if ref is None:
-            alone.append(f"{key[0]} {key[1]} ({'no other set holds it' if key not in refs else 'the others measured another file of it'})")
+            why = "no other set holds it" if key not in refs else "the others measured another file of it"
+            alone.append(f"{key[0]} {key[1]} ({why})")
             continue
         r = ref.ratio(m)
         parts.append(f"{key[0]} {key[1]} {r:.2f}x ({m:.0f} ms; {ref.describe()})")

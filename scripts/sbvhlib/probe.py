@@ -1,6 +1,6 @@
 """The host-speed probe: a fixed piece of arithmetic, timed before and after every sample.
 
-The disturbance rule (sweep.rep_disturbance) sees time taken away from this VM: steal, and
+The disturbance rule (sbvhlib/disturbance.py) sees time taken away from this VM: steal, and
 other processes' CPU. A host that runs the VM's CPUs slower takes nothing away, so it shows
 in neither, yet it slows everything the VM runs, this loop too. On amd-epyc-2c 27 NoOpenMP
 dragon builds without any steal took 3521 to 4611 ms, and a fixed C++ loop beside each

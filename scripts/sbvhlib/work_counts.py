@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import os
 
-from . import provenance
+from . import provenance, stats
 from . import results as resultslib
-from . import stats
 from . import variants as registry
-from .paired import timed_reps
 from .files import read_json
 from .markdown import table
+from .paired import timed_reps
 
 # The timing sets a cell's CPU time is taken from, in this order; the cell and the base must
 # both be in the set, since sets differ in host speed (host_speed.py) and a ratio across two

@@ -1,0 +1,109 @@
+"""Per machine: the noise floor (identical arms) and the null controls that every comparison
+on a scene x compiler rests on."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .. import results as resultslib
+from .. import stats
+from ..markdown import table
+from .rules import ALPHA, BASE, NOTASKING, Case, fmt_p, fmt_ratio
+
+
+@dataclass
+class Context:
+    mr: resultslib.MachineResults
+    floor: float = 0.0                 # the noise floor: smallest effect called a difference
+    floor_text: str = "no noise arms measured: floor taken as 0"
+    render_floor: float = 0.0
+    failed_controls: set = field(default_factory=set)
+    failed_render_controls: set = field(default_factory=set)
+    control_lines: list = field(default_factory=list)
+
+    def margin(self, m):
+        """The smallest effect called a difference: the claim's margin, or the noise floor if
+        larger. An unknown floor (too few noise samples) makes every comparison inconclusive
+        through the "*" control (measure_noise); the thresholds only need to stay finite."""
+        return max(m, self.floor if math.isfinite(self.floor) else 0.5)
+
+
+def measure_noise(ctx: Context) -> list[str]:
+    arms = [a for a in ctx.mr.noise_arms() if a]
+    lines = []
+    if len(arms) >= 2:
+        r, ci = stats.ratio(arms[0], arms[1])
+        n0 = ctx.mr.noise[0]
+        if math.isinf(ci[1]):
+            ctx.floor = float("inf")
+            ctx.failed_controls.add("*")
+            ctx.failed_render_controls.add("*")
+            ctx.floor_text = (f"too few samples for an interval ({len(arms[0])} and {len(arms[1])}); every difference "
+                              f"is inconclusive")
+        else:
+            ctx.floor = max(1 - ci[0], ci[1] - 1)
+            ctx.floor_text = (f"{100 * ctx.floor:.1f}% (two arms of {n0['variant']} {n0['compiler']} on {n0['scene']}, "
+                              f"{len(arms[0])} and {len(arms[1])} samples, interleaved: ratio {fmt_ratio(r, ci)})")
+        lines.append(f"Noise floor: {ctx.floor_text}. No effect smaller than it is called a difference.")
+    else:
+        lines.append("Noise floor: not measured (no noise arms in this result set); no floor is applied.")
+    return lines
+
+
+def null_controls(ctx: Context) -> None:
+    mr = ctx.mr
+    rows, cases = [], []
+    for scene in mr.scenes():
+        for c in mr.compilers():
+            rs = mr.build_rounds(scene, c, BASE, 1)
+            odd = [v for r, v in rs if (r or 0) % 2]
+            even = [v for r, v in rs if not (r or 0) % 2]
+            if not odd or not even:
+                continue
+            r, ci = stats.ratio(odd, even)
+            case = Case(f"{BASE} {scene} {c}: odd / even rounds", (scene, c), r, ci)
+            # A control fails when the halves differ: a two-sided test, Holm-corrected below.
+            p_diff = min(1.0, 2 * min(stats.shifted_p(odd, even, 1.0, "greater"), stats.shifted_p(odd, even, 1.0, "less")))
+            cases.append((case, p_diff, len(odd), len(even)))
+    adj = stats.holm([p for _, p, _, _ in cases])
+    for (case, p, n1, n2), pa in zip(cases, adj):
+        failed = pa == pa and pa < ALPHA
+        if failed:
+            ctx.failed_controls.add(case.group)
+        rows.append([case.label, f"{n1} / {n2}", fmt_ratio(case.estimate, case.ci), fmt_p(pa),
+                     "FAILED" if failed else "passed"])
+    # renders of trees identical to the base's
+    rrows, rcases = [], []
+    for scene in mr.scenes("render"):
+        for c in mr.render_compilers(scene):
+            base = mr.render_groups(scene, c, BASE)
+            for v in NOTASKING:
+                g = mr.render_groups(scene, c, v)
+                if base and g:
+                    rcases.append(((scene, c), v, g, base))
+    level = 1 - ALPHA / max(1, len(rcases))  # Bonferroni: the bootstrap gives intervals, not p values
+    widths = []
+    for group, v, g, base in rcases:
+        n1, n2 = len(g), len(base)
+        r, ci = stats.hierarchical_ratio(g, base, level)
+        failed = not (ci[0] <= 1 <= ci[1])
+        widths.append(max(1 - ci[0], ci[1] - 1))
+        if failed:
+            ctx.failed_render_controls.add(group)
+        rrows.append([f"{v} / {BASE} renders, {group[0]} {group[1]}", f"{n1} / {n2} fresh builds",
+                      fmt_ratio(r, ci), "FAILED" if failed else "passed"])
+    ctx.render_floor = max(widths) if widths else 0.0
+    lines = []
+    if rows:
+        lines += [f"{BASE} split by round parity (the same cell, so the halves must not differ; two-sided "
+                  f"Mann-Whitney, Holm over the scenes x compilers):", ""]
+        lines += table(["control", "samples", "ratio [95% interval]", "p (Holm)", "result"], rows) + [""]
+    if rrows:
+        lines += [f"Renders of the axis-only variants' trees, which are {BASE}'s bit for bit (hierarchical "
+                  f"bootstrap, {100 * (1 - ALPHA)}% family-wise intervals): the ratio must include 1.", ""]
+        lines += table(["control", "samples", "time ratio [interval]", "result"], rrows) + [""]
+        lines += [f"Render noise floor: {100 * ctx.render_floor:.1f}% (the widest distance from 1 of these intervals); "
+                  f"no render-time effect smaller than it is called a difference.", ""]
+    if not rows and not rrows:
+        lines += ["No null control could be computed (too few samples or no renders).", ""]
+    ctx.control_lines = lines
