@@ -81,3 +81,22 @@ def test_counts_of_variants_and_binaries_are_the_registrys(doc):
             elif int(m.group(1)) != expected[key]:
                 wrong.append(f"line {lineno}: '{m.group()}', the registry has {expected[key]}")
     assert not wrong, f"{doc}: " + "; ".join(wrong)
+
+
+def verdict_rows(doc_text: str) -> dict[str, tuple[str, str]]:
+    """{claim number: (claim, verdict)} of the first verdict table in a Markdown text."""
+    rows = {}
+    for line in doc_text.splitlines():
+        m = re.match(r"\| (\d+[a-z]?) \| (.+?) \| \*\*(.+?)\*\* \|", line)
+        if m and m.group(1) not in rows:
+            rows[m.group(1)] = (m.group(2), m.group(3))
+    return rows
+
+
+def test_the_readme_verdicts_are_the_report_s():
+    """README's "What the study found" copies REPORT.md's verdict table: it must say what the
+    committed report says, claim for claim (regenerate the report, then copy the verdicts)."""
+    readme, report = verdict_rows(text("README.md")), verdict_rows(text("results/REPORT.md"))
+    assert report, "no verdict table in results/REPORT.md"
+    assert readme == report, {k: (readme.get(k), report.get(k)) for k in set(readme) | set(report)
+                              if readme.get(k) != report.get(k)}

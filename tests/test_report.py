@@ -101,7 +101,7 @@ def test_the_first_screen_names_what_each_verdict_rests_on(tmp_path, monkeypatch
     monkeypatch.setattr(result_basis, "builder_changes_since", lambda commit, root=None: 3)
     v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], synthetic.Model(holds=True)),
                                   ("synth-32c", 32, THREADS_32, synthetic.Model(holds=True, seed=2))])
-    head = text.split("## Predicted")[0].split("## Machines")[0]
+    head = text.split("## Predicted")[0].split("## Sensitivity")[0]
     rows = [r for r in head.splitlines() if r.startswith("| ") and not r.startswith("| #")]
     assert len(rows) == len(ALL), rows
     for r in rows:  # every claim decided by the 32-thread set, which can test all of them
@@ -112,7 +112,7 @@ def test_the_first_screen_names_what_each_verdict_rests_on(tmp_path, monkeypatch
     # A 2-thread set alone: its scaling claims wait for a many-core machine, and say so.
     monkeypatch.setattr(result_basis, "builder_changes_since", lambda commit, root=None: 0)
     _, text = verdicts(tmp_path / "two", [("synth-2c", 2, [1, 2], synthetic.Model(holds=True))])
-    head = text.split("## Machines")[0]
+    head = text.split("## Sensitivity")[0]
     assert "go to 2 threads" in head and "older builder" not in head
     assert f"*cannot be tested on this machine* {len(NEED_MANY)} (" in head
 
@@ -165,3 +165,30 @@ def test_one_contradiction_among_many_is_corrected_for_the_others():
     # family-wise error at 5%. Uncorrected, about 1 - 0.95^12 = 46% of the trials would fail it.
     wrong = sum(_claim([1.05] * 12, seed=s) == report.FAILS for s in range(300))
     assert wrong <= 0.05 * 300 + 3 * (0.05 * 0.95 * 300) ** 0.5, wrong
+
+
+def test_the_noise_floor_is_the_identical_arms_bias_only_where_one_shows(tmp_path):
+    """Issue 42, item 2: two identical arms whose interval includes 1 give a floor of 0 (their
+    spread is sampling error, already in every comparison's interval); arms that differ beyond
+    doubt give a floor of their bias. The sensitivity table judges every claim again at 0, 1, 2
+    and 5%, and a floor of 5% turns the small effects a 2%-noise set shows inconclusive."""
+    from sbvhlib import results as resultslib
+    model = synthetic.Model(holds=True, noise=0.02, samples=12, seed=4)
+    root = tmp_path / "results"
+    synthetic.write(str(root), "synth-2c", 2, [1, 2], model)
+    mr = resultslib.load(str(root))["synth-2c"]
+    ctx = report.Context(mr)
+    report.measure_noise(ctx)
+    assert ctx.floor == 0.0 and "no bias shows" in ctx.floor_text, ctx.floor_text
+    mr.noise[1]["samples"] = [dict(s, value=1.2 * s["value"]) for s in mr.noise[1]["samples"]]
+    ctx = report.Context(mr)
+    report.measure_noise(ctx)
+    assert 0.15 < ctx.floor < 0.25 and "excludes 1" in ctx.floor_text, ctx.floor_text
+    judged = report.make_report(str(root), str(tmp_path / "REPORT.md"))
+    text = (tmp_path / "REPORT.md").read_text()
+    table_rows = text.split("## Sensitivity of the verdicts to the noise floor")[1].split("## Machines")[0]
+    rows = [r for r in table_rows.splitlines() if r.startswith("| ") and not r.startswith("| #")]
+    assert len(rows) == len(judged) and "floor 5%" in table_rows
+    at0 = {r.split("|")[1].strip(): r.split("|")[3].strip() for r in rows}
+    at5 = {r.split("|")[1].strip(): r.split("|")[-2].strip() for r in rows}
+    assert at0["8"] == report.HOLDS and at5["8"] == f"**{report.INCONCLUSIVE}**", (at0["8"], at5["8"])

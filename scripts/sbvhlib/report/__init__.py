@@ -12,9 +12,10 @@ decided by one-sided Mann-Whitney tests against the claim's threshold: a claim h
 comparison's test supports it at 5% (an intersection-union test: no correction is needed) and
 fails when one comparison's test against it is significant after Holm's correction over the
 claim's comparisons; equality claims need an equivalence test (TOST) against a stated margin.
-No effect smaller than the machine's noise floor (two identical arms of one binary,
-interleaved) is called a difference. Null controls (the base split in halves; renders
-of trees identical to the base's) must pass, or the verdicts resting on them are inconclusive.
+No effect smaller than the machine's noise floor (the bias two identical arms of one
+binary, interleaved, show, where their interval excludes 1) is called a difference. Null
+controls (the base split in halves; renders of trees identical to the base's) must pass, or
+the verdicts resting on them are inconclusive.
 
 scripts/report.py is its command."""
 

@@ -14,7 +14,7 @@ from .rules import ALPHA, BASE, NOTASKING, Case, fmt_p, fmt_ratio
 @dataclass
 class Context:
     mr: resultslib.MachineResults
-    floor: float = 0.0                 # the noise floor: smallest effect called a difference
+    floor: float = 0.0                 # the noise floor: the identical arms' bias, where one shows
     floor_text: str = "no noise arms measured: floor taken as 0"
     render_floor: float = 0.0
     failed_controls: set = field(default_factory=set)
@@ -41,9 +41,16 @@ def measure_noise(ctx: Context) -> list[str]:
             ctx.floor_text = (f"too few samples for an interval ({len(arms[0])} and {len(arms[1])}); every difference "
                               f"is inconclusive")
         else:
-            ctx.floor = max(1 - ci[0], ci[1] - 1)
-            ctx.floor_text = (f"{100 * ctx.floor:.1f}% (two arms of {n0['variant']} {n0['compiler']} on {n0['scene']}, "
-                              f"{len(arms[0])} and {len(arms[1])} samples, interleaved: ratio {fmt_ratio(r, ci)})")
+            # The arms measure one binary, so their true ratio is 1: a ratio whose interval excludes
+            # 1 is a bias of the machine or the schedule (what sampling error alone would not
+            # give), and every comparison must exceed it. An interval that includes 1 shows no
+            # bias; its width is sampling error, which each comparison's own interval carries.
+            arms_of = (f"two arms of {n0['variant']} {n0['compiler']} on {n0['scene']}, {len(arms[0])} and "
+                       f"{len(arms[1])} samples, interleaved: ratio {fmt_ratio(r, ci)}")
+            biased = ci[0] > 1 or ci[1] < 1
+            ctx.floor = abs(r - 1) if biased else 0.0
+            ctx.floor_text = (f"{100 * ctx.floor:.1f}%, the bias of {arms_of}, whose interval excludes 1" if biased else
+                              f"0 ({arms_of}: no bias shows, the interval includes 1)")
         lines.append(f"Noise floor: {ctx.floor_text}. No effect smaller than it is called a difference.")
     else:
         lines.append("Noise floor: not measured (no noise arms in this result set); no floor is applied.")
@@ -82,17 +89,17 @@ def null_controls(ctx: Context) -> None:
                 if base and g:
                     rcases.append(((scene, c), v, g, base))
     level = 1 - ALPHA / max(1, len(rcases))  # Bonferroni: the bootstrap gives intervals, not p values
-    widths = []
+    biases = []   # as for builds (measure_noise): a floor only where a control shows a bias
     for group, v, g, base in rcases:
         n1, n2 = len(g), len(base)
         r, ci = stats.hierarchical_ratio(g, base, level)
         failed = not (ci[0] <= 1 <= ci[1])
-        widths.append(max(1 - ci[0], ci[1] - 1))
         if failed:
+            biases.append(abs(r - 1))
             ctx.failed_render_controls.add(group)
         rrows.append([f"{v} / {BASE} renders, {group[0]} {group[1]}", f"{n1} / {n2} fresh builds",
                       fmt_ratio(r, ci), "FAILED" if failed else "passed"])
-    ctx.render_floor = max(widths) if widths else 0.0
+    ctx.render_floor = max(biases) if biases else 0.0
     lines = []
     if rows:
         lines += [f"{BASE} split by round parity (the same cell, so the halves must not differ; two-sided "
@@ -102,8 +109,8 @@ def null_controls(ctx: Context) -> None:
         lines += [f"Renders of the axis-only variants' trees, which are {BASE}'s bit for bit (hierarchical "
                   f"bootstrap, {100 * (1 - ALPHA)}% family-wise intervals): the ratio must include 1.", ""]
         lines += table(["control", "samples", "time ratio [interval]", "result"], rrows) + [""]
-        lines += [f"Render noise floor: {100 * ctx.render_floor:.1f}% (the widest distance from 1 of these intervals); "
-                  f"no render-time effect smaller than it is called a difference.", ""]
+        lines += [f"Render noise floor: {100 * ctx.render_floor:.1f}% (the largest bias of a control whose interval "
+                  f"excludes 1, else 0); no render-time effect smaller than it is called a difference.", ""]
     if not rows and not rrows:
         lines += ["No null control could be computed (too few samples or no renders).", ""]
     ctx.control_lines = lines

@@ -64,11 +64,17 @@ class Judged:
         return p.verdict, p.why + (f" (on {mr.name})" if where and len(self.per_machine) > 1 else "")
 
 
-def judge(machines) -> list[Judged]:
+def judge(machines, floor: float | None = None) -> list[Judged]:
+    """Every claim on every machine; `floor`: judge at this noise floor instead of the measured
+    one (the sensitivity table), an unknown floor then no longer making every call inconclusive."""
     contexts = {}
     for name, mr in machines.items():
         ctx = Context(mr)
         measure_noise(ctx)
+        if floor is not None:
+            ctx.floor = floor
+            ctx.failed_controls.discard("*")
+            ctx.failed_render_controls.discard("*")
         null_controls(ctx)
         contexts[name] = ctx
     judged = []
@@ -84,6 +90,34 @@ def judge(machines) -> list[Judged]:
         for i, title in enumerate(titles):
             judged.append(Judged(number, i if len(titles) > 1 else None, title, paper, per[i]))
     return judged, contexts
+
+
+SENSITIVITY_FLOORS = (0.0, 0.01, 0.02, 0.05)
+
+
+def floor_sensitivity(judged: list[Judged], machines: dict) -> list[str]:
+    """Each verdict again at noise floors of 0, 1, 2 and 5% (the rule's own floor beside them),
+    so that a reader sees which verdicts the floor decides."""
+    again = {f: {j.key: j.overall()[0] for j in judge(machines, f)[0]} for f in SENSITIVITY_FLOORS}
+    floors = "; ".join(f"{name} {100 * ctx.floor:.1f}%" for name, ctx in judge_contexts(machines).items())
+    rows = []
+    for j in judged:
+        own = j.overall()[0]
+        at = [again[f][j.key] for f in SENSITIVITY_FLOORS]
+        rows.append([j.key, own] + [v if v == own else f"**{v}**" for v in at])
+    return ["Each verdict judged again with the build-time noise floor set to each value (the rule's own floor, "
+            f"the identical arms' bias where one shows: {floors or 'none'}); renders keep their own floor. A verdict "
+            "that differs from the rule's is in bold.", ""] + \
+        table(["#", "verdict (the rule's floor)"] + [f"floor {100 * f:g}%" for f in SENSITIVITY_FLOORS], rows) + [""]
+
+
+def judge_contexts(machines: dict) -> dict:
+    """Each machine's Context with its measured noise floor (measure_noise), nothing judged."""
+    out = {}
+    for name, mr in machines.items():
+        out[name] = Context(mr)
+        measure_noise(out[name])
+    return out
 
 
 def reading_for_the_paper(judged: list[Judged], machines: dict, bases: dict) -> list[str]:
@@ -150,6 +184,7 @@ def make_report(results_root, out_path, preset="auto"):
         for name, p in predictions.items():
             lines += [f"On {name}:", ""] + table(["#", "claim", "predicted verdict", "why", "validated error used"],
                                                   predicted_verdicts(p)) + [""]
+    lines += ["## Sensitivity of the verdicts to the noise floor", ""] + floor_sensitivity(judged, machines)
     lines += ["## Machines, noise and controls", ""]
     for name, mr in machines.items():
         lines += machine_section(mr, contexts[name])
@@ -204,8 +239,11 @@ def make_report(results_root, out_path, preset="auto"):
               "95% intervals support, Bonferroni-adjusted ones contradict; Tasks and Taskloop against NoOpenMP and "
               "against TaskingOnly; "
               f"\"slightly\" slower means beyond {100 * RENDER_MARGIN:g}% or the render noise.",
-              "- The noise floor is the widest distance from 1 of the 95% interval of two identical arms of one "
-              "binary, interleaved with the rest. Null controls: the base split by round parity (must not differ) "
+              "- The noise floor is the bias of two identical arms of one binary, interleaved with the rest: the "
+              "distance from 1 of their Hodges-Lehmann ratio where its 95% interval excludes 1, else 0 (the "
+              "interval's width is sampling error, which each comparison's own interval already carries). The "
+              "sensitivity table under the verdicts judges every claim again at floors of 0, 1, 2 and 5%. Null "
+              "controls: the base split by round parity (must not differ) "
               "and renders of the axis-only variants, whose trees are the base's bit for bit (must include 1); a failing "
               "control turns the comparisons of its scene x compiler inconclusive.",
               "- A cell that timed out counts with a lower bound of its time (its builds' mean is above time-out / "
