@@ -39,6 +39,7 @@ from .rules import (
     fmt_interval,
     fmt_ratio,
     greater_than,
+    interval_column,
     verdict_of,
 )
 
@@ -81,7 +82,7 @@ def claim1(ctx):
                      table(["scene", "compiler", "threads", "variant", "speedup over NoOpenMP [95% interval]"], context))]
     decide(cases, ctx.failed_controls)
     v, why = verdict_of(cases, f"speedup >= {SPEEDUP_8:g}x")
-    return [Part(v, why, table(["comparison", "claim", "speedup [95% interval]", "result"], case_rows(cases)))]
+    return [Part(v, why, table(["comparison", "claim", interval_column("speedup", cases), "result"], case_rows(cases)))]
 
 
 def claim2(ctx):
@@ -106,7 +107,7 @@ def claim2(ctx):
                      table(["comparison", "ratio [95% interval]"], rows))]
     decide(cases, ctx.failed_controls)
     v, why = verdict_of(cases, f"faster than TaskingOnly by more than {100 * m:.1f}%")  # noqa
-    return [Part(v, why, table(["comparison", "claim", "ratio [95% interval]", "result"], case_rows(cases)))]
+    return [Part(v, why, table(["comparison", "claim", interval_column("ratio", cases), "result"], case_rows(cases)))]
 
 
 def claim3(ctx):
@@ -128,7 +129,7 @@ def claim3(ctx):
         return [Part(UNTESTABLE, "needs 2 or more threads")]
     decide(cases, ctx.failed_controls)
     v, why = verdict_of(cases, f"the same within +/-{100 * TIME_MARGIN:g}% (equivalence test)")
-    return [Part(v, why, table(["pair", "claim", "time ratio [95% interval]", "result"], case_rows(cases)))]
+    return [Part(v, why, table(["pair", "claim", interval_column("time ratio", cases), "result"], case_rows(cases)))]
 
 
 def claim4(ctx):
@@ -394,8 +395,8 @@ def claim6(ctx):
     decide(best, ctx.failed_controls)
     va, whya = verdict_of(gain, f"faster than NoOpenMP by more than {100 * m:.1f}%")
     vb, whyb = verdict_of(best, "NoTaskingFor faster than the other two")
-    parts = [Part(va, whya, table(["comparison", "claim", "speedup [95% interval]", "result"], case_rows(gain))),
-             Part(vb, whyb, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(best)))]
+    parts = [Part(va, whya, table(["comparison", "claim", interval_column("speedup", gain), "result"], case_rows(gain))),
+             Part(vb, whyb, table(["comparison", "claim", interval_column("time ratio", best), "result"], case_rows(best)))]
     if mr.max_threads < 4:
         parts.append(Part(UNTESTABLE, f"needs 4 or more threads (past 3); the data go to {mr.max_threads}"))
     else:
@@ -411,7 +412,8 @@ def claim6(ctx):
                                                  f"time ratio > {1 - TIME_MARGIN:.3f}"))
         decide(stop, ctx.failed_controls)
         vc, whyc = verdict_of(stop, "no faster past 3 threads")
-        parts.append(Part(vc, whyc, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(stop))))
+        parts.append(Part(vc, whyc, table(["comparison", "claim", interval_column("time ratio", stop), "result"],
+                                          case_rows(stop))))
     return parts
 
 
@@ -451,8 +453,8 @@ def claim7(ctx):
     decide(clang, ctx.failed_controls)
     va, whya = verdict_of(gcc, f"at least {REGRESSION:g}x slower than NoOpenMP")
     vb, whyb = verdict_of(clang, f"within +/-{100 * IN_LINE:g}% of Tasks")
-    return [Part(va, whya, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(gcc))),
-            Part(vb, whyb, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(clang)))]
+    return [Part(va, whya, table(["comparison", "claim", interval_column("time ratio", gcc), "result"], case_rows(gcc))),
+            Part(vb, whyb, table(["comparison", "claim", interval_column("time ratio", clang), "result"], case_rows(clang)))]
 
 
 def claim8(ctx):
@@ -473,7 +475,7 @@ def claim8(ctx):
     decide(cases, ctx.failed_controls)
     v, why = verdict_of(cases, f"each variant slower than NoOpenMP at 1 thread by more than {100 * m:.1f}% and less "
                                f"than {100 * SMALL_COST:g}%")
-    return [Part(v, why, table(["comparison", "claim", "time ratio [95% interval]", "result"], case_rows(cases)))]
+    return [Part(v, why, table(["comparison", "claim", interval_column("time ratio", cases), "result"], case_rows(cases)))]
 
 
 def claim9(ctx):

@@ -65,6 +65,7 @@ class Case:
     result: str = UNDECIDED
     note: str = ""
     fixed: str | None = None     # a result known without a test (deterministic data, lower bounds)
+    level: float = 1 - ALPHA     # the interval's: 90% for an equivalence test's (TOST at 5% a side)
 
 
 # Two thresholds per comparison: calling a difference needs it beyond the noise floor as well
@@ -84,11 +85,12 @@ def greater_than(num, den, t_support, t_contra, label, group, what="") -> Case:
 def between(num, den, lo, hi, lo_contra, hi_contra, label, group, what="") -> Case:
     """The claim lo < num/den < hi (an equality when lo = 1 - m, hi = 1 + m): supported by
     both one-sided tests (TOST), contradicted when the data show it below lo_contra (<= lo)
-    or above hi_contra (>= hi)."""
-    r, ci = stats.ratio(num, den)
+    or above hi_contra (>= hi). Its interval is the 90% one, the interval that matches two
+    one-sided tests at 5%: it lies inside [lo, hi] where both support."""
+    r, ci = stats.ratio(num, den, 1 - 2 * ALPHA)
     return Case(label, group, r, ci, [stats.shifted_p(num, den, lo, "greater"), stats.shifted_p(num, den, hi, "less")],
                 [stats.shifted_p(num, den, lo_contra, "less"), stats.shifted_p(num, den, hi_contra, "greater")],
-                what or f"in [{lo:.3g}, {hi:.3g}]")
+                what or f"in [{lo:.3g}, {hi:.3g}]", level=1 - 2 * ALPHA)
 
 
 def decide(cases: list[Case], failed_controls: set) -> None:
@@ -135,9 +137,17 @@ def verdict_of(cases: list[Case], claim_text: str) -> tuple[str, str]:
         return HOLDS, f"all {len(cases)} comparisons support it ({claim_text})"
     widths = [max(c.estimate - c.ci[0], c.ci[1] - c.estimate) / c.estimate for c in und
               if c.estimate == c.estimate and not math.isinf(c.ci[1]) and c.estimate > 0]
-    need = f"; their intervals are up to +/-{100 * max(widths):.1f}% wide" if widths else \
+    levels = " or ".join(f"{100 * lv:g}%" for lv in sorted({c.level for c in und}, reverse=True))
+    need = f"; their {levels} intervals are up to +/-{100 * max(widths):.1f}% wide" if widths else \
         "; too few samples for an interval (at least 6 per cell)"
     return INCONCLUSIVE, f"{len(sup)} of {len(cases)} comparisons support it, {len(und)} undecided{need}"
+
+
+def interval_column(what: str, cases: list[Case]) -> str:
+    """A comparison table's interval header, naming the level of the intervals below it."""
+    levels = sorted({c.level for c in cases}, reverse=True)
+    named = " or ".join(f"{100 * lv:g}%" for lv in levels) or f"{100 * (1 - ALPHA):g}%"
+    return f"{what} [{named} interval{' (90%: an equivalence test)' if len(levels) > 1 else ''}]"
 
 
 def case_rows(cases: list[Case]):
