@@ -35,7 +35,7 @@ endif()
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-# The variants come from the registry, patches/series.* (scripts/sbvhlib/variants.py), which
+# The variants come from the registry, patches/series.* (scripts/sbvhlib/registry.py), which
 # also prepares each one's patched copy of base/sbvh under SBVH_VARIANT_ROOT. SBVH_VARIANTS
 # picks some of them (empty: all); SBVH_EXTRA_SERIES adds NAME=SERIES variants whose series
 # files live elsewhere (the race check's canary).

@@ -41,7 +41,7 @@ from sbvhlib import machine as machinelib
 from sbvhlib import scenes as scenelib
 from sbvhlib.disturbance import rep_disturbance
 from sbvhlib.files import read_json, write_json_atomic
-from sbvhlib.variants import BASE_VARIANT
+from sbvhlib.registry import BASE_VARIANT
 
 
 def one_sample(exe, scene, threads, warmup, reps, timeout, guard: host_speed.Guard | None = None):

@@ -26,9 +26,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from sbvhlib import machine, paths
+from sbvhlib import machine, paths, registry
 from sbvhlib import scenes as scenelib
-from sbvhlib import variants as registry
 from sbvhlib.presets import PRESETS
 
 # glibc's libraries: every Linux has them, matched to its own loader, so they stay behind.

@@ -47,8 +47,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from sbvhlib import paths, runner, scenes
-from sbvhlib import variants as registry
+from sbvhlib import paths, registry, runner, scenes
 from sbvhlib.progress import bar as progressbar
 from sbvhlib.tally import Tally
 

@@ -30,10 +30,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from sbvhlib import callgrind, paths, progress, provenance, runner
+from sbvhlib import callgrind, paths, progress, provenance, registry, runner
 from sbvhlib import machine as machinelib
 from sbvhlib import scenes as sceneslib
-from sbvhlib import variants as registry
 from sbvhlib.files import read_json, sha256_now, write_json_atomic
 
 SCHEMA = 1

@@ -33,8 +33,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from sbvhlib import paths, runner
-from sbvhlib import variants as registry
+from sbvhlib import paths, registry, runner
 from sbvhlib.tally import Tally
 
 SCENES = [paths.GENERATED_SCENES / "interior-10k.glb", paths.GENERATED_SCENES / "spanning.glb"]

@@ -60,7 +60,7 @@ tools/embree/sbvh-embree is built, build cells of variant Embree (rtcBuildBVH, h
 with the same report) at the variants' thread counts, and a render cell of Embree's CPU
 ambient occlusion on the same rays (`sbvh-embree ao`), under the first compiler that has the
 driver. Without the driver the row is absent and the sweep says so; the results keep it out
-of every verdict (sbvhlib/variants.py BASELINES).
+of every verdict (sbvhlib/registry.py BASELINES).
 
 Usage: sweep.py [--preset NAME] [--results results] [--machine NAME] [--build build]
                 [--scenes NAME|FILE ...] [--threads 1 2 4-8] [--compilers gcc clang]

@@ -38,8 +38,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from sbvhlib import paths
-from sbvhlib import variants as registry
+from sbvhlib import paths, registry
 from sbvhlib.tally import Tally
 
 if os.environ.get("SBVH_BUILDER"):

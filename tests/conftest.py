@@ -14,8 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sbvhlib import paths
-from sbvhlib import variants as registry
+from sbvhlib import paths, registry
 
 ROOT = str(paths.ROOT)
 

@@ -10,8 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sbvhlib import files
-from sbvhlib import variants as registry
+from sbvhlib import files, registry
 
 BASE = registry.BASE_VARIANT
 # The variants the model covers: the paper's. The future group (beyond the paper) makes no

@@ -51,8 +51,7 @@ def test_large_scenes_take_every_variant_with_one_compiler_and_the_base_with_all
     every compiler (verified on each); the largest scenes come first."""
     from pathlib import Path
 
-    from sbvhlib import scenes
-    from sbvhlib import variants as registry
+    from sbvhlib import registry, scenes
     small = scenes.Scene("small", Path("/s.glb"), "generated", 1_000)
     medium = scenes.Scene("medium", Path("/m.glb"), "shared", check_variants.MEDIUM)
     large = scenes.Scene("large", Path("/l.glb"), "shared", check_variants.LARGE)

@@ -18,7 +18,7 @@ import subprocess
 import pytest
 
 from conftest import real_binary
-from sbvhlib import variants as registry
+from sbvhlib import registry
 
 # Each hot function with the functions it is built from, by demangled name up to the arguments.
 HOT_FUNCTIONS = {"sbvh::chop_reference": re.compile(

@@ -9,8 +9,7 @@ from pathlib import Path
 import pytest
 
 from conftest import ROOT
-from sbvhlib import paths
-from sbvhlib import variants as registry
+from sbvhlib import paths, registry
 
 DOCS = ["README.md"] + sorted(str(p.relative_to(ROOT)) for p in (Path(ROOT) / "docs").glob("*.md"))
 

@@ -13,9 +13,8 @@ from pathlib import Path
 import pytest
 
 from conftest import quiet, real_binary
-from sbvhlib import files, paths
+from sbvhlib import files, paths, registry
 from sbvhlib import scenes as scenelib
-from sbvhlib import variants as registry
 
 
 def scene(name):

@@ -13,9 +13,8 @@ from pathlib import Path
 import pytest
 
 from conftest import real_binary
-from sbvhlib import paths
+from sbvhlib import paths, registry
 from sbvhlib import scenes as scenelib
-from sbvhlib import variants as registry
 
 PORTABLE = Path(os.environ.get("SBVH_PORTABLE_BUILD", paths.BUILD / "portable-check"))
 BUNDLE = Path(os.environ.get("SBVH_BUNDLE", paths.BUILD / "bundle"))

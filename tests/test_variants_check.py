@@ -15,8 +15,7 @@ from pathlib import Path
 import pytest
 
 from conftest import ROOT
-from sbvhlib import paths
-from sbvhlib import variants as registry
+from sbvhlib import paths, registry
 
 VARIANTS_PY = [sys.executable, os.path.join(ROOT, "scripts", "variants.py")]
 

@@ -9,10 +9,9 @@ from __future__ import annotations
 import math
 import os
 
-from . import host_speed, stats
+from . import host_speed, registry, stats
 from . import model as modellib
 from . import results as resultslib
-from . import variants as registry
 from .files import read_json
 from .markdown import table
 

@@ -21,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 from . import paths
-from .variants import BASE_VARIANT
+from .registry import BASE_VARIANT
 
 
 class BuildError(Exception):

@@ -37,10 +37,9 @@ import textwrap
 
 import matplotlib
 
-from . import beyond, presets, stats
+from . import beyond, presets, registry, stats
 from . import model as modellib
 from . import results as resultslib
-from . import variants as registry
 from .files import temporary_path_for, write_text_atomic
 
 matplotlib.use("Agg")

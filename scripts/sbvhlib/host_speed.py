@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from . import results as resultslib
 from . import stats
 from .provenance import measured_on_another_scene_file
-from .variants import BASE_VARIANT
+from .registry import BASE_VARIANT
 
 SLOWER_BY = 1.5
 

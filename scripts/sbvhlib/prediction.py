@@ -14,10 +14,9 @@ from pathlib import Path
 
 from . import machine as machinelib
 from . import model as modellib
-from . import paths, runner
+from . import paths, registry, runner
 from . import results as resultslib
 from . import scenes as scenelib
-from . import variants as registry
 from .files import read_json, write_json_atomic
 from .presets import parse_threads as sweep_threads
 from .stats import median, median_ci

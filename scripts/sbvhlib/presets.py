@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from . import variants as registry
+from . import registry
 
 BASE = registry.BASE_VARIANT
 PAPER_SCENES = ["crytek-sponza", "san-miguel", "bistro", "nvidia-hairball", "happy-buddha", "powerplant"]

@@ -10,8 +10,8 @@ import os
 from dataclasses import dataclass
 
 from .files import read_json
-from .variants import BASELINES
-from .variants import names as variant_names
+from .registry import BASELINES
+from .registry import names as variant_names
 
 # Which preset a report or a figure reads when a machine has several: the study first.
 # The presets of the variants beyond the paper come last and are read only by name, for the

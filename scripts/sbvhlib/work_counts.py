@@ -6,9 +6,8 @@ from __future__ import annotations
 
 import os
 
-from . import provenance, stats
+from . import provenance, registry, stats
 from . import results as resultslib
-from . import variants as registry
 from .files import read_json
 from .markdown import table
 from .paired import timed_reps

@@ -5,8 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .. import stats
-from .. import variants as registry
+from .. import registry, stats
 
 BASE = registry.BASE_VARIANT
 NOTASKING = registry.group("axis-only")  # the variants that parallelise only the axis searches

@@ -5,9 +5,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from .. import paths
+from .. import paths, registry
 from .. import scenes as scenelib
-from .. import variants as registry
 from ..presets import ConvergencePreset, NoisePreset, RenderPreset, Sampling
 
 ROOT = str(paths.ROOT)

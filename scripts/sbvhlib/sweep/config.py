@@ -6,9 +6,8 @@ import os
 import sys
 
 from .. import machine as machinelib
-from .. import paths
+from .. import paths, registry
 from .. import scenes as scenelib
-from .. import variants as registry
 from ..presets import PRESETS, parse_threads, thread_ladder
 from .cells import BASE, COMPILERS, EMBREE, SweepConfig
 

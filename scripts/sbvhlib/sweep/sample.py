@@ -6,9 +6,8 @@ import os
 import tempfile
 
 from .. import machine as machinelib
-from .. import paired, paths, probe, runner
+from .. import paired, paths, probe, registry, runner
 from .. import scenes as scenelib
-from .. import variants as registry
 from ..disturbance import rep_disturbance
 from ..files import copy_file_atomic, read_json, sha256_now
 from ..presets import RenderPreset, pixels
