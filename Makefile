@@ -37,7 +37,7 @@ deps:
 	  echo "installing:" $$missing; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
 	else echo "all Debian packages present"; fi
-	@($(PYTHON) -c "import matplotlib, numpy, scipy, tqdm, pytest" && $(PYTHON) -m ruff --version) >/dev/null 2>&1 || \
+	@($(PYTHON) -c "import matplotlib, numpy, scipy, tqdm, pytest, hypothesis" && $(PYTHON) -m ruff --version) >/dev/null 2>&1 || \
 	  $(PYTHON) -m pip install -q -r scripts/requirements.txt
 
 # CMake prepares the patched copies of base/sbvh itself (scripts/variants.py cmake) and

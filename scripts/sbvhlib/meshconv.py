@@ -6,6 +6,7 @@ fans; OBJ's negative (relative) indices and v/vt/vn references are understood; P
 ascii or binary, either byte order."""
 import array
 import json
+import math
 import os
 import struct
 import sys
@@ -19,8 +20,27 @@ class MeshError(Exception):
 
 # ---------------------------------------------------------------- OBJ
 
+def _finite_xyz(words, where):
+    """Three finite floats from the words of a vertex line or record."""
+    try:
+        xyz = tuple(float(w) for w in words)
+    except ValueError:
+        raise MeshError(f"{where}: a coordinate is not a number: {b' '.join(words).decode(errors='replace')!r}") from None
+    if not all(math.isfinite(c) for c in xyz):
+        raise MeshError(f"{where}: a coordinate is not finite: {xyz}")
+    return xyz
+
+
+def _fan(refs, where):
+    """The triangles of a polygon's vertex indices, as a fan; a polygon needs 3 or more."""
+    if len(refs) < 3:
+        raise MeshError(f"{where}: a face needs at least 3 vertices, this one has {len(refs)}")
+    return [t for k in range(1, len(refs) - 1) for t in (refs[0], refs[k], refs[k + 1])]
+
+
 def read_obj(path, progress=None):
-    """(positions float32 (n, 3), indices uint32 (m, 3), number of objects/groups)."""
+    """(positions float32 (n, 3), indices uint32 (m, 3), number of objects/groups). A line that
+    cannot be read is a MeshError that names the file and the line."""
     verts = array.array("f")
     idx = array.array("I")
     nverts = 0
@@ -34,26 +54,27 @@ def read_obj(path, progress=None):
             if progress and done >= next_report:
                 progress(done, size)
                 next_report += 64 << 20
+            where = f"{path}:{lineno}"
             if line.startswith(b"v "):
                 parts = line.split()
                 if len(parts) < 4:
-                    raise MeshError(f"{path}:{lineno}: vertex with fewer than 3 coordinates")
-                verts.extend((float(parts[1]), float(parts[2]), float(parts[3])))
+                    raise MeshError(f"{where}: vertex with fewer than 3 coordinates")
+                verts.extend(_finite_xyz(parts[1:4], where))
                 nverts += 1
             elif line.startswith(b"f "):
                 refs = []
                 for p in line.split()[1:]:
                     s = p.split(b"/", 1)[0]
-                    i = int(s)
-                    if i < 0:
-                        i = nverts + i
-                    else:
-                        i -= 1
+                    try:
+                        i = int(s)
+                    except ValueError:
+                        raise MeshError(f"{where}: face refers to {s.decode(errors='replace')!r}, not a vertex "
+                                        f"number") from None
+                    i = nverts + i if i < 0 else i - 1
                     if i < 0 or i >= nverts:
-                        raise MeshError(f"{path}:{lineno}: face refers to vertex {s.decode()} of {nverts}")
+                        raise MeshError(f"{where}: face refers to vertex {s.decode()} of {nverts}")
                     refs.append(i)
-                for k in range(1, len(refs) - 1):
-                    idx.extend((refs[0], refs[k], refs[k + 1]))
+                idx.extend(_fan(refs, where))
             elif line.startswith((b"o ", b"g ")):
                 groups += 1
     pos = np.frombuffer(verts, dtype=np.float32).reshape(-1, 3)
@@ -66,90 +87,166 @@ def read_obj(path, progress=None):
 PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
              "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+PLY_INDEX_TYPES = {"i1", "u1", "i2", "u2", "i4", "u4"}
 
 
-def _ply_header(f):
+def _ply_type(word, where):
+    t = PLY_TYPES.get(word.decode(errors="replace"))
+    if t is None:
+        raise MeshError(f"{where}: unknown PLY property type {word.decode(errors='replace')!r}")
+    return t
+
+
+def _ply_header(f, path):
+    """(format, elements, lines the header took); each element {name, count, props}."""
     if f.readline().strip() != b"ply":
-        raise MeshError("not a PLY file")
+        raise MeshError(f"{path}:1: not a PLY file (no 'ply' line)")
     fmt = None
     elements = []
+    lineno = 1
     while True:
         line = f.readline()
+        lineno += 1
+        where = f"{path}:{lineno}"
         if not line:
-            raise MeshError("PLY header without end_header")
+            raise MeshError(f"{where}: PLY header without end_header")
         w = line.split()
         if not w or w[0] in (b"comment", b"obj_info"):
             continue
-        if w[0] == b"format":
-            fmt = w[1].decode()
-        elif w[0] == b"element":
-            elements.append({"name": w[1].decode(), "count": int(w[2]), "props": []})
-        elif w[0] == b"property":
+        if w[0] == b"format" and len(w) >= 2:
+            fmt = w[1].decode(errors="replace")
+        elif w[0] == b"element" and len(w) == 3:
+            try:
+                count = int(w[2])
+            except ValueError:
+                count = -1
+            if count < 0:
+                raise MeshError(f"{where}: element {w[1].decode(errors='replace')!r} has no count")
+            elements.append({"name": w[1].decode(errors="replace"), "count": count, "props": [], "line": lineno})
+        elif w[0] == b"property" and elements and (len(w) == 5 if w[1:2] == [b"list"] else len(w) == 3):
             if w[1] == b"list":
-                elements[-1]["props"].append(("list", w[4].decode(), PLY_TYPES[w[2].decode()],
-                                              PLY_TYPES[w[3].decode()]))
+                ct, it = _ply_type(w[2], where), _ply_type(w[3], where)
+                if ct not in PLY_INDEX_TYPES or it not in PLY_INDEX_TYPES:
+                    raise MeshError(f"{where}: a list's count and items must be integers")
+                elements[-1]["props"].append(("list", w[4].decode(errors="replace"), ct, it))
             else:
-                elements[-1]["props"].append(("scalar", w[2].decode(), PLY_TYPES[w[1].decode()]))
+                elements[-1]["props"].append(("scalar", w[2].decode(errors="replace"), _ply_type(w[1], where)))
         elif w[0] == b"end_header":
             break
+        else:
+            raise MeshError(f"{where}: not a PLY header line: {line.strip().decode(errors='replace')!r}")
     if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
-        raise MeshError(f"unknown PLY format {fmt}")
-    return fmt, elements
+        raise MeshError(f"{path}: unknown PLY format {fmt}")
+    for el in elements:
+        names = [p[1] for p in el["props"]]
+        if len(set(names)) != len(names):
+            raise MeshError(f"{path}:{el['line']}: element {el['name']!r} names a property twice")
+        if el["name"] == "vertex" and not {"x", "y", "z"} <= {p[1] for p in el["props"] if p[0] == "scalar"}:
+            raise MeshError(f"{path}:{el['line']}: the vertex element lacks an x, y or z property")
+        if el["name"] == "face" and [p[0] for p in el["props"]].count("list") != 1:
+            raise MeshError(f"{path}:{el['line']}: the face element needs one list property (its vertex indices)")
+    return fmt, elements, lineno
+
+
+def _ply_ascii(f, path, elements, lineno):
+    pos = tri = None
+    for el in elements:
+        props = el["props"]
+        names = [p[1] for p in props]
+        rows_pos, out = [], array.array("I")
+        for _ in range(el["count"]):
+            line = f.readline()
+            lineno += 1
+            where = f"{path}:{lineno}"
+            if not line:
+                raise MeshError(f"{where}: the file ends inside element {el['name']!r} ({el['count']} records)")
+            words, k, rec = line.split(), 0, {}
+            try:
+                for p in props:   # scalars take one word, a list its count and then that many
+                    if p[0] == "scalar":
+                        rec[p[1]] = words[k]
+                        k += 1
+                    else:
+                        n = int(words[k])
+                        rec[p[1]] = [int(x) for x in words[k + 1:k + 1 + n]]
+                        if n < 0 or len(rec[p[1]]) != n:
+                            raise IndexError
+                        k += 1 + n
+            except (IndexError, ValueError):
+                raise MeshError(f"{where}: a {el['name']} record that does not match the header: "
+                                f"{line.strip().decode(errors='replace')!r}") from None
+            if el["name"] == "vertex":
+                rows_pos.append(_finite_xyz([rec["x"], rec["y"], rec["z"]], where))
+            elif el["name"] == "face":
+                refs = next(rec[nm] for nm, p in zip(names, props) if p[0] == "list")
+                if any(r < 0 for r in refs):
+                    raise MeshError(f"{where}: a face refers to a negative vertex index")
+                out.extend(_fan(refs, where))
+        if el["name"] == "vertex":
+            pos = np.array(rows_pos, dtype=np.float32).reshape(-1, 3)
+        elif el["name"] == "face":
+            tri = np.frombuffer(out, dtype=np.uint32).reshape(-1, 3)
+    return pos, tri
+
+
+def _read_exactly(f, n, path, what):
+    """n bytes, or a MeshError where the file has fewer left (checked first, so that a count in a
+    broken header never asks for more memory than the file holds)."""
+    left = os.fstat(f.fileno()).st_size - f.tell()
+    if n > left:
+        raise MeshError(f"{path}: the file ends inside {what} ({left} of {n} bytes)")
+    return f.read(n)
+
+
+def _ply_binary(f, path, elements, bo):
+    pos = tri = None
+    for el in elements:
+        if all(p[0] == "scalar" for p in el["props"]):
+            dt = np.dtype([(p[1], bo + p[2]) for p in el["props"]])
+            raw = np.frombuffer(_read_exactly(f, dt.itemsize * el["count"], path, f"element {el['name']!r}"),
+                                dtype=dt, count=el["count"])
+            if el["name"] == "vertex":
+                pos = np.stack([raw["x"], raw["y"], raw["z"]], axis=1).astype(np.float32)
+                bad = np.flatnonzero(~np.isfinite(pos).all(axis=1))
+                if len(bad):
+                    raise MeshError(f"{path}: vertex {int(bad[0])} has a coordinate that is not finite")
+            continue
+        if el["name"] != "face" or len(el["props"]) != 1:
+            raise MeshError(f"{path}:{el['line']}: PLY element {el['name']} with list properties is not supported")
+        _, _, ct, it = el["props"][0]
+        cdt, idt = np.dtype(bo + ct), np.dtype(bo + it)
+        # Fast path: every face a triangle.
+        rec = np.dtype([("n", cdt), ("i", idt, 3)])
+        start = f.tell()
+        left = os.fstat(f.fileno()).st_size - start
+        raw = f.read(rec.itemsize * el["count"]) if rec.itemsize * el["count"] <= left else b""
+        if raw and len(raw) == rec.itemsize * el["count"]:
+            faces = np.frombuffer(raw, dtype=rec)
+            if np.all(faces["n"] == 3) and not (faces["i"] < 0).any():
+                tri = faces["i"].astype(np.uint32)
+                continue
+        f.seek(start)
+        out = array.array("I")
+        for k in range(el["count"]):
+            what = f"face {k}"
+            n = int(np.frombuffer(_read_exactly(f, cdt.itemsize, path, what), dtype=cdt)[0])
+            refs = np.frombuffer(_read_exactly(f, idt.itemsize * n, path, what), dtype=idt).astype(np.int64)
+            if (refs < 0).any():
+                raise MeshError(f"{path}: {what} refers to a negative vertex index")
+            out.extend(_fan([int(r) for r in refs], f"{path}: {what}"))
+        tri = np.frombuffer(out, dtype=np.uint32).reshape(-1, 3)
+    return pos, tri
 
 
 def read_ply(path):
+    """(positions, indices, 1) of an ascii or binary PLY. What cannot be read is a MeshError that
+    names the file and, in the header and ascii bodies, the line (in binary bodies the record)."""
     with open(path, "rb") as f:
-        fmt, elements = _ply_header(f)
-        pos = tri = None
+        fmt, elements, lineno = _ply_header(f, path)
         if fmt == "ascii":
-            for el in elements:
-                if el["name"] == "vertex":
-                    names = [p[1] for p in el["props"]]
-                    cols = [names.index(a) for a in ("x", "y", "z")]
-                    data = [f.readline().split() for _ in range(el["count"])]
-                    pos = np.array([[float(r[c]) for c in cols] for r in data], dtype=np.float32).reshape(-1, 3)
-                elif el["name"] == "face":
-                    out = array.array("I")
-                    for _ in range(el["count"]):
-                        r = f.readline().split()
-                        n = int(r[0])
-                        refs = [int(x) for x in r[1:1 + n]]
-                        for k in range(1, n - 1):
-                            out.extend((refs[0], refs[k], refs[k + 1]))
-                    tri = np.frombuffer(out, dtype=np.uint32).reshape(-1, 3)
-                else:
-                    for _ in range(el["count"]):
-                        f.readline()
+            pos, tri = _ply_ascii(f, path, elements, lineno)
         else:
-            bo = "<" if fmt == "binary_little_endian" else ">"
-            for el in elements:
-                if all(p[0] == "scalar" for p in el["props"]):
-                    dt = np.dtype([(p[1], bo + p[2]) for p in el["props"]])
-                    raw = np.frombuffer(f.read(dt.itemsize * el["count"]), dtype=dt, count=el["count"])
-                    if el["name"] == "vertex":
-                        pos = np.stack([raw["x"], raw["y"], raw["z"]], axis=1).astype(np.float32)
-                    continue
-                if el["name"] != "face" or len(el["props"]) != 1:
-                    raise MeshError(f"PLY element {el['name']} with list properties is not supported")
-                _, _, ct, it = el["props"][0]
-                cdt, idt = np.dtype(bo + ct), np.dtype(bo + it)
-                # Fast path: every face a triangle.
-                rec = np.dtype([("n", cdt), ("i", idt, 3)])
-                start = f.tell()
-                raw = f.read(rec.itemsize * el["count"])
-                if len(raw) == rec.itemsize * el["count"]:
-                    faces = np.frombuffer(raw, dtype=rec)
-                    if np.all(faces["n"] == 3):
-                        tri = faces["i"].astype(np.uint32)
-                        continue
-                f.seek(start)
-                out = array.array("I")
-                for _ in range(el["count"]):
-                    n = int(np.frombuffer(f.read(cdt.itemsize), dtype=cdt)[0])
-                    refs = np.frombuffer(f.read(idt.itemsize * n), dtype=idt)
-                    for k in range(1, n - 1):
-                        out.extend((int(refs[0]), int(refs[k]), int(refs[k + 1])))
-                tri = np.frombuffer(out, dtype=np.uint32).reshape(-1, 3)
+            pos, tri = _ply_binary(f, path, elements, "<" if fmt == "binary_little_endian" else ">")
     if pos is None or tri is None:
         raise MeshError(f"{path}: PLY without vertex or face element")
     if len(tri) and int(tri.max()) >= len(pos):
