@@ -87,16 +87,29 @@ scenes: build
 check-patches:
 	$(VARIANTS_PY) check
 
-# Every test and check; README "Tests" says what each finds and how long it takes.
-test: lint check-patches scenes portable-check
+# Every test and check, each stage timed (scripts/timed_stage.sh; the times are printed at the
+# end, and where a stage fails); docs/testing.md says what each finds and how long it takes.
+TEST_TIMES = $(BUILD)/test-times.tsv
+STAGE = scripts/timed_stage.sh $(TEST_TIMES)
+SUBMAKE = $(MAKE) --no-print-directory
+
+test:
+	@mkdir -p $(BUILD) && : > $(TEST_TIMES)
+	@$(STAGE) lint $(SUBMAKE) lint
+	@$(STAGE) check-patches $(SUBMAKE) check-patches
+	@$(STAGE) "build (both compilers)" $(SUBMAKE) build
+	@$(STAGE) scenes $(SUBMAKE) scenes
+	@$(STAGE) portable-check $(SUBMAKE) portable-check
 	@for c in $(COMPILERS); do echo "== ctest ($$c)"; \
-	  (cd $(BUILD)/$$c && ctest --output-on-failure -j $(JOBS)) || exit 1; done
-	$(MAKE) test-python
-	$(MAKE) check-variants
-	$(MAKE) race-check
-	$(PYTHON) scripts/sweep.py --preset smoke --force --build $(BUILD) --results $(BUILD)/smoke-results --no-progress
-	$(PYTHON) scripts/figures.py --results $(BUILD)/smoke-results
-	$(PYTHON) scripts/report.py --results $(BUILD)/smoke-results
+	  $(STAGE) "ctest ($$c)" ctest --test-dir $(BUILD)/$$c --output-on-failure -j $(JOBS) || exit 1; done
+	@$(STAGE) pytest $(SUBMAKE) test-python
+	@$(STAGE) check-variants $(SUBMAKE) check-variants
+	@$(STAGE) race-check $(SUBMAKE) race-check
+	@$(STAGE) "smoke sweep" $(PYTHON) scripts/sweep.py --preset smoke --force --build $(BUILD) \
+	  --results $(BUILD)/smoke-results --no-progress
+	@$(STAGE) "figures and report (smoke)" sh -c '$(PYTHON) scripts/figures.py --results $(BUILD)/smoke-results && \
+	  $(PYTHON) scripts/report.py --results $(BUILD)/smoke-results'
+	@scripts/timed_stage.sh --summary $(TEST_TIMES)
 
 # The Python's style and unused or undefined names (pyproject.toml says which rules).
 lint:
