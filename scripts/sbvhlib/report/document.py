@@ -95,11 +95,11 @@ def judge(machines, floor: float | None = None) -> list[Judged]:
 SENSITIVITY_FLOORS = (0.0, 0.01, 0.02, 0.05)
 
 
-def floor_sensitivity(judged: list[Judged], machines: dict) -> list[str]:
+def floor_sensitivity(judged: list[Judged], machines: dict, contexts: dict) -> list[str]:
     """Each verdict again at noise floors of 0, 1, 2 and 5% (the rule's own floor beside them),
     so that a reader sees which verdicts the floor decides."""
     again = {f: {j.key: j.overall()[0] for j in judge(machines, f)[0]} for f in SENSITIVITY_FLOORS}
-    floors = "; ".join(f"{name} {100 * ctx.floor:.1f}%" for name, ctx in judge_contexts(machines).items())
+    floors = "; ".join(f"{name} {100 * ctx.floor:.1f}%" for name, ctx in contexts.items())
     rows = []
     for j in judged:
         own = j.overall()[0]
@@ -109,15 +109,6 @@ def floor_sensitivity(judged: list[Judged], machines: dict) -> list[str]:
             f"the identical arms' bias where one shows: {floors or 'none'}); renders keep their own floor. A verdict "
             "that differs from the rule's is in bold.", ""] + \
         table(["#", "verdict (the rule's floor)"] + [f"floor {100 * f:g}%" for f in SENSITIVITY_FLOORS], rows) + [""]
-
-
-def judge_contexts(machines: dict) -> dict:
-    """Each machine's Context with its measured noise floor (measure_noise), nothing judged."""
-    out = {}
-    for name, mr in machines.items():
-        out[name] = Context(mr)
-        measure_noise(out[name])
-    return out
 
 
 def reading_for_the_paper(judged: list[Judged], machines: dict, bases: dict) -> list[str]:
@@ -184,7 +175,7 @@ def make_report(results_root, out_path, preset="auto"):
         for name, p in predictions.items():
             lines += [f"On {name}:", ""] + table(["#", "claim", "predicted verdict", "why", "validated error used"],
                                                   predicted_verdicts(p)) + [""]
-    lines += ["## Sensitivity of the verdicts to the noise floor", ""] + floor_sensitivity(judged, machines)
+    lines += ["## Sensitivity of the verdicts to the noise floor", ""] + floor_sensitivity(judged, machines, contexts)
     lines += ["## Machines, noise and controls", ""]
     for name, mr in machines.items():
         lines += machine_section(mr, contexts[name])
