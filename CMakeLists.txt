@@ -26,6 +26,29 @@ if(SBVH_SANITIZE_THREAD)
   add_compile_options(-fsanitize=thread -g -O1)
   add_link_options(-fsanitize=thread)
 endif()
+# AddressSanitizer and UndefinedBehaviorSanitizer (clang), every report fatal: the memory
+# check of `make test` (build/asan) and the fuzz targets' build. tinygltf is then compiled here
+# from its header, instrumented, instead of linking Debian's libtinygltf.so, which the
+# sanitizers cannot see into (base/CMakeLists.txt).
+option(SBVH_SANITIZE_ADDRESS "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+if(SBVH_SANITIZE_ADDRESS)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# The fuzz targets (fuzz/): libFuzzer's coverage counters in every object, clang only.
+option(SBVH_FUZZ "Build the fuzz targets (fuzz/, clang's libFuzzer)" OFF)
+if(SBVH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SBVH_FUZZ needs clang (libFuzzer); this is ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+# clang's source-based line coverage (`make fuzz` reports the loader's, build/fuzz-coverage).
+option(SBVH_COVERAGE "Compile with clang's source-based coverage" OFF)
+if(SBVH_COVERAGE)
+  add_compile_options(-fprofile-instr-generate -fcoverage-mapping)
+  add_link_options(-fprofile-instr-generate)
+endif()
 # The internal checks of base/util/check.h (SBVH_DCHECK) in every target: the race check's
 # build; the test suites link checked builders of their own (base/CMakeLists.txt).
 option(SBVH_DCHECKS "Compile the internal checks (SBVH_DCHECK) into every target" OFF)
@@ -121,6 +144,10 @@ target_include_directories(sbvh_model PUBLIC ${CMAKE_SOURCE_DIR})
 add_executable(sbvh-model model/main.cpp)
 set_target_properties(sbvh-model PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/model)
 target_link_libraries(sbvh-model PRIVATE sbvh_model sbvh_util CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+if(SBVH_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(SBVH_BUILD_TESTS)
   enable_testing()

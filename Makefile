@@ -2,6 +2,7 @@
 #   make deps        install everything (Debian 12, as root; idempotent)
 #   make             build every variant with gcc and clang
 #   make test        build, generate the small scenes, run every test and check
+#   make fuzz        the fuzz targets for FUZZ_SECONDS each (fuzz/), the loader's line coverage
 #   make reproduce   the timing and render sweeps, figures and results/REPORT.md
 #   make bench, make bench-variants, make noise   other presets of the same sweep
 # The variants come from the registry, patches/series.* (`python3 scripts/variants.py list`).
@@ -18,7 +19,7 @@ VARIANTS_PY := $(PYTHON) scripts/variants.py
 DEBIAN_PACKAGES := build-essential cmake pkg-config git clang libomp-dev libomp-14-dev quilt patch \
 	libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev googletest \
 	libopenimageio-dev openimageio-tools pocl-opencl-icd ocl-icd-opencl-dev opencl-headers \
-	opencl-clhpp-headers clinfo libembree-dev python3 python3-pip python3-matplotlib python3-numpy python3-scipy \
+	opencl-clhpp-headers clinfo libembree-dev libclang-rt-14-dev llvm-14 python3 python3-pip python3-matplotlib python3-numpy python3-scipy \
 	python3-tqdm python3-pytest valgrind
 
 SCALE ?= default
@@ -27,6 +28,7 @@ SWEEP_ARGS ?=
 BUNDLE ?= $(BUILD)/bundle
 .PHONY: all deps variants configure build scenes beyond target test lint test-python check-variants check-patches race-check \
 	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict ceiling \
+	memory-check fuzz fuzz-smoke \
 	instructions
 
 all: build
@@ -42,8 +44,11 @@ deps:
 
 # CMake prepares the patched copies of base/sbvh itself (scripts/variants.py cmake) and
 # prepares them again whenever base/sbvh or patches/ change.
+# The serial base's test suites are compiled with gcc here and with clang under the
+# sanitizers (build/asan, `make memory-check`), not a third time (tests/CMakeLists.txt).
+SERIAL_TESTS_clang := -DSBVH_SERIAL_TESTS=OFF
 $(BUILD)/%/CMakeCache.txt:
-	cmake -S . -B $(BUILD)/$* -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CXX_$*) \
+	cmake -S . -B $(BUILD)/$* -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CXX_$*) $(SERIAL_TESTS_$*) \
 	  -DSBVH_SHARED_SCENES=$(SHARED_SCENES) -DSBVH_VARIANT_ROOT=$(abspath $(BUILD))/variants
 
 # The portable flavour (README "Carrying the binaries"): no OpenImageIO, no tests, and an rpath
@@ -105,6 +110,8 @@ test:
 	@$(STAGE) pytest $(SUBMAKE) test-python
 	@$(STAGE) check-variants $(SUBMAKE) check-variants
 	@$(STAGE) race-check $(SUBMAKE) race-check
+	@$(STAGE) "memory check (ASan + UBSan)" $(SUBMAKE) memory-check
+	@$(STAGE) "fuzz smoke" $(SUBMAKE) fuzz-smoke
 	@$(STAGE) "smoke sweep" $(PYTHON) scripts/sweep.py --preset smoke --force --build $(BUILD) \
 	  --results $(BUILD)/smoke-results --no-progress
 	@$(STAGE) "figures and report (smoke)" sh -c '$(PYTHON) scripts/figures.py --results $(BUILD)/smoke-results && \
@@ -122,6 +129,33 @@ test-python:
 # order its group allows, and renders the same image (scripts/check_variants.py).
 check-variants: scenes
 	$(PYTHON) scripts/check_variants.py --build $(BUILD) --compilers $(COMPILERS)
+
+# AddressSanitizer + UndefinedBehaviorSanitizer (clang) over the serial builder, the loader with
+# tinygltf compiled in, the renderer and the C++ tests, on small scenes; in the same build, the
+# fuzz targets (fuzz/), which `make test` runs for a few seconds each and `make fuzz` for
+# FUZZ_SECONDS each, with the loader's line coverage from a coverage build.
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS := fuzz_scene_loader fuzz_builder fuzz_framing
+CLANG_SERIAL_CMAKE := -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DSBVH_VARIANTS=NoOpenMP \
+	-DSBVH_WITH_EMBREE=OFF -DSBVH_SHARED_SCENES=$(SHARED_SCENES) -DSBVH_VARIANT_ROOT=$(abspath $(BUILD))/variants
+$(BUILD)/asan/CMakeCache.txt:
+	cmake -S . -B $(BUILD)/asan $(CLANG_SERIAL_CMAKE) -DSBVH_SANITIZE_ADDRESS=ON -DSBVH_FUZZ=ON > /dev/null
+$(BUILD)/fuzz-coverage/CMakeCache.txt:
+	cmake -S . -B $(BUILD)/fuzz-coverage $(CLANG_SERIAL_CMAKE) -DSBVH_FUZZ=ON -DSBVH_COVERAGE=ON \
+	  -DSBVH_BUILD_TESTS=OFF > /dev/null
+
+memory-check: $(BUILD)/asan/CMakeCache.txt scenes
+	cmake --build $(BUILD)/asan -j $(JOBS)
+	$(PYTHON) scripts/memory_check.py --build $(BUILD)/asan
+
+fuzz-smoke: $(BUILD)/asan/CMakeCache.txt
+	cmake --build $(BUILD)/asan -j $(JOBS) --target $(FUZZ_TARGETS)
+	$(PYTHON) scripts/fuzz.py --build $(BUILD)/asan --smoke --seconds 5
+
+fuzz: $(BUILD)/asan/CMakeCache.txt $(BUILD)/fuzz-coverage/CMakeCache.txt
+	cmake --build $(BUILD)/asan -j $(JOBS) --target $(FUZZ_TARGETS)
+	cmake --build $(BUILD)/fuzz-coverage -j $(JOBS) --target fuzz_scene_loader
+	$(PYTHON) scripts/fuzz.py --build $(BUILD)/asan --seconds $(FUZZ_SECONDS) --coverage-build $(BUILD)/fuzz-coverage
 
 # ThreadSanitizer + Archer over every OpenMP variant (clang/libomp), plus a racy canary.
 race-check:

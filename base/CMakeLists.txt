@@ -15,9 +15,22 @@ add_library(sbvh_core STATIC ${CORE_SOURCES})
 target_link_libraries(sbvh_core PUBLIC sbvh_util glm::glm)
 
 # scene: glTF loading and writing, procedural generators.
+# The sanitized and fuzzing builds compile tinygltf here from its header, instrumented.
 file(GLOB SCENE_SOURCES CONFIGURE_DEPENDS scene/*.cpp)
+list(FILTER SCENE_SOURCES EXCLUDE REGEX ".*/tinygltf_instrumented\\.cpp$")
+if(SBVH_SANITIZE_ADDRESS OR SBVH_FUZZ)
+  add_library(sbvh_tinygltf STATIC scene/tinygltf_instrumented.cpp)
+  target_link_libraries(sbvh_tinygltf PUBLIC nlohmann_json::nlohmann_json)
+  # Images are never decoded (gltf_loader.cpp sets its own image loader): no stb_image, in
+  # every file that includes tiny_gltf.h.
+  target_compile_definitions(sbvh_tinygltf PUBLIC TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE)
+  target_include_directories(sbvh_tinygltf INTERFACE $<TARGET_PROPERTY:TinyGLTF::TinyGLTF,INTERFACE_INCLUDE_DIRECTORIES>)
+  set(tinygltf sbvh_tinygltf)
+else()
+  set(tinygltf TinyGLTF::TinyGLTF)
+endif()
 add_library(sbvh_scene STATIC ${SCENE_SOURCES})
-target_link_libraries(sbvh_scene PUBLIC sbvh_core PRIVATE sbvh_util TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+target_link_libraries(sbvh_scene PUBLIC sbvh_core PRIVATE sbvh_util ${tinygltf} nlohmann_json::nlohmann_json)
 
 # render: the OpenCL ambient-occlusion renderer and its CPU reference. Image files go through
 # OpenImageIO in a plugin that render/image_io.cpp loads on first use (render/image_files.cpp),
@@ -83,10 +96,11 @@ foreach(entry IN LISTS SBVH_VARIANT_TABLE)
   add_executable(sbvh-${variant} $<TARGET_OBJECTS:sbvh_main>)
   target_link_libraries(sbvh-${variant} PRIVATE sbvh_identity_${variant} sbvh_app sbvh_builder_${variant})
 
-  # The C++ tests (tests/CMakeLists.txt) link the builders they test compiled once more with
-  # the internal checks of util/check.h, which the timed binaries leave out.
+  # The C++ tests (tests/CMakeLists.txt) and the fuzz targets (fuzz/) link the builders they
+  # test compiled once more with the internal checks of util/check.h, which the timed
+  # binaries leave out.
   list(GET fields 3 group)
-  if(SBVH_BUILD_TESTS AND (group STREQUAL "serial" OR group STREQUAL "future"))
+  if((SBVH_BUILD_TESTS OR SBVH_FUZZ) AND (group STREQUAL "serial" OR group STREQUAL "future"))
     add_library(sbvh_builder_${variant}_checked STATIC ${builder_sources})
     target_include_directories(sbvh_builder_${variant}_checked PRIVATE ${src}/..)
     target_compile_definitions(sbvh_builder_${variant}_checked PRIVATE SBVH_DCHECKS)

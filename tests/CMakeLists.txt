@@ -6,8 +6,16 @@ include(GoogleTest)
 get_filename_component(SBVH_SHARED_SCENES_DEFAULT "${CMAKE_SOURCE_DIR}/../shared/scenes" ABSOLUTE)
 set(SBVH_SHARED_SCENES "${SBVH_SHARED_SCENES_DEFAULT}" CACHE PATH "Real scenes folder (optional)")
 
+# The suites of the serial base (tests/test_*.cpp) are compiled once per build that wants them:
+# `make test` runs them optimized with gcc and sanitized with clang (build/asan), and leaves
+# them out of the optimized clang build (SBVH_SERIAL_TESTS=OFF), which keeps the suites of the
+# builders beyond the paper, on libomp.
+option(SBVH_SERIAL_TESTS "Build the serial base's test suites (tests/test_*.cpp)" ON)
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 list(FILTER TEST_SOURCES EXCLUDE REGEX "/test_embree\\.cpp$")  # below, where Embree is
+if(NOT SBVH_SERIAL_TESTS)
+  set(TEST_SOURCES "")
+endif()
 foreach(source IN LISTS TEST_SOURCES)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
@@ -55,7 +63,7 @@ if(future_source_FutureParallelTop)
 endif()
 
 # The Embree driver's pieces (tools/embree), where it is built.
-if(TARGET sbvh_embree)
+if(TARGET sbvh_embree AND SBVH_SERIAL_TESTS)
   add_executable(test_embree test_embree.cpp)
   target_link_libraries(test_embree PRIVATE sbvh_embree sbvh_identity_NoOpenMP sbvh_app sbvh_builder_NoOpenMP_checked
                         GTest::gtest_main)

@@ -22,8 +22,9 @@ using namespace sbvh::stiff;
 namespace {
 
 bool same_tree(const Tree& a, const Tree& b) {
+    // memcmp of no bytes still wants non-null pointers, which an empty vector need not have.
     return a.nodes.size() == b.nodes.size() && a.references == b.references &&
-           std::memcmp(a.nodes.data(), b.nodes.data(), a.nodes.size() * sizeof(Node)) == 0;
+           (a.nodes.empty() || std::memcmp(a.nodes.data(), b.nodes.data(), a.nodes.size() * sizeof(Node)) == 0);
 }
 
 // Each seed's scene, built and checked; a failure names its seed and what it drew.

@@ -151,11 +151,15 @@ inline int range_scale_exponent(double magnitude) {
 // near-tied hits can suffer. Zero direction vectors and coordinates where the triangle
 // test overflows (see above) are outside it too. For a sliver the test may even report a
 // hit at a point far off the triangle; the verifier leaves those out (core/verify.cpp).
+//
+// kBoxGrowth is that growth as a fraction of the reach: kReachUlps = 64 ulps of 2 unit
+// roundoffs, 2^-17 (the kernel's BOX_GROW). A hit the verifier accepts lies within half of it.
+constexpr float kBoxGrowth = 0x1p-17f;
+
 inline bool intersect_box(const glm::vec3& lo, const glm::vec3& hi, const glm::vec3& org,
                           const glm::vec3& inv_dir, float tmin, float tmax, float& t_entry) {
     constexpr float kEps = std::numeric_limits<float>::epsilon() * 0.5f;  // unit roundoff
     constexpr float kGamma3 = 3.0f * kEps / (1.0f - 3.0f * kEps);
-    constexpr float kReachUlps = 64.0f;
     constexpr float kInf = std::numeric_limits<float>::infinity();
 
     // Written so that NaN coordinates do not reject (the verifier reports NaN boxes).
@@ -164,7 +168,7 @@ inline bool intersect_box(const glm::vec3& lo, const glm::vec3& hi, const glm::v
     float reach = 0.0f;  // largest |box coordinate - origin|; fmax skips NaN
     for (int i = 0; i < 3; ++i)
         reach = std::fmax(reach, std::fmax(std::fabs(lo[i] - org[i]), std::fabs(hi[i] - org[i])));
-    const float grow = kReachUlps * 2.0f * kEps * reach;
+    const float grow = kBoxGrowth * reach;
 
     float t_near = -kInf, t_far = kInf;
     for (int i = 0; i < 3; ++i) {

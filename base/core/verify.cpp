@@ -427,8 +427,8 @@ private:
     // about the tree. The margin is 1e-5 of the scene's reach from the origin, in t along
     // the dominant axis: far above that error, far below a change in what a ray visits.
     //
-    // `slack` is that margin as a distance; a hit counts only where it lies within twice
-    // that of its triangle (on_its_triangle), here and in brute force alike.
+    // `slack` is that margin as a distance. A hit counts only where it lies on its triangle
+    // (on_its_triangle), here and in brute force alike.
     float traverse(const Ray& ray, const WatertightRay& wr, double slack, uint32_t& hit_id) {
         const double dmax = std::max({std::fabs(ray.dir.x), std::fabs(ray.dir.y), std::fabs(ray.dir.z)});
         const float margin = float(slack / dmax);
@@ -450,7 +450,7 @@ private:
                     const uint32_t id = tree_.references[s];
                     if (id >= tris.size() || !finite_[id]) continue;
                     if (intersect_triangle(wr, tris[id].v[0], tris[id].v[1], tris[id].v[2], best, t, u, v) &&
-                        on_its_triangle(ray, tris[id], t, slack)) {
+                        on_its_triangle(ray, tris[id], t)) {
                         best = t;
                         hit_id = id;
                     }
@@ -475,14 +475,21 @@ private:
     }
 
     // Whether the hit that intersect_triangle reports at t lies on the triangle at all: the
-    // point org + t dir within `slack` of it (in double). Needle-thin and nearly edge-on
-    // triangles are outside that test's guarantee (core/intersect.h): its t can then be off
-    // by far more than a rounding, at a point that no box of the tree need hold. In random
-    // stiff scenes (tests/test_stiff_random.cpp) two slivers were "hit" 2.0e-14 off at a
-    // scale of 7e-14 and 1.6e29 off at 6e29, where the ray misses them in double. Such a hit
-    // says nothing of the tree.
-    static bool on_its_triangle(const Ray& ray, const Triangle& tri, float t, double slack) {
-        return triangle_distance(dv(ray.org) + double(t) * dv(ray.dir), tri, slack) <= 2.0 * slack;
+    // point p = org + t dir within half of intersect_box's growth (kBoxGrowth of p's reach
+    // from the origin) of it, in double. A box that holds the triangle's exact point nearest
+    // p then still holds p once grown, so the traversal cannot miss a hit that counts.
+    // Needle-thin and nearly edge-on triangles are outside the triangle test's guarantee
+    // (core/intersect.h): its t can then be off by far more than a rounding, at a point that
+    // no box of the tree need hold. In random stiff scenes (tests/test_stiff_random.cpp) two
+    // slivers were "hit" 2.0e-14 off at a scale of 7e-14 and 1.6e29 off at 6e29, where the ray
+    // misses them in double; the fuzzer (fuzz/fuzz_builder.cpp) found a needle 2.3e38 long
+    // "hit" 9e33 off (fuzz/regressions/builder/needle-hit-off-its-box). Such a hit says
+    // nothing of the tree.
+    static bool on_its_triangle(const Ray& ray, const Triangle& tri, float t) {
+        const glm::dvec3 o = dv(ray.org), p = o + double(t) * dv(ray.dir);
+        const double reach = std::max({std::fabs(p.x - o.x), std::fabs(p.y - o.y), std::fabs(p.z - o.z)});
+        const double within = 0.5 * double(kBoxGrowth) * reach;
+        return triangle_distance(p, tri, within) <= within;
     }
 
     void check_ray(uint64_t k, const Ray& ray, const glm::dvec3& lo, const glm::dvec3& hi,
@@ -500,7 +507,7 @@ private:
         uint32_t brute_id = kNone;
         for (uint32_t i : ids) {
             if (!intersect_triangle(wr, tris[i].v[0], tris[i].v[1], tris[i].v[2], brute_t, t, u, v)) continue;
-            if (!on_its_triangle(ray, tris[i], t, slack)) {
+            if (!on_its_triangle(ray, tris[i], t)) {
                 ++rep_.hits_off_triangle;
                 continue;
             }

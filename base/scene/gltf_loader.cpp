@@ -461,8 +461,7 @@ std::vector<unsigned char> read_file(const std::string& path) {
 
 // tinygltf 2.7's own GLB checks let a BIN chunk claim 8 bytes past the end of the data, so
 // the container is checked here first. Returns the length tinygltf may read.
-size_t check_glb(const std::string& path, const std::vector<unsigned char>& bytes) {
-    const size_t size = bytes.size();
+size_t check_glb(const std::string& path, const unsigned char* bytes, size_t size) {
     if (size < 12)
         throw SceneError(path + ": truncated .glb: " + std::to_string(size) +
                          " bytes, shorter than the 12-byte header");
@@ -495,34 +494,48 @@ size_t check_glb(const std::string& path, const std::vector<unsigned char>& byte
     return length;
 }
 
+// What tinygltf may do with a URI when external files are off: nothing. A data: URI never
+// reaches these (tinygltf decodes it itself).
+bool no_file_exists(const std::string&, void*) { return false; }
+std::string same_path(const std::string& path, void*) { return path; }
+bool no_file_read(std::vector<unsigned char>*, std::string* err, const std::string& path, void*) {
+    if (err) *err += "buffer \"" + path + "\" is an external file, which this load does not read\n";
+    return false;
+}
+bool no_file_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
+
 }  // namespace
 
 Scene load_gltf(const std::string& path) {
     const std::vector<unsigned char> bytes = read_file(path);
-    if (bytes.size() > std::numeric_limits<unsigned int>::max())
+    return load_gltf_from_memory(bytes.data(), bytes.size(), path, parent_dir(path));
+}
+
+Scene load_gltf_from_memory(const unsigned char* bytes, size_t size, const std::string& path,
+                            const std::string& base_dir, bool external_files) {
+    if (size > std::numeric_limits<unsigned int>::max())
         throw SceneError(path + ": file is larger than 4 GiB, which tinygltf cannot load");
 
     tinygltf::TinyGLTF gltf;
     gltf.SetImageLoader(&ignore_image, nullptr);
+    if (!external_files) gltf.SetFsCallbacks({&no_file_exists, &same_path, &no_file_read, &no_file_write, nullptr});
     tinygltf::Model model;
     std::string err, warn;
     bool ok = false;
-    if (bytes.size() >= 4 && read_u32(bytes.data()) == kGlbMagic) {
-        const size_t length = check_glb(path, bytes);
-        ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(length),
-                                       parent_dir(path));
+    if (size >= 4 && read_u32(bytes) == kGlbMagic) {
+        const size_t length = check_glb(path, bytes, size);
+        ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, bytes, static_cast<unsigned int>(length), base_dir);
     } else {
         // A .gltf is JSON: after an optional UTF-8 byte order mark and whitespace, '{'.
         size_t start = 0;
-        if (bytes.size() >= 3 && bytes[0] == 0xEF && bytes[1] == 0xBB && bytes[2] == 0xBF) start = 3;
+        if (size >= 3 && bytes[0] == 0xEF && bytes[1] == 0xBB && bytes[2] == 0xBF) start = 3;
         size_t first = start;
-        while (first < bytes.size() &&
-               (bytes[first] == ' ' || bytes[first] == '\t' || bytes[first] == '\n' || bytes[first] == '\r'))
+        while (first < size && (bytes[first] == ' ' || bytes[first] == '\t' || bytes[first] == '\n' || bytes[first] == '\r'))
             ++first;
-        if (first >= bytes.size() || bytes[first] != '{')
+        if (first >= size || bytes[first] != '{')
             throw SceneError(path + ": not a glTF file (neither a GLB header nor a JSON object)");
-        ok = gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data() + start),
-                                      static_cast<unsigned int>(bytes.size() - start), parent_dir(path));
+        ok = gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes + start),
+                                      static_cast<unsigned int>(size - start), base_dir);
     }
     if (!ok) {
         while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();

@@ -31,6 +31,13 @@ struct Scene {
 // each mesh drawn once per node that references it. Throws SceneError on bad input.
 Scene load_gltf(const std::string& path);
 
+// The same from bytes in memory: `name` stands for the file in every message and names the
+// scene. Buffers given by a URI are read relative to `base_dir`; with `external_files` false
+// only embedded ones (a data: URI, a GLB's BIN chunk) load and any other is an error, so that
+// what a fuzzer writes cannot reach the file system.
+Scene load_gltf_from_memory(const unsigned char* bytes, size_t size, const std::string& name,
+                            const std::string& base_dir, bool external_files = true);
+
 // Writes one indexed mesh (bitwise-equal vertices shared) as a GLB, atomically
 // (util::write_file_atomically). Throws std::runtime_error (temp removed) on failure,
 // std::invalid_argument for an empty or non-finite soup.
