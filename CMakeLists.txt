@@ -34,6 +34,7 @@ option(SBVH_SANITIZE_ADDRESS "Build with AddressSanitizer + UndefinedBehaviorSan
 if(SBVH_SANITIZE_ADDRESS)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1)
   add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(SBVH_SANITIZED)  # the slowest tests take fewer seeds (tests/test_stiff_random.cpp)
 endif()
 # The fuzz targets (fuzz/): libFuzzer's coverage counters in every object, clang only.
 option(SBVH_FUZZ "Build the fuzz targets (fuzz/, clang's libFuzzer)" OFF)

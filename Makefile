@@ -123,7 +123,7 @@ lint:
 	$(PYTHON) -m ruff check scripts tests
 
 test-python:
-	SBVH_BUILD=$(abspath $(BUILD)) $(PYTHON) -m pytest -q tests
+	SBVH_BUILD=$(abspath $(BUILD)) $(PYTHON) -m pytest -q --durations=12 tests
 
 # Every variant x compiler x thread count builds a verified tree, the same tree, in the node
 # order its group allows, and renders the same image (scripts/check_variants.py).

@@ -50,16 +50,24 @@ void check_seed(uint32_t seed, bool any_params) {
     EXPECT_TRUE(same_tree(tree, build(s.soup, params))) << "not deterministic";
 }
 
+// Under the sanitizers (build/asan, ten times slower) a fifth of the seeds: the fuzz target
+// fuzz/fuzz_builder.cpp searches these soups there far more widely.
+#ifdef SBVH_SANITIZED
+constexpr uint32_t kSeeds = 400, kSeedsAnyParameters = 100;
+#else
+constexpr uint32_t kSeeds = 2000, kSeedsAnyParameters = 500;
+#endif
+
 }  // namespace
 
 // 2000 seeds (about 30 s) and two found among 20,000 (1 .. 20000 pass): slivers that the float
 // triangle test "hit" off themselves (core/verify.cpp, on_its_triangle).
 TEST(RandomStiffScenes, BuildValidTrees) {
-    for (uint32_t seed = 1; seed <= 2000; ++seed) check_seed(seed, false);
+    for (uint32_t seed = 1; seed <= kSeeds; ++seed) check_seed(seed, false);
     for (uint32_t seed : {10956u, 11296u}) check_seed(seed, false);
 }
 
 // With the builder's parameters drawn too (20,000 seeds of them pass; 500 here).
 TEST(RandomStiffScenes, BuildValidTreesWithAnyParameters) {
-    for (uint32_t seed = 1; seed <= 500; ++seed) check_seed(seed, true);
+    for (uint32_t seed = 1; seed <= kSeedsAnyParameters; ++seed) check_seed(seed, true);
 }

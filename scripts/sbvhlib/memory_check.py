@@ -13,9 +13,9 @@ from . import paths, runner, sanitizers
 from . import scenes as scenelib
 
 # The tests on real scenes (dragon and the other shared ones: 150 s of the 265 s under the
-# sanitizers here) and on generated scenes of 100k triangles or more (56 s) are left to the
-# optimized builds: the memory check runs on small scenes.
-SKIPPED_TESTS = r"^Real/|GeneratedScene\.BuildsAndVerifies/.*, [0-9][0-9][0-9][0-9][0-9][0-9]+\)$"
+# sanitizers here, and OpenCL on bunny) and on generated scenes of 100k triangles or more
+# (56 s) are left to the optimized builds: the memory check runs on small scenes.
+SKIPPED_TESTS = r"^Real/|GeneratedScene\.BuildsAndVerifies/.*, [0-9][0-9][0-9][0-9][0-9][0-9]+\)$|OnBunny$"
 RENDER = ["--size", "24x16", "--spp", "4", "--reps", "1", "--quiet"]
 
 

@@ -1,25 +1,23 @@
-#!/usr/bin/env python3
-"""Write the fuzz targets' seed corpus (fuzz/corpus/<target>/) from the generated scenes and the
-scene loader tests' good and bad files, so that fuzzing starts from inputs that reach deep.
+"""The fuzz targets' seed corpus (fuzz/corpus/<target>/), from the generated scenes and the scene
+loader tests' good and bad files, so that fuzzing starts from inputs that reach deep
+(scripts/fuzz_corpus.py is the command):
 
 - scene_loader: the GLB and glTF files the loader tests write (build/<c>/tests/tmp/scene_loader,
   after `ctest -R SceneLoader`), a glTF's external .bin embedded as a data: URI (the fuzz target
   reads no files), and the generated scenes; each of at most 100 KB.
 - builder, framing: the triangles of each of those generated scenes (the first 300; the stiff
-  property of a scene is its scale, offset or shape, which they keep), in fuzz_input.h's raw
-  layout: a 6-byte header (mode 1: raw floats; the default parameters) and 9 floats a triangle.
-
-Usage: fuzz/make_corpus.py --scenes scenes/generated --loader-files build/gcc/tests/tmp/scene_loader
-Standard library only. Rewrites the corpus folders it fills."""
+  property of a scene is its scale, offset or shape, which they keep), in fuzz/fuzz_input.h's
+  raw layout: a 6-byte header (mode 1: raw floats; the default parameters) and 9 floats a
+  triangle."""
 from __future__ import annotations
 
-import argparse
 import base64
 import json
 import pathlib
 import struct
 
-HERE = pathlib.Path(__file__).resolve().parent
+from . import paths
+
 MAX_SCENE_BYTES = 100_000
 MAX_TRIANGLES = 300
 # fuzz_input.h's header: raw floats, scale and offset unused, 32 bins, leaves 1..8, slack 0.5
@@ -77,36 +75,26 @@ def refill(folder: pathlib.Path, files: dict[str, bytes]) -> None:
         old.unlink()
     for name, data in sorted(files.items()):
         (folder / name).write_bytes(data)
-    print(f"{folder.relative_to(HERE.parent)}: {len(files)} files, {sum(map(len, files.values())):,} bytes")
+    print(f"{paths.relative_to_root(folder)}: {len(files)} files, {sum(map(len, files.values())):,} bytes")
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenes", type=pathlib.Path, required=True, help="folder of generated .glb scenes")
-    ap.add_argument("--loader-files", type=pathlib.Path, required=True,
-                    help="the loader tests' files (build/<c>/tests/tmp/scene_loader)")
-    args = ap.parse_args()
-
+def write(scenes: pathlib.Path, loader_files: pathlib.Path, corpus: pathlib.Path = paths.ROOT / "fuzz" / "corpus") -> None:
+    """Rewrite corpus/<target>/ for every target from the two folders."""
     loader, soups = {}, {}
-    for f in sorted(args.loader_files.iterdir()):
+    for f in sorted(loader_files.iterdir()):
         if f.stat().st_size > MAX_SCENE_BYTES:   # the 4 MB node chain of the stack test
             continue
         if f.suffix == ".glb":
             loader[f.name] = f.read_bytes()
         elif f.suffix == ".gltf":
             loader[f.name] = embedded_gltf(f)
-    for f in sorted(args.scenes.glob("*.glb")):
+    for f in sorted(scenes.glob("*.glb")):
         data = f.read_bytes()
         if len(data) > MAX_SCENE_BYTES:
             continue
         loader[f"scene-{f.name}"] = data
         triangles = glb_triangles(data)[:MAX_TRIANGLES]
         soups[f"{f.stem}.soup"] = RAW_HEADER + b"".join(struct.pack("<9f", *t) for t in triangles)
-    refill(HERE / "corpus" / "scene_loader", loader)
-    refill(HERE / "corpus" / "builder", soups)
-    refill(HERE / "corpus" / "framing", soups)
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    refill(corpus / "scene_loader", loader)
+    refill(corpus / "builder", soups)
+    refill(corpus / "framing", soups)
