@@ -13,11 +13,13 @@ from pathlib import Path
 
 from . import paths, runner, sanitizers
 
+FUZZ = paths.ROOT / "fuzz"
 TARGETS = ("scene_loader", "builder", "framing")
 # libFuzzer's -max_len a target: the loader's seeds are whole scenes of up to 100 KB; a soup
 # of 4 KB holds 113 raw or 454 grid triangles, plenty for the builder's stiff cases and fast.
 MAX_LEN = {"scene_loader": 100_000, "builder": 4096, "framing": 4096}
-FUZZ = paths.ROOT / "fuzz"
+# The glTF words the loader reads or refuses, for mutations to splice in.
+DICTIONARY = {"scene_loader": ["-dict={fuzz}/gltf.dict"]}
 # Source files whose line coverage `make fuzz` reports for the loader's target.
 LOADER_SOURCES = ("base/scene/gltf_loader.cpp",)
 
@@ -53,14 +55,17 @@ def replay(build: Path, target: str, run: TargetRun) -> None:
                             f"{sanitizers.report_in(done.output) or done.output[-3000:]}")
 
 
-def fuzz(build: Path, target: str, seconds: int, work: Path, findings: Path, run: TargetRun) -> None:
+def fuzz(build: Path, target: str, seconds: int, work: Path, findings: Path, run: TargetRun, seed: int = 0) -> None:
     """libFuzzer for `seconds` on the seed corpus, growing `work` (never fuzz/corpus itself);
-    a crashing input is written under `findings`."""
+    a crashing input is written under `findings`. seed 0: libFuzzer draws one; a fixed seed
+    makes the same mutations in the same order (make test's smoke run: what it tries does not
+    change from one CI run to the next but for where the time runs out)."""
     work.mkdir(parents=True, exist_ok=True)
     findings.mkdir(parents=True, exist_ok=True)
     start = time.monotonic()
     done = runner.run([binary(build, target), f"-max_total_time={seconds}", "-print_final_stats=1",
-                       f"-artifact_prefix={findings}/", "-timeout=30", "-rss_limit_mb=4096", f"-max_len={MAX_LEN[target]}",
+                       f"-artifact_prefix={findings}/", "-timeout=30", "-rss_limit_mb=4096",
+                       f"-max_len={MAX_LEN[target]}", f"-seed={seed}", *[d.format(fuzz=FUZZ) for d in DICTIONARY.get(target, [])],
                        work, FUZZ / "corpus" / target], timeout=seconds + 300, env=sanitizers.environment())
     run.seconds = time.monotonic() - start
     run.executions = _executions(done.output)
@@ -100,7 +105,7 @@ def run_all(build: Path, targets: list[str], seconds: int, work_root: Path | Non
             replay(build, target, run)
             if seconds > 0:
                 work = (work_root or Path(tmp)) / target
-                fuzz(build, target, seconds, work, findings_root / target, run)
+                fuzz(build, target, seconds, work, findings_root / target, run, seed=1 if work_root is None else 0)
             runs.append(run)
             print(f"{target}: {run.regressions} regression inputs replayed, {run.executions:,} inputs tried in "
                   f"{run.seconds:.0f} s, corpus {run.corpus_files} files, "
