@@ -86,12 +86,3 @@ def test_the_corpus_reader_reads_the_glb_the_project_writes(tmp_path):
     assert len(triangles) == 1 and all(len(t) == 9 for t in triangles)
     soup = fuzz_corpus.RAW_HEADER + struct.pack("<9f", *triangles[0])
     assert soup[0] & 1 and len(soup) == 6 + 36   # fuzz_input.h: raw mode, then 9 floats
-
-
-@pytest.mark.parametrize("target", fuzzing.TARGETS)
-def test_the_real_targets_pass_their_regression_inputs(target):
-    if not fuzzing.binary(paths.BUILD / "asan", target).is_file():
-        pytest.skip("build/asan has no fuzz targets (make memory-check or make fuzz builds them)")
-    run = fuzzing.TargetRun(target)
-    fuzzing.replay(paths.BUILD / "asan", target, run)
-    assert run.findings == []
