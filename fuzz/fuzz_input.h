@@ -47,7 +47,7 @@ inline float grid_float(uint8_t code, int scale_exp, double offset) {
                                       std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
                                       std::numeric_limits<float>::min(), std::numeric_limits<float>::denorm_min(),
                                       -std::numeric_limits<float>::denorm_min(), 1e37f, -1e37f, 1.0f, -1.0f,
-                                      16777217.0f, 1e-38f};
+                                      0x1p24f, 1e-38f};  // 2^24: float's spacing is 2 from here
     if (code >= 240) return special[code - 240];
     return float(offset + std::ldexp(double(int(code) - 120), scale_exp));
 }

@@ -82,7 +82,7 @@ def test_the_corpus_reader_reads_the_glb_the_project_writes(tmp_path):
         pytest.skip(f"{exe} not built")
     out = tmp_path / "single.glb"
     subprocess.run([exe, "generate", "single", "--out", out], check=True, capture_output=True)
-    triangles = fuzz_corpus.glb_triangles(out.read_bytes())
+    triangles = fuzz_corpus.glb_triangles(out)
     assert len(triangles) == 1 and all(len(t) == 9 for t in triangles)
     soup = fuzz_corpus.RAW_HEADER + struct.pack("<9f", *triangles[0])
     assert soup[0] & 1 and len(soup) == 6 + 36   # fuzz_input.h: raw mode, then 9 floats

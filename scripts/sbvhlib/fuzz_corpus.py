@@ -14,9 +14,10 @@ from __future__ import annotations
 import base64
 import json
 import pathlib
-import struct
 
-from . import paths
+import numpy as np
+
+from . import meshconv, paths
 
 MAX_SCENE_BYTES = 100_000
 MAX_TRIANGLES = 300
@@ -25,37 +26,10 @@ MAX_TRIANGLES = 300
 RAW_HEADER = bytes([1, 0, 0, 30, 7, 2])
 
 
-def glb_chunks(data: bytes) -> tuple[dict, bytes]:
-    magic, version, length = struct.unpack_from("<III", data, 0)
-    if magic != 0x46546C67 or version != 2:
-        raise ValueError("not a GLB version 2")
-    offset, doc, binary = 12, None, b""
-    while offset < length:
-        size, kind = struct.unpack_from("<II", data, offset)
-        body = data[offset + 8:offset + 8 + size]
-        if kind == 0x4E4F534A:
-            doc = json.loads(body)
-        elif kind == 0x004E4942:
-            binary = body
-        offset += 8 + size
-    return doc, binary
-
-
-def glb_triangles(data: bytes) -> list[tuple[float, ...]]:
-    """Triangles of a GLB as scene/glb_writer.cpp writes it: one mesh, one indexed primitive."""
-    doc, binary = glb_chunks(data)
-    prim = doc["meshes"][0]["primitives"][0]
-
-    def accessor(i: int, fmt: str, width: int):
-        a = doc["accessors"][i]
-        view = doc["bufferViews"][a["bufferView"]]
-        start = view.get("byteOffset", 0) + a.get("byteOffset", 0)
-        return struct.unpack_from(f"<{a['count'] * width}{fmt}", binary, start)
-
-    xyz = accessor(prim["attributes"]["POSITION"], "f", 3)
-    kinds = {5121: "B", 5123: "H", 5125: "I"}
-    index = accessor(prim["indices"], kinds[doc["accessors"][prim["indices"]]["componentType"]], 1)
-    return [tuple(c for v in index[t:t + 3] for c in xyz[3 * v:3 * v + 3]) for t in range(0, len(index) - 2, 3)]
+def glb_triangles(path: pathlib.Path) -> np.ndarray:
+    """The triangles of a generated scene's GLB, 9 floats a row (meshconv.read_glb reads it)."""
+    pos, idx = meshconv.read_glb(path)
+    return pos[idx].reshape(-1, 9)
 
 
 def embedded_gltf(path: pathlib.Path) -> bytes:
@@ -93,8 +67,7 @@ def write(scenes: pathlib.Path, loader_files: pathlib.Path, corpus: pathlib.Path
         if len(data) > MAX_SCENE_BYTES:
             continue
         loader[f"scene-{f.name}"] = data
-        triangles = glb_triangles(data)[:MAX_TRIANGLES]
-        soups[f"{f.stem}.soup"] = RAW_HEADER + b"".join(struct.pack("<9f", *t) for t in triangles)
+        soups[f"{f.stem}.soup"] = RAW_HEADER + glb_triangles(f)[:MAX_TRIANGLES].astype("<f4").tobytes()
     refill(corpus / "scene_loader", loader)
     refill(corpus / "builder", soups)
     refill(corpus / "framing", soups)

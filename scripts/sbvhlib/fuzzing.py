@@ -5,7 +5,6 @@ scripts/fuzz.py is the command; `make fuzz` and `make test` (a few seconds a tar
 from __future__ import annotations
 
 import re
-import shutil
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -19,7 +18,7 @@ TARGETS = ("scene_loader", "builder", "framing")
 # of 4 KB holds 113 raw or 454 grid triangles, plenty for the builder's stiff cases and fast.
 MAX_LEN = {"scene_loader": 100_000, "builder": 4096, "framing": 4096}
 # The glTF words the loader reads or refuses, for mutations to splice in.
-DICTIONARY = {"scene_loader": ["-dict={fuzz}/gltf.dict"]}
+DICTIONARY = {"scene_loader": "gltf.dict"}   # in fuzz/
 # Source files whose line coverage `make fuzz` reports for the loader's target.
 LOADER_SOURCES = ("base/scene/gltf_loader.cpp",)
 
@@ -62,10 +61,11 @@ def fuzz(build: Path, target: str, seconds: int, work: Path, findings: Path, run
     change from one CI run to the next but for where the time runs out)."""
     work.mkdir(parents=True, exist_ok=True)
     findings.mkdir(parents=True, exist_ok=True)
+    dictionary = [f"-dict={FUZZ / DICTIONARY[target]}"] if target in DICTIONARY else []
     start = time.monotonic()
     done = runner.run([binary(build, target), f"-max_total_time={seconds}", "-print_final_stats=1",
                        f"-artifact_prefix={findings}/", "-timeout=30", "-rss_limit_mb=4096",
-                       f"-max_len={MAX_LEN[target]}", f"-seed={seed}", *[d.format(fuzz=FUZZ) for d in DICTIONARY.get(target, [])],
+                       f"-max_len={MAX_LEN[target]}", f"-seed={seed}", *dictionary,
                        work, FUZZ / "corpus" / target], timeout=seconds + 300, env=sanitizers.environment())
     run.seconds = time.monotonic() - start
     run.executions = _executions(done.output)
@@ -112,6 +112,3 @@ def run_all(build: Path, targets: list[str], seconds: int, work_root: Path | Non
                   f"{len(run.findings)} finding{'s' if len(run.findings) != 1 else ''}", flush=True)
     return runs
 
-
-def clear(folder: Path) -> None:
-    shutil.rmtree(folder, ignore_errors=True)

@@ -295,7 +295,8 @@ def write_glb(path, pos, tri, generator="sbvh fetch_scenes.py"):
 
 
 def read_glb(path):
-    """(positions, indices) of a GLB written by write_glb (for tests and checks)."""
+    """(positions, indices) of a GLB written by write_glb or scene/glb_writer.cpp (for tests,
+    checks and the fuzz seeds): one indexed primitive, 32-bit indices."""
     with open(path, "rb") as f:
         data = f.read()
     magic, version, total = struct.unpack_from("<III", data, 0)
@@ -308,8 +309,11 @@ def read_glb(path):
     prim = gltf["meshes"][0]["primitives"][0]
     pa, ia = gltf["accessors"][prim["attributes"]["POSITION"]], gltf["accessors"][prim["indices"]]
     pv, iv = gltf["bufferViews"][pa["bufferView"]], gltf["bufferViews"][ia["bufferView"]]
-    pos = np.frombuffer(binary, dtype=np.float32, count=pa["count"] * 3, offset=pv["byteOffset"]).reshape(-1, 3)
-    idx = np.frombuffer(binary, dtype=np.uint32, count=ia["count"], offset=iv["byteOffset"]).reshape(-1, 3)
+    # byteOffset may be left out where it is 0 (glTF's default), as tinygltf's writer does.
+    pos = np.frombuffer(binary, dtype=np.float32, count=pa["count"] * 3,
+                        offset=pv.get("byteOffset", 0) + pa.get("byteOffset", 0)).reshape(-1, 3)
+    idx = np.frombuffer(binary, dtype=np.uint32, count=ia["count"],
+                        offset=iv.get("byteOffset", 0) + ia.get("byteOffset", 0)).reshape(-1, 3)
     return pos, idx
 
 
