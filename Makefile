@@ -28,7 +28,7 @@ SWEEP_ARGS ?=
 BUNDLE ?= $(BUILD)/bundle
 .PHONY: all deps variants configure build scenes beyond target test lint test-python check-variants check-patches race-check \
 	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict ceiling \
-	memory-check fuzz fuzz-smoke \
+	memory-check fuzz fuzz-smoke large \
 	instructions
 
 all: build
@@ -208,6 +208,13 @@ INSTRUCTIONS_SCENE ?= interior-100k
 instructions: build scenes
 	$(PYTHON) scripts/instructions.py --scene $(INSTRUCTIONS_SCENE) --build $(BUILD) \
 	  $(if $(MACHINE),--machine $(MACHINE)) $(INSTRUCTIONS_ARGS)
+	$(PYTHON) scripts/report.py
+
+# The paper's largest scene size: interior-12.8m (12.8M triangles, generated here on demand)
+# built, verified and rendered (sweep preset `large`, docs/reproducing.md); not in make test.
+large: build
+	$(PYTHON) scripts/scenes.py generate --sbvh $(BUILD)/gcc/base/sbvh-NoOpenMP --only interior-12.8m
+	$(SWEEP) --preset large $(SWEEP_ARGS)
 	$(PYTHON) scripts/report.py
 
 # The machine's noise floor: one binary as two identical arms, interleaved.

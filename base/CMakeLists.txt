@@ -3,8 +3,8 @@
 # Every library's headers are included as "<folder>/<file>.h" from base/.
 set(SBVH_BASE ${CMAKE_CURRENT_SOURCE_DIR})
 
-# util: small helpers with one home each (atomic files, hashes, timing, resource usage).
-add_library(sbvh_util STATIC util/atomic_file.cpp util/hash.cpp util/resource_usage.cpp)
+# util: small helpers with one home each (atomic files, hashes, memory, timing, resource usage).
+add_library(sbvh_util STATIC util/atomic_file.cpp util/hash.cpp util/memory.cpp util/resource_usage.cpp)
 target_include_directories(sbvh_util PUBLIC ${SBVH_BASE})
 
 # core: what every layer shares and no patch changes: bounds, triangle, tree, SAH, tree walk

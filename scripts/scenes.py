@@ -4,8 +4,10 @@
   python3 scripts/scenes.py generate --sbvh build/gcc/base/sbvh-NoOpenMP [--only NAME ...] [--force]
   python3 scripts/scenes.py list
 
-A generated scene is up to date when its .glb exists and the stamp written next to it
-(NAME.glb.stamp) records the same generator entry as the manifest. Standard library only.
+Without --only it makes every generated scene but those marked "on_demand" (interior-12.8m, 12.8
+million triangles, for the large preset), which only --only makes. A generated scene is up to
+date when its .glb exists and the stamp written next to it (NAME.glb.stamp) records the same
+generator entry as the manifest. Standard library only.
 """
 
 import argparse
@@ -65,6 +67,11 @@ def cmd_generate(args):
             sys.exit("scenes.py: not generated scenes in the manifest: %s (generated: %s)"
                      % (", ".join(unknown), ", ".join(sorted(known))))
         generated = [s for s in generated if s["name"] in args.only]
+    else:
+        skipped = [s["name"] for s in generated if s.get("on_demand")]
+        if skipped:
+            print("on demand only, not generated: %s (name them with --only)" % ", ".join(skipped), flush=True)
+        generated = [s for s in generated if not s.get("on_demand")]
     sbvh = os.path.abspath(args.sbvh)
     if not (os.path.isfile(sbvh) and os.access(sbvh, os.X_OK)):
         sys.exit("scenes.py: %s is not an executable sbvh binary" % args.sbvh)

@@ -292,7 +292,9 @@ TEST(Manifest, GeneratedCountsMatchTheGenerators) {
         EXPECT_EQ(camera.at("target").size(), 3u) << name;
         EXPECT_EQ(camera.at("up").size(), 3u) << name;
         EXPECT_GT(camera.at("fov_deg").get<double>(), 0.0) << name;
-        if (source != "generated") continue;
+        // An on-demand scene (12.8M triangles) is left to scripts/scenes.py generate, which
+        // refuses to stamp a file whose count differs from the manifest's.
+        if (source != "generated" || s.value("on_demand", false)) continue;
         ++generated;
         const nlohmann::json& g = s.at("generator");
         EXPECT_EQ(s.at("path").get<std::string>(), "scenes/generated/" + name + ".glb");

@@ -87,10 +87,42 @@ def test_a_timed_out_regression_counts_as_a_lower_bound(tmp_path):
 def test_a_machine_with_only_the_beyond_presets_gives_no_paper_verdict(tmp_path):
     # Its cells are read by "Beyond the paper" alone: 'auto' must not take them for the study.
     from sbvhlib import results as resultslib
-    for machine, preset in (("study-2c", "default"), ("beyond-2c", "beyond"), ("cutoff-2c", "cutoff")):
+    for machine, preset in (("study-2c", "default"), ("beyond-2c", "beyond"), ("cutoff-2c", "cutoff"),
+                            ("large-2c", "large")):
         (tmp_path / machine / preset / "cells").mkdir(parents=True)
     assert sorted(resultslib.load(str(tmp_path))) == ["study-2c"]
     assert sorted(resultslib.load(str(tmp_path), "beyond")) == ["beyond-2c"]
+    assert sorted(resultslib.load(str(tmp_path), "large")) == ["large-2c"]
+
+
+def test_the_large_section_tabulates_what_each_build_held_and_a_failed_verify(tmp_path):
+    from sbvhlib import files
+    from sbvhlib.report import large
+    assert large.section(str(tmp_path)) == []
+    git = {"commit": "a" * 40, "dirty": False}
+    pdir = tmp_path / "big-2c" / "large"
+    files.write_json_atomic(str(pdir / "machine.json"), {"cpu_model": "Test CPU", "cpu": {"usable_cpus": 2}})
+
+    def cell(kind, variant, threads, report, status="ok"):
+        key = f"{kind}/interior-12.8m/gcc/{variant}/t{threads:03d}"
+        samples = [{"status": "ok", "value": report["build_ms_median"], "report": report}] if status == "ok" else []
+        files.write_json_atomic(str(pdir / "cells" / (key + ".json")),
+                                {"schema": 2, "key": key, "kind": kind, "scene": "interior-12.8m", "compiler": "gcc",
+                                 "variant": variant, "threads": threads, "status": status, "samples": samples,
+                                 "git": git})
+
+    mem = {"peak_resident_bytes": 5 * 2 ** 30, "build_bytes_bound": 6 * 2 ** 30, "limit_bytes": 20 * 2 ** 30}
+    cell("build", "NoOpenMP", 1, {"build_ms_median": 91000.0, "verify": {"ok": True}, "references": 14000000,
+                                  "duplication_percent": 9.4, "slack_used_percent": 18.8, "slack_fallbacks": 0,
+                                  "memory": mem, "tree_hash": "cafe"})
+    cell("build", "TaskingOnly", 2, {"build_ms_median": 50000.0, "verify": {"ok": False}, "references": 1,
+                                     "memory": mem, "tree_hash": "beef"})
+    cell("build", "FutureNodeChunks", 2, {}, status="timed_out")
+    text = "\n".join(large.section(str(tmp_path)))
+    assert "Test CPU" in text and "aaaaaaaaaaaa" in text
+    rows = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if line.startswith("| ")}
+    assert "| 91.0 | ok | 14,000,000 (+9.4%) | 18.8% | 0 | 5.00 | 6.00 | 20.00 | cafe |" in rows["NoOpenMP"]
+    assert "FAILED" in rows["TaskingOnly"] and "timed_out" in rows["FutureNodeChunks"]
 
 
 def test_the_first_screen_names_what_each_verdict_rests_on(tmp_path, monkeypatch):

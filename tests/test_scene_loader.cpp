@@ -220,6 +220,31 @@ TEST(SceneLoader, InstancingDrawsAMeshOncePerNode) {
     expect_triangle(s.triangles[1], {5, 0, 0}, {6, 0, 0}, {5, 1, 0});
 }
 
+// A file may draw one mesh from many nodes: a scene past LoadOptions::max_triangles is refused
+// as the primitive that passes it is read, naming the node, the primitive and the reason.
+TEST(SceneLoader, ASceneThatDrawsPastItsTriangleLimitIsRefused) {
+    GltfFile f = one_triangle_file();
+    std::vector<int> nodes;
+    for (int i = 0; i < 5; ++i) nodes.push_back(f.node({{"mesh", 0}, {"translation", {double(i), 0, 0}}}));
+    f.scene(nodes);
+    const std::string path = f.gltf("instanced_five");
+    scene::LoadOptions options;
+    options.max_triangles = 5;
+    EXPECT_EQ(scene::load_gltf(path, options).triangles.size(), 5u);  // at the limit: loads
+    options.max_triangles = 4;
+    options.max_triangles_why = "the test's reason";
+    try {
+        scene::load_gltf(path, options);
+        ADD_FAILURE() << "a scene of 5 triangles loaded with a limit of 4";
+    } catch (const scene::SceneError& e) {
+        const std::string m = e.what();
+        for (const std::string& part : {std::string("instanced_five"), "node " + std::to_string(nodes.back()),
+                                        std::string("mesh 0"), std::string("primitive 0"), std::string("5 triangles"),
+                                        std::string("more than 4"), std::string("the test's reason")})
+            EXPECT_NE(m.find(part), std::string::npos) << part << " in: " << m;
+    }
+}
+
 TEST(SceneLoader, DefaultSceneIsTheOneDrawn) {
     GltfFile f = one_triangle_file();
     const int a = f.node({{"mesh", 0}});

@@ -23,6 +23,7 @@ from sbvhlib import results as resultslib
 from sbvhlib import scenes as scenelib
 from sbvhlib import sweep as sweeplib
 from sbvhlib.sweep import cells as sweep_cells
+from sbvhlib.sweep import sample as sweep_sample
 
 
 def run_sweep(argv):
@@ -295,6 +296,34 @@ def test_target_preset_cells(fake_env):
         want.append((cfg.embree, "Embree", 2))
     assert got == sorted(want)
     assert cfg.render is None and cfg.noise is None and cfg.sampling.precision == 0.02
+
+
+def test_large_preset_cells_verify_their_builds(fake_env):
+    """The paper's largest scene size (issue 43): the base, the fastest paper and future variants
+    at 1 and 2 threads with both compilers, each build sample verified, renders with clang;
+    its results never stand for the machine's study."""
+    fx = fake_env
+    cfg, scenes, _ = sweeplib.configure(sweep.parse_args(["--preset", "large", "--build", fx.build, "--scenes",
+                                                       fx.scenes[0]]))
+    cells = sweeplib.make_cells(cfg, scenes)
+    got = sorted((c.kind, c.compiler, c.variant, c.threads) for c in cells)
+    want = sorted([("build", c, "NoOpenMP", 1) for c in ("gcc", "clang")] +
+                  [("build", c, v, t) for c in ("gcc", "clang") for v in ("TaskingOnly", "FutureNodeChunks")
+                   for t in (1, 2)] +
+                  [("render", "clang", "NoOpenMP", 1), ("render", "clang", "TaskingOnly", 2),
+                   ("render", "clang", "FutureNodeChunks", 2)])
+    assert got == want
+    build = next(c for c in cells if c.kind == "build")
+    cmd = sweep_sample.sample_command(cfg, build, "sbvh", "r.json", None)
+    assert "--verify" in cmd and build.spec["verify"] is True
+    render = next(c for c in cells if c.kind == "render")
+    assert "--verify" not in sweep_sample.sample_command(cfg, render, "sbvh", "r.json", None)
+    # Other presets' build commands and specs are as before (their result sets resume).
+    cfg, scenes, _ = sweeplib.configure(sweep.parse_args(["--preset", "smoke", "--build", fx.build, "--scenes",
+                                                       fx.scenes[0]]))
+    build = next(c for c in sweeplib.make_cells(cfg, scenes) if c.kind == "build")
+    assert "--verify" not in sweep_sample.sample_command(cfg, build, "sbvh", "r.json", None) and "verify" not in build.spec
+    assert "large" in resultslib.APART_PRESETS
 
 
 def test_manycore_results_are_the_study_of_their_machine(fake_env):

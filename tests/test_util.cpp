@@ -4,6 +4,7 @@
 #include "util/atomic_file.h"
 #include "util/check.h"
 #include "util/hash.h"
+#include "util/memory.h"
 #include "util/resource_usage.h"
 #include "util/stopwatch.h"
 #include "util/uninitialized_array.h"
@@ -14,6 +15,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -75,6 +77,42 @@ TEST(Hash, Hex64IsSixteenLowerCaseDigits) {
     EXPECT_EQ(util::hex64(0), "0000000000000000");
     EXPECT_EQ(util::hex64(0xDEADBEEFull), "00000000deadbeef");
     EXPECT_EQ(util::hex64(~0ull), "ffffffffffffffff");
+}
+
+TEST(Memory, SizesParseInBinaryUnits) {
+    EXPECT_EQ(util::parse_bytes("1000"), 1000u);
+    EXPECT_EQ(util::parse_bytes("64k"), 64u << 10);
+    EXPECT_EQ(util::parse_bytes("512M"), 512u << 20);
+    EXPECT_EQ(util::parse_bytes("8G"), uint64_t(8) << 30);
+    EXPECT_EQ(util::parse_bytes("8GiB"), uint64_t(8) << 30);
+    EXPECT_EQ(util::parse_bytes("8gb"), uint64_t(8) << 30);
+    EXPECT_EQ(util::parse_bytes("2T"), uint64_t(2) << 40);
+    for (const char* bad : {"", "G", "-1", "1.5G", "8Q", "8 G", "99999999999999999999", "20000000T"})
+        EXPECT_FALSE(util::parse_bytes(bad).has_value()) << bad;
+}
+
+TEST(Memory, SizesPrintInBinaryUnits) {
+    EXPECT_EQ(util::format_bytes(900), "900 B");
+    EXPECT_EQ(util::format_bytes(1536), "1.50 KiB");
+    EXPECT_EQ(util::format_bytes(uint64_t(6) << 30), "6.00 GiB");
+}
+
+// The process's own readings: what it holds grows by what it touches.
+TEST(Memory, ResidentBytesSeeTouchedPages) {
+    const uint64_t before = util::resident_bytes();
+    ASSERT_GT(before, 0u);
+    // Through a volatile pointer, so that no compiler leaves the block out.
+    const size_t size = size_t(64) << 20;
+    const std::unique_ptr<char[]> block(new char[size]);
+    volatile char* const touch = block.get();
+    for (size_t i = 0; i < size; i += 4096) touch[i] = 1;
+    const uint64_t now = util::resident_bytes();
+    EXPECT_GE(now, before + (48u << 20));
+    EXPECT_GE(util::peak_resident_bytes(), now);  // read after: the peak only grows
+    const std::optional<uint64_t> available = util::available_memory_bytes();
+    ASSERT_TRUE(available.has_value());  // Linux since 3.14
+    EXPECT_GT(*available, 0u);
+    EXPECT_EQ(touch[4096 * 7], 1);
 }
 
 TEST(AtomicFile, TemporaryIsHiddenBesideTheTargetAndKeepsItsExtension) {

@@ -3,10 +3,12 @@
 #include "app/build_options.h"
 #include "app/commands.h"
 #include "app/dump.h"
+#include "app/memory_check.h"
 #include "app/report.h"
 #include "core/verify.h"
 #include "scene/scene.h"
 #include "util/atomic_file.h"
+#include "util/memory.h"
 #include "util/stopwatch.h"
 
 #include <algorithm>
@@ -19,7 +21,7 @@ namespace {
 
 struct BuildCommand {
     BuildBackend backend;
-    std::string scene_path, json_path, dump_path;
+    std::string scene_path, json_path, dump_path, memory_limit = "auto";
     int reps = 1, warmup = 0;
     bool quiet = false, verify = false;
     sbvh::BuildParams params;
@@ -38,13 +40,19 @@ void print_summary(const BuildCommand& c, const BuildRun& run, const scene::Scen
                 stats.sah);
     std::fputs(run.summary(stats).c_str(), stdout);
     std::printf("  tree hash %s (structure), %s (node order)\n", hashes.structure.c_str(), hashes.order.c_str());
+    std::printf("  memory: peak %s resident\n", util::format_bytes(util::peak_resident_bytes()).c_str());
     if (check) std::printf("  verify: %s\n", sbvh::format_summary(*check).c_str());
 }
 
 void run_build(const BuildCommand& c) {
+    const MemoryLimit limit = resolve_memory_limit(c.memory_limit);
+    BuildBytes build_bytes;
+    if (c.backend.memory_bytes)
+        build_bytes = [&c](uint64_t n) { return c.backend.memory_bytes(n, c.params); };
     const util::Stopwatch load_clock;
-    const scene::Scene scene = scene::load_gltf(c.scene_path);
+    const scene::Scene scene = load_within(c.scene_path, limit, build_bytes);
     const double load_ms = load_clock.ms();
+    const uint64_t resident_before_build = util::resident_bytes();
     const std::unique_ptr<BuildRun> run = c.backend.start(scene.triangles, c.params);
 
     TimedBuild last;
@@ -91,6 +99,7 @@ void run_build(const BuildCommand& c) {
         j["load_ms"] = load_ms;
         j["params"] = params_json(c.params, c.backend.tunables, c.backend.refused);
         add_tree_fields(j, hashes, c.verify ? &check : nullptr);
+        j["memory"] = memory_json(limit, scene.triangles.size(), build_bytes, resident_before_build);
         util::write_file_atomically(c.json_path, j.dump(2) + "\n");
     }
     if (!c.quiet) print_summary(c, *run, scene, stats, times, load_ms, hashes, c.verify ? &check : nullptr);
@@ -123,6 +132,7 @@ void add_build_command(CLI::App& app, BuildBackend backend) {
     cmd->add_flag("--quiet", c->quiet, "No summary");
     cmd->add_flag("--verify", c->verify, "Check the last tree built with the independent verifier");
     add_build_options(cmd, c->params, c->backend.tunables, c->backend.refused, c->backend.variant);
+    add_memory_option(cmd, c->memory_limit);
     cmd->callback([c] { run_build(*c); });
 }
 

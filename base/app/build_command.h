@@ -46,6 +46,9 @@ struct BuildBackend {
     std::vector<sbvh::Tunable> tunables;    // its options beyond the paper's parameters
     std::vector<std::string> refused;       // options of app/build_options.h it cannot honour
     std::function<std::unique_ptr<BuildRun>(const sbvh::TriangleSoup&, const sbvh::BuildParams&)> start;
+    // An upper bound on the bytes a build of this many triangles allocates beyond the soup,
+    // for the memory check (app/memory_check.h); empty where the builder does not say.
+    std::function<uint64_t(uint64_t, const sbvh::BuildParams&)> memory_bytes;
 };
 
 void add_build_command(CLI::App& app, BuildBackend backend);

@@ -53,6 +53,7 @@ void add_build_command(CLI::App& app) {
     backend.start = [](const sbvh::TriangleSoup& triangles, const sbvh::BuildParams& params) {
         return std::make_unique<VariantRun>(triangles, params);
     };
+    backend.memory_bytes = sbvh::build_memory_bytes;
     add_build_command(app, std::move(backend));
 }
 

@@ -11,6 +11,7 @@
 #include "app/build_command.h"
 #include "app/build_options.h"
 #include "app/commands.h"
+#include "app/memory_check.h"
 #include "app/render_camera.h"
 #include "app/render_locality.h"
 #include "app/render_timing.h"
@@ -26,6 +27,7 @@
 #include "render/opencl_renderer.h"
 #include "scene/scene.h"
 #include "util/atomic_file.h"
+#include "util/memory.h"
 #include "util/stopwatch.h"
 
 #include <nlohmann/json.hpp>
@@ -46,7 +48,7 @@ namespace {
 
 struct RenderCommand {
     std::string scene_path, size = "512x512", out_path, json_path, camera, manifest;
-    std::string cache_dir = "build/render-cache", local_size = "8x8", relayout = "none";
+    std::string cache_dir = "build/render-cache", local_size = "8x8", relayout = "none", memory_limit = "auto";
     std::vector<std::string> cache_configs;  // empty: locality::default_cache_configs()
     int spp = 16, reps = 5, device = 0, cpu_threads = 0, ref_spp = 1024;
     int ladder_max_spp = 0;  // 0: ref_spp / kReferenceToLadder
@@ -153,9 +155,12 @@ void run_render(const RenderCommand& c) {
         renderer.cl->set_local_size(settings.local_x, settings.local_y);
     }
 
+    const MemoryLimit limit = resolve_memory_limit(c.memory_limit);
+    const BuildBytes build_bytes = [&c](uint64_t n) { return sbvh::build_memory_bytes(n, c.params); };
     const util::Stopwatch load_clock;
-    const scene::Scene scene = scene::load_gltf(c.scene_path);
+    const scene::Scene scene = load_within(c.scene_path, limit, build_bytes);
     const double load_ms = load_clock.ms();
+    const uint64_t resident_before_build = util::resident_bytes();
     configure_runtime(c.params.threads);
     sbvh::BuildStats stats;
     const util::Stopwatch build_clock;
@@ -256,6 +261,7 @@ void run_render(const RenderCommand& c) {
         rt::write_image(c.out_path, width, height, image.pixels);
         j["image"] = c.out_path;
     }
+    j["memory"] = memory_json(limit, scene.triangles.size(), build_bytes, resident_before_build);
     if (!c.json_path.empty()) util::write_file_atomically(c.json_path, j.dump(2) + "\n");
     if (!c.quiet && !c.convergence)
         std::printf("  %dx%d, %d spp, radius %g: %llu rays, kernel %.2f ms, wall %.2f ms (median of %d), "
@@ -314,6 +320,7 @@ void add_render_command(CLI::App& app) {
                     "(default gpu:128:128K:8:3M:16:16 and cpu:64:32K:8:1M:16:1)");
     cmd->add_flag("--quiet", c->quiet, "No summary on stdout");
     add_build_options(cmd, c->params, sbvh::builder_tunables());
+    add_memory_option(cmd, c->memory_limit);
     cmd->callback([c] { run_render(*c); });
 }
 

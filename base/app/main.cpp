@@ -6,6 +6,7 @@
 #include "app/runtime.h"
 
 #include <iostream>
+#include <new>
 
 int main(int argc, char** argv) {
     // Before anything reports or builds: e.g. nested regions need more than one active level.
@@ -24,6 +25,10 @@ int main(int argc, char** argv) {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return cli.exit(e);
+    } catch (const std::bad_alloc&) {
+        // The memory check (app/memory_check.h) should have refused the job before this.
+        std::cerr << "sbvh: error: out of memory (an allocation failed; see --memory-limit)\n";
+        return 1;
     } catch (const std::exception& e) {
         std::cerr << "sbvh: error: " << e.what() << "\n";
         return 1;

@@ -79,6 +79,14 @@ struct BuildStats {
     double sah = 0.0;
 };
 
+// An upper bound on the bytes build() allocates for a soup of `triangles` triangles: its work
+// arrays (sized from the count and params.slack) and the tree it returns at its largest; the
+// soup itself is not counted, nor the small per-thread extras a patch may add (node chunks:
+// 37 KB a thread at their default). The app layer checks it against the
+// memory available before a build starts (app/memory_check.h): on Linux an allocation too
+// large for the machine does not fail, the process is killed once it touches the pages.
+uint64_t build_memory_bytes(uint64_t triangles, const BuildParams& params);
+
 // Builds the tree over `triangles`. Deterministic: the same input and parameters give a
 // bitwise identical tree (the serial base; parallel variants may renumber nodes).
 Tree build(const TriangleSoup& triangles, const BuildParams& params, BuildStats* stats = nullptr);

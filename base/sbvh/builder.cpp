@@ -38,6 +38,9 @@ class Builder {
 public:
     Builder(const TriangleSoup& triangles, const BuildParams& params);
     Tree run(BuildStats* stats);
+    // The pool's size for `valid` triangles, and what the arrays below take for it.
+    static uint64_t capacity_for(uint64_t valid, double slack);
+    static uint64_t bytes_for(uint64_t capacity);
 
 private:
     void build(NodeTask task);
@@ -69,10 +72,9 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     uint64_t valid = 0;
     for (const Triangle& t : triangles) valid += t.is_finite() ? 1 : 0;
     skipped_ = triangles.size() - valid;
-    const uint64_t room = valid + uint64_t(std::max(0.0, params.slack) * double(valid));
+    const uint64_t capacity = capacity_for(valid, params.slack);
     // Node and reference indices are 32-bit; the tree needs up to 2 * capacity nodes.
-    if (room >= 0x7fffffffu) throw std::length_error("sbvh::build: too many triangles for 32-bit indices");
-    const uint64_t capacity = room;
+    if (capacity >= 0x7fffffffu) throw std::length_error("sbvh::build: too many triangles for 32-bit indices");
 
     pool_.reset(capacity);
     staging_.reset(capacity);
@@ -80,6 +82,16 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
     // A binary tree with at most `capacity` non-empty leaves has at most 2 * capacity - 1 nodes.
     nodes_.reset(capacity > 0 ? 2 * capacity - 1 : 0);
     kinds_.reset(nodes_.size());
+}
+
+uint64_t Builder::capacity_for(uint64_t valid, double slack) {
+    return valid + uint64_t(std::max(0.0, slack) * double(valid));
+}
+
+uint64_t Builder::bytes_for(uint64_t capacity) {
+    const uint64_t nodes = capacity > 0 ? 2 * capacity - 1 : 0;
+    const uint64_t per_axis = 2 * sizeof(SortKey) + sizeof(Bounds);  // AxisScratch
+    return capacity * (2 * sizeof(Reference) + 3 * per_axis) + nodes * (sizeof(Node) + sizeof(NodeKind));
 }
 
 // PATCHES: critical-node-allocation makes the block a critical section, the only
@@ -319,6 +331,13 @@ Tree Builder::run(BuildStats* stats) {
 Tree build(const TriangleSoup& triangles, const BuildParams& params, BuildStats* stats) {
     Builder builder(triangles, params);
     return builder.run(stats);
+}
+
+uint64_t build_memory_bytes(uint64_t triangles, const BuildParams& params) {
+    const uint64_t capacity = Builder::capacity_for(triangles, params.slack);
+    // The returned tree at its largest: every node, one reference per pool slot.
+    const uint64_t tree = (capacity > 0 ? 2 * capacity - 1 : 0) * sizeof(Node) + capacity * sizeof(uint32_t);
+    return Builder::bytes_for(capacity) + tree;
 }
 
 // The paper's builder has no tunables; a patch that adds one lists it here.

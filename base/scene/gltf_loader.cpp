@@ -95,7 +95,8 @@ struct AccessorView {
 
 class Loader {
 public:
-    Loader(const std::string& path, const tinygltf::Model& model) : path_(path), model_(model) {}
+    Loader(const std::string& path, const tinygltf::Model& model, const LoadOptions& options)
+        : path_(path), model_(model), options_(options) {}
 
     Scene run() {
         Scene scene;
@@ -411,6 +412,7 @@ private:
 
             const std::vector<uint32_t>& ix = indices_;
             const size_t n = ix.size();
+            check_room(node, mesh, pi, mode == TINYGLTF_MODE_TRIANGLES ? n / 3 : (n > 2 ? n - 2 : 0));
             auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
                 sbvh::Triangle t;
                 t.v[0] = positions_[a];
@@ -438,8 +440,17 @@ private:
         }
     }
 
+    // Before a primitive adds `count` triangles to the soup.
+    void check_room(int node, int mesh, size_t prim, uint64_t count) const {
+        if (count <= options_.max_triangles && soup_.size() <= options_.max_triangles - count) return;
+        fail(node_label(node) + ", " + prim_label(mesh, prim) + ": would bring the scene to " +
+             std::to_string(uint64_t(soup_.size()) + count) + " triangles, more than " +
+             std::to_string(options_.max_triangles) + ", " + options_.max_triangles_why);
+    }
+
     const std::string& path_;
     const tinygltf::Model& model_;
+    const LoadOptions& options_;
     std::vector<char> on_path_;
     LoadStats stats_;
     sbvh::TriangleSoup soup_;
@@ -506,19 +517,19 @@ bool no_file_write(std::string*, const std::string&, const std::vector<unsigned 
 
 }  // namespace
 
-Scene load_gltf(const std::string& path) {
+Scene load_gltf(const std::string& path, const LoadOptions& options) {
     const std::vector<unsigned char> bytes = read_file(path);
-    return load_gltf_from_memory(bytes.data(), bytes.size(), path, parent_dir(path));
+    return load_gltf_from_memory(bytes.data(), bytes.size(), path, parent_dir(path), options);
 }
 
 Scene load_gltf_from_memory(const unsigned char* bytes, size_t size, const std::string& path,
-                            const std::string& base_dir, bool external_files) {
+                            const std::string& base_dir, const LoadOptions& options) {
     if (size > std::numeric_limits<unsigned int>::max())
         throw SceneError(path + ": file is larger than 4 GiB, which tinygltf cannot load");
 
     tinygltf::TinyGLTF gltf;
     gltf.SetImageLoader(&ignore_image, nullptr);
-    if (!external_files) gltf.SetFsCallbacks({&no_file_exists, &same_path, &no_file_read, &no_file_write, nullptr});
+    if (!options.external_files) gltf.SetFsCallbacks({&no_file_exists, &same_path, &no_file_read, &no_file_write, nullptr});
     tinygltf::Model model;
     std::string err, warn;
     bool ok = false;
@@ -541,7 +552,7 @@ Scene load_gltf_from_memory(const unsigned char* bytes, size_t size, const std::
         while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
         throw SceneError(path + ": tinygltf: " + (err.empty() ? std::string("failed to load") : err));
     }
-    return Loader(path, model).run();
+    return Loader(path, model, options).run();
 }
 
 }  // namespace scene

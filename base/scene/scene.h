@@ -3,6 +3,7 @@
 
 #include "core/triangle.h"
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -27,16 +28,26 @@ struct Scene {
     LoadStats stats;
 };
 
+struct LoadOptions {
+    // Read buffers given by a URI relative to the file. Off, only embedded ones (a data: URI,
+    // a GLB's BIN chunk) load and any other is an error, so that what a fuzzer writes cannot
+    // reach the file system.
+    bool external_files = true;
+    // Refuse a scene that draws more triangles than this, before its soup grows past it (a
+    // small file can draw a large mesh from many nodes); max_triangles_why says why in the
+    // message.
+    uint64_t max_triangles = UINT64_MAX;
+    std::string max_triangles_why = "the limit";
+};
+
 // Loads a .gltf (+ .bin) or .glb file: positions and indices only, node transforms applied,
 // each mesh drawn once per node that references it. Throws SceneError on bad input.
-Scene load_gltf(const std::string& path);
+Scene load_gltf(const std::string& path, const LoadOptions& options = {});
 
 // The same from bytes in memory: `name` stands for the file in every message and names the
-// scene. Buffers given by a URI are read relative to `base_dir`; with `external_files` false
-// only embedded ones (a data: URI, a GLB's BIN chunk) load and any other is an error, so that
-// what a fuzzer writes cannot reach the file system.
+// scene. Buffers given by a URI are read relative to `base_dir`.
 Scene load_gltf_from_memory(const unsigned char* bytes, size_t size, const std::string& name,
-                            const std::string& base_dir, bool external_files = true);
+                            const std::string& base_dir, const LoadOptions& options = {});
 
 // Writes one indexed mesh (bitwise-equal vertices shared) as a GLB, atomically
 // (util::write_file_atomically). Throws std::runtime_error (temp removed) on failure,

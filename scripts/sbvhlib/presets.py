@@ -99,6 +99,7 @@ class Preset:
     # (a variant that does not scale costs a serial build per cell; --threads overrides).
     variant_threads: tuple[tuple[str, tuple[int, ...]], ...] = ()
     embree: bool = False                # the Embree row where its driver is built (--embree)
+    verify: bool = False                # build samples also verify their tree (sbvh build --verify)
 
 
 PRESETS = {
@@ -194,6 +195,17 @@ PRESETS = {
         sampling=Sampling(6, 6), budget_s=28 * 60, compilers=("clang",),
         variants=(BASE,) + tuple(f"{v}@{2 ** k}" for v in ("FutureTaskCutoff", "FutureParallelTopSerialBottom")
                                  for k in range(8, 17))),
+    # The paper's largest scene size (Powerplant, 12,759,246 triangles) as interior-12.8m,
+    # generated on demand (issue 43): it builds, verifies and renders with the base, the fastest
+    # paper variant (TaskingOnly) and the fastest beyond it (FutureNodeChunks) at 1 and 2
+    # threads, with both compilers. Each build sample also verifies its tree, after the clock;
+    # each report records the process's peak memory and the pool's slack. One sample a cell,
+    # no warm-up build: what it takes and that it works, not a comparison. Not in make test.
+    "large": Preset(
+        scenes=("interior-12.8m",), threads=(1, 2), warmup=0, reps=1, sampling=Sampling(1, 1), budget_s=60 * 60,
+        variants=(BASE, "TaskingOnly", "FutureNodeChunks"),
+        render=RenderPreset(None, ("clang",), "512x512", 8, 2, Sampling(1, 1), locality=False, relayout=()),
+        verify=True, timeout_factor=4.0, timeout_min=600.0, timeout_max=1800.0),
 }
 
 

@@ -18,7 +18,8 @@ from .registry import names as variant_names
 # report's own section and figures (sbvhlib/beyond.py): 'auto' never takes them, so a machine
 # that has only these gives no verdict on the paper's claims.
 BEYOND_PRESETS = ("beyond", "cutoff", "target")
-PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise", *BEYOND_PRESETS]
+APART_PRESETS = (*BEYOND_PRESETS, "large")  # never the study's set: beyond the paper, or the large scene
+PRESET_ORDER = ["paper", "default", "manycore", "bench-variants", "bench", "smoke", "noise", *APART_PRESETS]
 STUDY_PRESETS = ["paper", "default", "manycore", "smoke"]
 
 
@@ -199,7 +200,7 @@ def machine_folders(root, sub):
 def load(root, preset="auto", skipped=None):
     """{machine name: MachineResults} for every machine folder of `root` with a preset folder
     holding cells/. preset 'auto': the first of PRESET_ORDER that the machine has (the study
-    before benchmarks), never one of BEYOND_PRESETS; a preset name: only that one. Folders of
+    before benchmarks), never one of APART_PRESETS; a preset name: only that one. Folders of
     the first design are listed in `skipped` (a list) when one is given."""
     out = {}
     if not os.path.isdir(root):
@@ -213,7 +214,7 @@ def load(root, preset="auto", skipped=None):
                                          "samples): not used"))
         available = [p for p in PRESET_ORDER if os.path.isdir(os.path.join(folder, p, "cells"))]
         if preset == "auto":
-            chosen = [p for p in available if p not in BEYOND_PRESETS][:1]
+            chosen = [p for p in available if p not in APART_PRESETS][:1]
         else:
             chosen = [preset] if preset in available else []
         if not chosen:

@@ -23,12 +23,15 @@ class Scene:
     camera: dict | None = field(default=None, compare=False)  # {eye, target, up, fov_deg}; None: automatic
     in_manifest: bool = False      # sbvh render can take its camera with --manifest
     paper_name: str | None = None
+    on_demand: bool = False        # generated only where named (scripts/scenes.py generate --only)
 
     @property
     def available(self) -> bool:
         return self.path is not None and self.path.is_file()
 
     def missing_hint(self) -> str:
+        if self.on_demand:
+            return f"run `python3 scripts/scenes.py generate --only {self.name}` (or `make large`)"
         return {"generated": "run `make scenes`", "shared": f"{paths.SHARED_SCENES} is absent on this machine",
                 "fetch": "run `make fetch-scenes`"}.get(self.source, "file absent")
 
@@ -59,7 +62,7 @@ def catalog(manifest: Path | str = paths.MANIFEST, fetch_config: Path | str = pa
     out: dict[str, Scene] = {}
     for s in load_manifest(manifest).get("scenes", []):
         out[s["name"]] = Scene(s["name"], _manifest_path(s["path"]) if s.get("path") else None, s.get("source", "file"),
-                               s.get("triangles"), s.get("camera"), True)
+                               s.get("triangles"), s.get("camera"), True, on_demand=bool(s.get("on_demand")))
     for s in (read_json(fetch_config) or {}).get("scenes", []):
         old = out.get(s["name"])
         out[s["name"]] = Scene(

@@ -16,6 +16,7 @@ from ..paths import ROOT
 from .claims import CLAIMS, Part
 from .controls import Context, measure_noise, null_controls
 from .embree import embree_section
+from .large import section as large_section
 from .machines import figure_links, machine_section
 from .predictions import model_section, predicted_verdicts
 from .rules import (
@@ -206,6 +207,9 @@ def make_report(results_root, out_path, preset="auto"):
     beyond = beyondlib.section(results_root)
     if beyond:
         lines += ["## Beyond the paper (not the paper's verdicts)", ""] + beyond
+    large = large_section(results_root)
+    if large:
+        lines += ["## The largest scene size", ""] + large
     lines += ["## Method", "",
               "- A sample is one process: `sbvh-<Variant> build` with a warm-up build and its timed builds (scene loading "
               "excluded; the sample is the median of its timed builds), or `sbvh-<Variant> render` with a fresh build "

@@ -51,6 +51,7 @@ class SweepConfig:
     noise: NoisePreset | None
     noise_scene: scenelib.Scene | None
     embree: str | None = None  # the compiler whose sbvh-embree gives the Embree row; None: no row
+    verify: bool = False       # build samples also verify their last tree (after the clock)
 
 
 @dataclass
@@ -126,6 +127,8 @@ def cell_spec(cfg: SweepConfig, cell: Cell) -> dict:
             "scene": cell.scene.name, "schema": SCHEMA}
     if cell.kind in ("build", "noise"):
         spec.update(reps=cfg.reps, warmup=cfg.warmup)
+        if cfg.verify and cell.variant != EMBREE:
+            spec.update(verify=True)  # absent otherwise, so that earlier result sets still resume
     elif cell.kind in RENDER_KINDS:
         r = cfg.render
         spec.update(spp=r.spp, size=r.size, reps=r.reps, locality=r.locality and cell.variant != EMBREE,

@@ -73,7 +73,7 @@ def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, 
         parallel_only_from=None if args.threads else preset.parallel_only_from,
         variant_threads={} if args.threads else dict(preset.variant_threads), images=not args.no_images,
         render=render, render_scenes=render_scenes, convergence=convergence, convergence_scenes=convergence_scenes,
-        noise=noise, noise_scene=noise_scene)
+        noise=noise, noise_scene=noise_scene, verify=preset.verify)
     if want_embree:
         cfg.embree = next((c for c in compilers if os.access(paths.embree_binary(cfg.build, c), os.X_OK)), None)
         if cfg.embree is None:
