@@ -112,7 +112,8 @@ def test_the_large_section_tabulates_what_each_build_held_and_a_failed_verify(tm
                                  "git": git})
 
     mem = {"peak_resident_bytes": 5 * 2 ** 30, "build_bytes_bound": 6 * 2 ** 30, "limit_bytes": 20 * 2 ** 30}
-    cell("build", "NoOpenMP", 1, {"build_ms_median": 91000.0, "verify": {"ok": True}, "references": 14000000,
+    cell("build", "NoOpenMP", 1, {"build_ms_median": 91000.0, "references": 14000000,
+                                  "verify": {"ok": True, "rays_checked": 15, "points_checked": 192000000},
                                   "duplication_percent": 9.4, "slack_used_percent": 18.8, "slack_fallbacks": 0,
                                   "memory": mem, "tree_hash": "cafe"})
     cell("build", "TaskingOnly", 2, {"build_ms_median": 50000.0, "verify": {"ok": False}, "references": 1,
@@ -121,7 +122,8 @@ def test_the_large_section_tabulates_what_each_build_held_and_a_failed_verify(tm
     text = "\n".join(large.section(str(tmp_path)))
     assert "Test CPU" in text and "aaaaaaaaaaaa" in text
     rows = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if line.startswith("| ")}
-    assert "| 91.0 | ok | 14,000,000 (+9.4%) | 18.8% | 0 | 5.00 | 6.00 | 20.00 | cafe |" in rows["NoOpenMP"]
+    assert ("| 91.0 | ok (15 rays, 192M points) | 14,000,000 (+9.4%) | 18.8% | 0 | 5.00 | 6.00 | 20.00 | cafe |"
+            in rows["NoOpenMP"])
     assert "FAILED" in rows["TaskingOnly"] and "timed_out" in rows["FutureNodeChunks"]
 
 

@@ -21,7 +21,8 @@ def _build_row(cell: dict, samples: list[dict]) -> list:
     verify = rep.get("verify") or {}
     return [cell["variant"], cell["compiler"], cell["threads"], len(samples),
             f"{stats.median([s['value'] for s in samples]) / 1000:.1f}",
-            ("ok" if verify.get("ok") else "FAILED") if verify else "-",
+            (("ok" if verify.get("ok") else "FAILED") + f" ({verify.get('rays_checked', 0)} rays, "
+             f"{verify.get('points_checked', 0) / 1e6:.0f}M points)") if verify else "-",
             f"{rep.get('references', 0):,} (+{rep.get('duplication_percent', 0):.1f}%)",
             f"{rep.get('slack_used_percent', 0):.1f}%", rep.get("slack_fallbacks", "-"),
             _gib(mem.get("peak_resident_bytes")), _gib(mem.get("build_bytes_bound")), _gib(mem.get("limit_bytes")),
@@ -42,7 +43,8 @@ def section(results_root) -> list[str]:
         return []
     lines = ["The paper's largest scene size, 12.8 million triangles (Powerplant has 12,759,246), as the generated "
              "interior-12.8m: `make large` (sweep preset `large`, results/<machine>/large/). Each build sample also "
-             "verifies its tree (`sbvh build --verify`, after the clock). One sample a cell: a demonstration with its "
+             "verifies its tree (`sbvh build --verify`, after the clock; its rays against brute force are capped by the "
+             "triangle count, its points are not). One sample a cell: a demonstration with its "
              "times, not a comparison. *Peak* is the process's peak resident memory (the scene, the builder's arrays "
              "and the tree; for a render also the renderer's); *bound* is what the memory check reserves for the "
              "build beyond the soup (core/build.h build_memory_bytes); *limit* is the memory available when the "
