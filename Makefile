@@ -20,7 +20,7 @@ DEBIAN_PACKAGES := build-essential cmake pkg-config git clang libomp-dev libomp-
 	libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev googletest \
 	libopenimageio-dev openimageio-tools pocl-opencl-icd ocl-icd-opencl-dev opencl-headers \
 	opencl-clhpp-headers clinfo libembree-dev libclang-rt-14-dev llvm-14 python3 python3-pip python3-matplotlib python3-numpy python3-scipy \
-	python3-tqdm python3-pytest valgrind
+	python3-tqdm python3-pytest python3-pytest-xdist valgrind
 
 SCALE ?= default
 MACHINE ?=
@@ -39,7 +39,7 @@ deps:
 	  echo "installing:" $$missing; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
 	else echo "all Debian packages present"; fi
-	@($(PYTHON) -c "import matplotlib, numpy, scipy, tqdm, pytest, hypothesis" && $(PYTHON) -m ruff --version) >/dev/null 2>&1 || \
+	@($(PYTHON) -c "import matplotlib, numpy, scipy, tqdm, pytest, xdist, hypothesis" && $(PYTHON) -m ruff --version) >/dev/null 2>&1 || \
 	  $(PYTHON) -m pip install -q -r scripts/requirements.txt
 
 # CMake prepares the patched copies of base/sbvh itself (scripts/variants.py cmake) and
@@ -122,8 +122,9 @@ test:
 lint:
 	$(PYTHON) -m ruff check scripts tests
 
+# pytest with one worker per CPU (pytest-xdist): its suites are independent processes' work.
 test-python:
-	SBVH_BUILD=$(abspath $(BUILD)) $(PYTHON) -m pytest -q --durations=12 tests
+	SBVH_BUILD=$(abspath $(BUILD)) $(PYTHON) -m pytest -q -n $(JOBS) --durations=12 tests
 
 # Every variant x compiler x thread count builds a verified tree, the same tree, in the node
 # order its group allows, and renders the same image (scripts/check_variants.py).

@@ -16,9 +16,12 @@ the checks (the verifier takes about three times as long as the build it checks)
 
   small    (below MEDIUM triangles: the generated check set, stiff cases included)
            every variant x compiler x --threads (default 1 2 4), every build verified;
-  medium   (MEDIUM to LARGE: the shared scenes but dragon) every variant x compiler at
-           --medium-threads (default 2, the count that is parallel here: 1 thread and the
-           oversubscribed 4 are the small scenes' job);
+  medium   (MEDIUM to LARGE: the shared scenes but dragon) at --medium-threads (default 2,
+           the count that is parallel here: 1 thread and the oversubscribed 4 are the small
+           scenes' job): every variant x compiler on the smallest of them, and on the others
+           what a large scene gets (every variant with --large-compilers, the base with every
+           compiler), for the reason below: gcc's ParallelFor alone took 13-22 s a medium
+           scene, holding both cores;
   large    (LARGE and up: dragon) every variant at --large-threads (default 2) with one
            compiler, --large-compilers (default clang), and the base with every compiler:
            what a variant's source does at this size is the same with either compiler, and
@@ -159,12 +162,15 @@ def build_cells(scene_list, compilers, chosen, threads, medium_threads, large_th
     that the last cells to finish are short ones."""
     cells = []
     anchor = registry.BASE_VARIANT if registry.BASE_VARIANT in chosen else chosen[0]
+    medium = [sc for sc in scene_list if MEDIUM <= (sc.triangles or 0) < LARGE]
+    every_compiler = {min(medium, key=lambda sc: sc.triangles).name} if medium else set()
     for sc in scene_list:
         size = sc.triangles or 0
         counts = large_threads if size >= LARGE else medium_threads if size >= MEDIUM else threads
+        some_compilers = size >= MEDIUM and sc.name not in every_compiler
         for c in compilers:
             for v in chosen:
-                if size >= LARGE and v != anchor and c not in large_compilers:
+                if some_compilers and v != anchor and c not in large_compilers:
                     continue
                 for t in counts:
                     # A medium or large scene's verifier runs once per compiler, on the base: every

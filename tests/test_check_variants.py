@@ -46,23 +46,28 @@ def test_a_tasking_variant_may_change_the_order(fake_env, monkeypatch):
 
 def test_large_scenes_take_every_variant_with_one_compiler_and_the_base_with_all():
     """The matrix by scene size: a small scene gets every variant x compiler x thread count,
-    all verified; a medium one every variant x compiler at its thread count, the base verified
-    once per compiler; a large one every variant with the large compilers only, the base with
-    every compiler (verified on each); the largest scenes come first."""
+    all verified; the smallest medium one every variant x compiler at its thread count, the
+    other medium ones and a large one every variant with the large compilers only and the base
+    with every compiler, the base verified once per compiler; the largest scenes come first."""
     from pathlib import Path
 
     from sbvhlib import registry, scenes
     small = scenes.Scene("small", Path("/s.glb"), "generated", 1_000)
     medium = scenes.Scene("medium", Path("/m.glb"), "shared", check_variants.MEDIUM)
+    medium2 = scenes.Scene("medium2", Path("/m2.glb"), "shared", check_variants.MEDIUM + 1)
     large = scenes.Scene("large", Path("/l.glb"), "shared", check_variants.LARGE)
     chosen = list(registry.by_name())
-    cells = check_variants.build_cells([small, medium, large], ["gcc", "clang"], chosen, [1, 2, 4], [2], [2], ["clang"])
+    cells = check_variants.build_cells([small, medium2, medium, large], ["gcc", "clang"], chosen, [1, 2, 4], [2], [2],
+                                       ["clang"])
     by = {}
     for c in cells:
         by.setdefault(c.scene.name, []).append(c)
     assert len(by["small"]) == 2 * len(chosen) * 3 and all(c.verify for c in by["small"])
     assert len(by["medium"]) == 2 * len(chosen) and {c.threads for c in by["medium"]} == {2}
     assert sorted((c.compiler, c.variant) for c in by["medium"] if c.verify) == [("clang", "NoOpenMP"), ("gcc", "NoOpenMP")]
+    assert {(c.compiler, c.variant) for c in by["medium2"] if c.compiler == "gcc"} == {("gcc", "NoOpenMP")}
+    assert {c.variant for c in by["medium2"] if c.compiler == "clang"} == set(chosen)
+    assert sorted(c.compiler for c in by["medium2"] if c.verify) == ["clang", "gcc"]
     assert {(c.compiler, c.variant) for c in by["large"] if c.compiler == "gcc"} == {("gcc", "NoOpenMP")}
     assert {c.variant for c in by["large"] if c.compiler == "clang"} == set(chosen)
     assert sorted(c.compiler for c in by["large"] if c.verify) == ["clang", "gcc"]
