@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 from .files import read_json
 from .results import machine_folders
@@ -31,7 +32,7 @@ class Predictions:
         return sorted(self.scenes, key=size, reverse=True)
 
 
-def scene_files(folder) -> list[str]:
+def scene_files(folder: str | Path) -> list[str]:
     """The per-scene prediction files of a model folder (every JSON but the calibration)."""
     if not os.path.isdir(folder):
         return []
@@ -42,7 +43,7 @@ def scene_files(folder) -> list[str]:
 FOLDER = "model"  # results/<machine>/model: make predict's predictions of every OpenMP variant
 
 
-def load(root) -> dict[str, Predictions]:
+def load(root: str | Path) -> dict[str, Predictions]:
     """Every machine's predictions under RESULTS/<machine>/model (FOLDER)."""
     out = {}
     for name, folder in machine_folders(root, FOLDER):

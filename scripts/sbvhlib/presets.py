@@ -4,6 +4,7 @@ scripts/bundle.py carries and the docs describe (docs/reproducing.md)."""
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from . import registry
@@ -209,7 +210,7 @@ PRESETS = {
 }
 
 
-def thread_ladder(n):
+def thread_ladder(n: int) -> list[int]:
     """Every thread count up to 8 (1..nproc on machines of up to 8 CPUs), sparser above:
     10, 12, 16, 20, 24, 32, 40, 48, 64, ... and nproc itself."""
     out = set(range(1, min(n, 8) + 1))
@@ -221,7 +222,7 @@ def thread_ladder(n):
     return sorted(out)
 
 
-def parse_threads(items):
+def parse_threads(items: Iterable[object]) -> list[int]:
     out = set()
     for item in items:
         for part in str(item).split(","):

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 from .files import read_json
 from .registry import BASELINES
@@ -187,7 +188,7 @@ class MachineResults:
                 yield c, s
 
 
-def machine_folders(root, sub):
+def machine_folders(root: str | Path, sub: str) -> list[tuple[str, str]]:
     """(machine, RESULTS/<machine>/<sub>) for every machine folder of `root` that has `sub`,
     by name: where the analyses beside the sweep (model/, utilisation/, instructions/) keep
     their files."""
@@ -197,7 +198,7 @@ def machine_folders(root, sub):
             if os.path.isdir(os.path.join(root, name, sub))]
 
 
-def load(root, preset="auto", skipped=None):
+def load(root: str | Path, preset: str = "auto", skipped: list[Skipped] | None = None) -> dict[str, MachineResults]:
     """{machine name: MachineResults} for every machine folder of `root` with a preset folder
     holding cells/. preset 'auto': the first of PRESET_ORDER that the machine has (the study
     before benchmarks), never one of APART_PRESETS; a preset name: only that one. Folders of

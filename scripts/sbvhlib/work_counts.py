@@ -5,6 +5,7 @@ same instructions run slower."""
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 from . import provenance, registry, stats
 from . import results as resultslib
@@ -19,7 +20,7 @@ TIMING_PRESETS = ("target", "beyond", "default")
 BASE = registry.BASE_VARIANT
 
 
-def load(results_root) -> dict[str, list[dict]]:
+def load(results_root: str | Path) -> dict[str, list[dict]]:
     """machine -> its counted cells."""
     out: dict[str, list[dict]] = {}
     for name, folder in resultslib.machine_folders(results_root, "instructions"):
@@ -40,7 +41,7 @@ def sample_cpu_ms(record: dict) -> list[float]:
     return out
 
 
-def commit_of(record: dict | None):
+def commit_of(record: dict | None) -> str | None:
     return ((record or {}).get("git") or {}).get("commit")
 
 
@@ -71,7 +72,7 @@ def work(d: dict) -> int:
     return d["build"] - d.get("by_role", {}).get("OpenMP runtime", 0)
 
 
-def section(results_root) -> list[str]:
+def section(results_root: str | Path) -> list[str]:
     counted = load(results_root)
     if not counted:
         return []

@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 from .. import beyond as beyondlib
 from .. import model as modellib
@@ -65,7 +66,7 @@ class Judged:
         return p.verdict, p.why + (f" (on {mr.name})" if where and len(self.per_machine) > 1 else "")
 
 
-def judge(machines, floor: float | None = None) -> list[Judged]:
+def judge(machines: dict[str, resultslib.MachineResults], floor: float | None = None) -> list[Judged]:
     """Every claim on every machine; `floor`: judge at this noise floor instead of the measured
     one (the sensitivity table), an unknown floor then no longer making every call inconclusive."""
     contexts = {}
@@ -137,7 +138,7 @@ def reading_for_the_paper(judged: list[Judged], machines: dict, bases: dict) -> 
     return lines + [""]
 
 
-def make_report(results_root, out_path, preset="auto"):
+def make_report(results_root: str | Path, out_path: str | Path, preset: str = "auto") -> list[Judged]:
     skipped = []
     machines = {k: v for k, v in resultslib.load(results_root, preset, skipped).items() if v.cells}
     lines = ["# Reproduction report: Parallel Axis Split Tasks for Bounding Volume Construction with OpenMP", ""]

@@ -1,13 +1,18 @@
 """Beside the paper: Embree's builder timed like a variant, with no verdict."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from .. import results as resultslib
 from .. import stats
 from ..markdown import table
 from .rules import BASE, fmt_ratio
 
+if TYPE_CHECKING:
+    from ..results import MachineResults
 
-def embree_section(machines) -> list[str]:
+
+def embree_section(machines: dict[str, MachineResults]) -> list[str]:
     """Embree beside the variants (README "The Embree row"): read from the results' baseline
     cells, which no verdict above sees."""
     lines = ["Embree 3 (`tools/embree/sbvh-embree`) is the row a user would pick instead of the project: `rtcBuildBVH` "

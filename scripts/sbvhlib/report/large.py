@@ -4,6 +4,8 @@ in memory and how much of the reference pool's slack it used. One sample a cell:
 what happened, not timings to compare."""
 from __future__ import annotations
 
+from pathlib import Path
+
 from .. import results as resultslib
 from .. import stats
 from ..markdown import table
@@ -37,7 +39,7 @@ def _render_row(cell: dict, samples: list[dict]) -> list:
             rep.get("device", "-"), _gib(mem.get("peak_resident_bytes"))]
 
 
-def section(results_root) -> list[str]:
+def section(results_root: str | Path) -> list[str]:
     sets = {k: v for k, v in resultslib.load(results_root, "large").items() if v.cells}
     if not sets:
         return []

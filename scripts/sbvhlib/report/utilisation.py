@@ -2,13 +2,14 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 from .. import results as resultslib
 from ..files import read_json
 from ..markdown import table
 
 
-def utilisation_section(results_root) -> list[str]:
+def utilisation_section(results_root: str | Path) -> list[str]:
     """Traced multi-thread builds (scripts/utilisation.py, results/<machine>/utilisation/):
     per machine, scene, variant and thread count, the range over runs of how busy the threads
     were, what they waited in, and the time outside the build's parallel region."""

@@ -76,7 +76,7 @@ class Cell:
         return (self.scene.name, self.compiler)
 
 
-def cell_key(kind, scene, compiler, variant, threads, arm=None):
+def cell_key(kind: str, scene: str, compiler: str, variant: str, threads: int, arm: int | None = None) -> str:
     key = f"{kind}/{scene}/{compiler}/{variant}/t{threads:03d}"
     return key + (f"/arm{arm}" if arm is not None else "")
 

@@ -1,6 +1,7 @@
 """From the command line's options and a preset to one SweepConfig and its scenes."""
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import os
 import sys
@@ -12,7 +13,7 @@ from ..presets import PRESETS, parse_threads, thread_ladder
 from .cells import BASE, COMPILERS, EMBREE, SweepConfig
 
 
-def configure(args) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, str]]]:
+def configure(args: argparse.Namespace) -> tuple[SweepConfig, list[scenelib.Scene], list[tuple[str, str]]]:
     name = args.preset
     preset = PRESETS[name]
     known = registry.by_name()

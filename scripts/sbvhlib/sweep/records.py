@@ -12,7 +12,7 @@ from ..stats import median, relative_half_width
 from .cells import RENDER_KINDS, RETRIES, ROOT, SCHEMA, Cell, SweepConfig
 
 
-def cell_path(pdir, cell: Cell) -> str:
+def cell_path(pdir: str, cell: Cell) -> str:
     return os.path.join(pdir, "cells", cell.key + ".json")
 
 
@@ -22,7 +22,7 @@ def empty_record(cfg: SweepConfig, cell: Cell) -> dict:
             "threads": cell.threads, "arm": cell.arm, "spec": cell.spec, "status": "pending", "samples": []}
 
 
-def load_record(cfg: SweepConfig, pdir, cell: Cell, force: bool, now_git: dict, restarted: dict | None = None) -> dict:
+def load_record(cfg: SweepConfig, pdir: str, cell: Cell, force: bool, now_git: dict, restarted: dict | None = None) -> dict:
     """The stored record of a cell, or a new one where --force, another spec, other builder
     sources (now_git: git_info() of this run) or another scene file say to start again;
     restarted collects why."""

@@ -2,6 +2,7 @@
 samples or the budget is spent; with the estimates its progress shows."""
 from __future__ import annotations
 
+import argparse
 import datetime
 import os
 import random
@@ -99,7 +100,7 @@ def shuffled(cells: list[Cell], seed: int, index: int, records: dict) -> list[Ce
     return first + [c for c in order if c not in first]
 
 
-def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict, args) -> int:
+def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict, args: argparse.Namespace) -> int:
     by_key = {c.key: c for c in cells}
     records = {c.key: load_record(cfg, pdir, c, args.force, machine_meta["git"]) for c in cells}
     rounds_path = os.path.join(pdir, "rounds.json")

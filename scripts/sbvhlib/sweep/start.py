@@ -1,6 +1,7 @@
 """From parsed options (scripts/sweep.py's) to a sweep run, resumed, listed or estimated."""
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 
@@ -13,7 +14,7 @@ from .records import cell_path, load_record, needs_sample, precision_of, valid_v
 from .rounds import est_sample_s, run_sweep
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """The sweep that `args` (scripts/sweep.py's parse_args) asks for; its exit status."""
     cfg, scenes, skipped = configure(args)
     for name, why in skipped:
