@@ -3,6 +3,8 @@
 machine_name() is the folder under results/: `--machine`/$SBVH_MACHINE when given, else a
 slug of the CPU model and the number of CPUs this process may run on (`amd-epyc-2c`,
 `intel-xeon-w7-3465x-56c`), so result sets of different machines sit side by side."""
+from __future__ import annotations
+
 import datetime
 import functools
 import hashlib
@@ -11,12 +13,14 @@ import platform
 import re
 import shutil
 import subprocess
+from collections.abc import Sequence
+from pathlib import Path
 
 from .files import slug
 from .paths import CXX, ROOT, embree_binary, sbvh_binary
 
 
-def command_output(cmd, cwd=None, timeout=10):
+def command_output(cmd: Sequence[str], cwd: str | Path | None = None, timeout: float = 10) -> str | None:
     """A command's stripped standard output, or None where it cannot run, fails or times out."""
     try:
         p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
@@ -25,7 +29,7 @@ def command_output(cmd, cwd=None, timeout=10):
     return p.stdout.strip() if p.returncode == 0 else None
 
 
-def cpu_count():
+def cpu_count() -> int:
     """CPUs this process may use (what `nproc` prints; respects affinity and cpusets)."""
     try:
         return len(os.sched_getaffinity(0))
@@ -33,7 +37,7 @@ def cpu_count():
         return os.cpu_count() or 1
 
 
-def cpu_model():
+def cpu_model() -> str:
     try:
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
             for line in f:
@@ -45,7 +49,7 @@ def cpu_model():
     return out or platform.processor() or platform.machine() or "unknown-cpu"
 
 
-def cpu_topology():
+def cpu_topology() -> dict:
     """physical cores, sockets and threads per core from lscpu where it exists."""
     info = {}
     out = command_output(["lscpu"])
@@ -74,7 +78,7 @@ def cpu_topology():
     }
 
 
-def memory_bytes():
+def memory_bytes() -> int | None:
     try:
         with open("/proc/meminfo", encoding="utf-8") as f:
             for line in f:
@@ -88,7 +92,7 @@ def memory_bytes():
         return None
 
 
-def os_description():
+def os_description() -> dict[str, str]:
     pretty = None
     try:
         with open("/etc/os-release", encoding="utf-8") as f:
@@ -100,21 +104,21 @@ def os_description():
     return {"name": pretty or platform.platform(), "kernel": platform.release(), "arch": platform.machine()}
 
 
-def cpu_slug(model):
+def cpu_slug(model: str) -> str:
     m = re.sub(r"\((r|tm)\)", " ", model, flags=re.I)
     m = re.sub(r"@.*$", " ", m)
     m = re.sub(r"\b(cpu|processor|with radeon.*|\d+-core)\b", " ", m, flags=re.I)
     return slug(m)[:40].strip("-")
 
 
-def machine_name(explicit=None):
+def machine_name(explicit: str | None = None) -> str:
     name = explicit or os.environ.get("SBVH_MACHINE")
     if name:
         return slug(name)
     return f"{cpu_slug(cpu_model())}-{cpu_count()}c"
 
 
-def git_info(root=ROOT):
+def git_info(root: str | Path = ROOT) -> dict:
     """The commit, whether the tree has uncommitted changes, and `sources`: sources_id(), the
     name of the builder's sources as they are (None where git cannot tell)."""
     # A copy without its repository (the portable bundle's run.sh) names the commit it came from.
@@ -131,7 +135,7 @@ def git_info(root=ROOT):
 _GIT = ["git", "--no-optional-locks"]
 
 
-def tree_dirty(root=ROOT, untracked=False):
+def tree_dirty(root: str | Path = ROOT, untracked: bool = False) -> bool | None:
     """Whether the tree has uncommitted changes; None where git cannot tell. Every result
     records it without untracked files (untracked=False); when_steady.py, which commits
     results/ after a run, counts them too."""
@@ -147,7 +151,8 @@ BUILDER_SOURCES = ("base", "patches", "omp", "tools", "CMakeLists.txt")
 
 
 @functools.lru_cache(maxsize=None)
-def same_sources(commit_a, commit_b, paths=BUILDER_SOURCES, root=ROOT):
+def same_sources(commit_a: str | None, commit_b: str | None, paths: tuple[str, ...] = BUILDER_SOURCES,
+                 root: str | Path = ROOT) -> bool | None:
     """True when `paths` are the same at both commits, False when they differ, None when git
     cannot tell (a commit it does not have, or no repository)."""
     if not commit_a or not commit_b:
@@ -159,7 +164,7 @@ def same_sources(commit_a, commit_b, paths=BUILDER_SOURCES, root=ROOT):
     return None if out is None else out == ""
 
 
-def same_builder(git_a, git_b):
+def same_builder(git_a: dict | None, git_b: dict | None) -> bool | None:
     """Whether two results (their git_info() records) were measured from the same builder
     sources: by their `sources` where both name them; where one names them and the other only
     a clean commit, by that commit's sources_id_at() (so a tree dirty outside the builder, an
@@ -179,7 +184,7 @@ def same_builder(git_a, git_b):
 
 
 @functools.lru_cache(maxsize=None)
-def sources_id_at(commit, root=ROOT, paths=BUILDER_SOURCES):
+def sources_id_at(commit: str, root: str | Path = ROOT, paths: tuple[str, ...] = BUILDER_SOURCES) -> str | None:
     """sources_id() of a commit's files as git stores them: what a clean tree at that commit
     hashed to, unless files git did not track lay under `paths` then. None where git cannot
     tell (a commit it does not have, or no repository)."""
@@ -216,7 +221,7 @@ def _files_id(files):
     return h.hexdigest()[:16]
 
 
-def sources_id(root=ROOT, paths=BUILDER_SOURCES):
+def sources_id(root: str | Path = ROOT, paths: tuple[str, ...] = BUILDER_SOURCES) -> str | None:
     """A name for the builder's sources as they are in the working tree: a hash of the path and
     content of every file git tracks or would track under `paths`, uncommitted changes and
     new files included. The same files give the same name, whatever the commit. None where
@@ -235,7 +240,7 @@ def sources_id(root=ROOT, paths=BUILDER_SOURCES):
     return _files_id(files)
 
 
-def compiler_versions(build_dir, compilers):
+def compiler_versions(build_dir: str | Path, compilers: Sequence[str]) -> dict[str, dict]:
     """For each compiler: the sbvh binary's own --version line (variant, compiler, runtime)
     and the first line of `CXX --version` for the compiler CMake was configured with. A build
     folder without a CMake cache (a portable bundle) was built elsewhere: this machine's
@@ -268,19 +273,20 @@ def compiler_versions(build_dir, compilers):
     return out
 
 
-def load_average():
+def load_average() -> float | None:
     try:
         return os.getloadavg()[0]
     except (OSError, AttributeError):
         return None
 
 
-def opencl_devices():
+def opencl_devices() -> list[str] | None:
     out = command_output(["clinfo", "-l"])
     return out.splitlines() if out else None
 
 
-def collect(build_dir="build", compilers=("gcc", "clang"), name=None):
+def collect(build_dir: str | Path = "build", compilers: Sequence[str] = ("gcc", "clang"),
+            name: str | None = None) -> dict:
     model = cpu_model()
     return {
         "name": machine_name(name),

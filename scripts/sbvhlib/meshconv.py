@@ -4,12 +4,16 @@ mesh, one primitive, float32 POSITION and uint32 indices), which the project's l
 Only what ambient occlusion needs is kept: positions and triangles. Polygons are split as
 fans; OBJ's negative (relative) indices and v/vt/vn references are understood; PLY may be
 ascii or binary, either byte order."""
+from __future__ import annotations
+
 import array
 import json
 import math
 import os
 import struct
 import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
 
 import numpy as np
 
@@ -38,7 +42,7 @@ def _fan(refs, where):
     return [t for k in range(1, len(refs) - 1) for t in (refs[0], refs[k], refs[k + 1])]
 
 
-def read_obj(path, progress=None):
+def read_obj(path: str | Path, progress: Callable[[int, int], None] | None = None) -> tuple[np.ndarray, np.ndarray, int]:
     """(positions float32 (n, 3), indices uint32 (m, 3), number of objects/groups). A line that
     cannot be read is a MeshError that names the file and the line."""
     verts = array.array("f")
@@ -238,7 +242,7 @@ def _ply_binary(f, path, elements, bo):
     return pos, tri
 
 
-def read_ply(path):
+def read_ply(path: str | Path) -> tuple[np.ndarray, np.ndarray, int]:
     """(positions, indices, 1) of an ascii or binary PLY. What cannot be read is a MeshError that
     names the file and, in the header and ascii bodies, the line (in binary bodies the record)."""
     with open(path, "rb") as f:
@@ -256,7 +260,7 @@ def read_ply(path):
 
 # ---------------------------------------------------------------- GLB
 
-def write_glb(path, pos, tri, generator="sbvh fetch_scenes.py"):
+def write_glb(path: str | Path, pos: np.ndarray, tri: np.ndarray, generator: str = "sbvh fetch_scenes.py") -> int:
     pos = np.ascontiguousarray(pos, dtype=np.float32).reshape(-1, 3)
     tri = np.ascontiguousarray(tri, dtype=np.uint32).reshape(-1, 3)
     if len(pos) == 0 or len(tri) == 0:
@@ -294,7 +298,7 @@ def write_glb(path, pos, tri, generator="sbvh fetch_scenes.py"):
     return total
 
 
-def read_glb(path):
+def read_glb(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """(positions, indices) of a GLB written by write_glb or scene/glb_writer.cpp (for tests,
     checks and the fuzz seeds): one indexed primitive, 32-bit indices."""
     with open(path, "rb") as f:
@@ -317,7 +321,8 @@ def read_glb(path):
     return pos, idx
 
 
-def convert(path, fmt=None, progress=None):
+def convert(path: str | Path, fmt: str | None = None,
+            progress: Callable[[int, int], None] | None = None) -> tuple[np.ndarray, np.ndarray, int]:
     """(positions, indices, groups) of a mesh file by its format or extension."""
     fmt = (fmt or os.path.splitext(path)[1].lstrip(".")).lower()
     if fmt == "obj":
@@ -329,7 +334,7 @@ def convert(path, fmt=None, progress=None):
     raise MeshError(f"no converter for .{fmt} here")
 
 
-def merge(parts):
+def merge(parts: Iterable[tuple[np.ndarray, np.ndarray, int]]) -> tuple[np.ndarray, np.ndarray, int]:
     pos, tri, groups, base = [], [], 0, 0
     for p, t, g in parts:
         pos.append(p)
