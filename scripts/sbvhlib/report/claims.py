@@ -3,7 +3,9 @@ parts' verdicts with the comparisons behind them; CLAIMS lists them in the paper
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from .. import results as resultslib
 from .. import stats
@@ -43,6 +45,9 @@ from .rules import (
     verdict_of,
 )
 
+if TYPE_CHECKING:
+    from .controls import Context
+
 
 @dataclass
 class Part:
@@ -52,11 +57,11 @@ class Part:
     lines: list = field(default_factory=list)
 
 
-def tasking_variants(mr):
+def tasking_variants(mr: resultslib.MachineResults) -> list[str]:
     return [v for v in ("TaskingOnly", "Tasks", "Taskloop") if v in mr.variants()]
 
 
-def claim1(ctx):
+def claim1(ctx: Context) -> list[Part]:
     mr = ctx.mr
     t = 8 if mr.max_threads >= 8 else mr.max_threads
     cases, context = [], []
@@ -85,7 +90,7 @@ def claim1(ctx):
     return [Part(v, why, table(["comparison", "claim", interval_column("speedup", cases), "result"], case_rows(cases)))]
 
 
-def claim2(ctx):
+def claim2(ctx: Context) -> list[Part]:
     mr = ctx.mr
     t = min(8, mr.max_threads)
     cases, rows = [], []
@@ -110,7 +115,7 @@ def claim2(ctx):
     return [Part(v, why, table(["comparison", "claim", interval_column("ratio", cases), "result"], case_rows(cases)))]
 
 
-def claim3(ctx):
+def claim3(ctx: Context) -> list[Part]:
     mr = ctx.mr
     m = ctx.margin(TIME_MARGIN)
     cases = []
@@ -132,7 +137,7 @@ def claim3(ctx):
     return [Part(v, why, table(["pair", "claim", interval_column("time ratio", cases), "result"], case_rows(cases)))]
 
 
-def claim4(ctx):
+def claim4(ctx: Context) -> list[Part]:
     mr = ctx.mr
     if mr.max_threads < 4:
         return [Part(UNTESTABLE, f"needs a result set with at least 4 threads; this one goes to {mr.max_threads}"),
@@ -172,7 +177,7 @@ def claim4(ctx):
     return parts
 
 
-def order_summary(mr):
+def order_summary(mr: resultslib.MachineResults) -> dict[str, tuple[int, int]]:
     """variant -> (builds at 2+ threads, builds whose node order differs from the base's)."""
     base_order = {}
     for (s, c, v, t), cell in mr.builds.items():
@@ -192,7 +197,7 @@ def order_summary(mr):
     return out
 
 
-def claim5(ctx):
+def claim5(ctx: Context) -> list[Part]:
     mr = ctx.mr
     parts = []
     orders = order_summary(mr)
@@ -258,11 +263,11 @@ def claim5(ctx):
     return parts
 
 
-def misses_per_ray(loc):
+def misses_per_ray(loc: dict) -> float | None:
     return resultslib.misses_per_ray(loc, LOCALITY_CACHE, LOCALITY_LEVEL)
 
 
-def locality_part(mr):
+def locality_part(mr: resultslib.MachineResults) -> Part:
     """Claim 5d, deterministic: the cache-model replay of every fresh build's rays (sbvh
     render --locality). Each build's count is exact for its node order, so the fresh builds'
     range is the whole uncertainty; no test is needed or done."""
@@ -320,7 +325,7 @@ def locality_part(mr):
     return Part(v, why + " (deterministic: exact counts of a cache model, not a timing)", lines)
 
 
-def relayout_part(ctx, m, levels):
+def relayout_part(ctx: Context, m: float, levels: Sequence[float]) -> Part:
     """Claim 5e, the causal test: the same comparisons as 5b with every tree renumbered
     depth-first before rendering. If node order is what costs render time, the Tasks/
     Taskloop difference is there in the builder's order and gone after the relayout."""
@@ -369,7 +374,7 @@ def relayout_part(ctx, m, levels):
                 table(["comparison", "claim", "ratio [interval]", "result"], case_rows(cases)))
 
 
-def claim6(ctx):
+def claim6(ctx: Context) -> list[Part]:
     mr = ctx.mr
     if mr.max_threads < 2:
         return [Part(UNTESTABLE, "needs 2 or more threads")] * 3
@@ -417,7 +422,7 @@ def claim6(ctx):
     return parts
 
 
-def claim7(ctx):
+def claim7(ctx: Context) -> list[Part]:
     mr = ctx.mr
     if mr.max_threads < 2:
         return [Part(UNTESTABLE, "needs 2 or more threads (the nested region has one thread otherwise)")] * 2
@@ -457,7 +462,7 @@ def claim7(ctx):
             Part(vb, whyb, table(["comparison", "claim", interval_column("time ratio", clang), "result"], case_rows(clang)))]
 
 
-def claim8(ctx):
+def claim8(ctx: Context) -> list[Part]:
     mr = ctx.mr
     m = ctx.margin(NOTEWORTHY)
     cases = []
@@ -478,7 +483,7 @@ def claim8(ctx):
     return [Part(v, why, table(["comparison", "claim", interval_column("time ratio", cases), "result"], case_rows(cases)))]
 
 
-def claim9(ctx):
+def claim9(ctx: Context) -> list[Part]:
     mr = ctx.mr
     rows, bad = [], 0
     for scene in sorted(set(mr.scenes()) | set(mr.scenes("render")), key=lambda s: -(mr.triangles(s) or 0)):
