@@ -2,14 +2,19 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .. import host_speed, stats
 from .. import results as resultslib
 from ..markdown import table
 from .rules import BASE, GAIN_MARGIN, SUPERLINEAR, fmt_ratio
 
+if TYPE_CHECKING:
+    from .controls import Context
 
-def plausibility(mr, floor):
+
+def plausibility(mr: resultslib.MachineResults, floor: float) -> list[list[str]]:
     rows = []
     for (scene, c, v, t), cell in mr.builds.items():
         b = mr.build_ms(scene, c, v, t)
@@ -24,7 +29,7 @@ def plausibility(mr, floor):
     return rows
 
 
-def probe_lines(cells) -> list[str]:
+def probe_lines(cells: list[dict]) -> list[str]:
     """The host-speed probe (sbvhlib/probe.py) over a result set: its spread, and how closely
     the samples' times follow it (Spearman's rho of each valid sample's mean probe against its
     value divided by its cell's median, pooled over the cells). Nothing when no sample has one."""
@@ -50,7 +55,7 @@ def probe_lines(cells) -> list[str]:
     return [line + ". It is recorded, not used to leave samples out."]
 
 
-def machine_section(mr, ctx):
+def machine_section(mr: resultslib.MachineResults, ctx: Context) -> list[str]:
     m = mr.meta
     cpu = m.get("cpu", {})
     lines = [f"### {mr.name} (preset `{mr.preset}`)", ""]
@@ -127,11 +132,11 @@ def machine_section(mr, ctx):
     return lines
 
 
-def measure_noise_lines(ctx):
+def measure_noise_lines(ctx: Context) -> list[str]:
     return [f"- noise floor: {ctx.floor_text}"]
 
 
-def figure_links(results_root, out_path):
+def figure_links(results_root: str | Path, out_path: str | Path) -> list[str]:
     fig_dir = os.path.join(results_root, "figures")
     if not os.path.isdir(fig_dir):
         return ["(no figures yet: run `make figures`)", ""]

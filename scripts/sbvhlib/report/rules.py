@@ -3,6 +3,7 @@ a claim's comparisons make its verdict."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from .. import registry, stats
@@ -30,19 +31,19 @@ HOLDS, FAILS, INCONCLUSIVE, UNTESTABLE = "holds", "does not hold", "inconclusive
 SUPPORT, CONTRA, UNDECIDED = "supports", "contradicts", "undecided"
 
 
-def _bracket(ci):
+def _bracket(ci: Sequence[float]) -> str:
     return f"[{ci[0]:.3f}, {'inf' if math.isinf(ci[1]) else f'{ci[1]:.3f}'}]"
 
 
-def fmt_ratio(r, ci):
+def fmt_ratio(r: float, ci: Sequence[float]) -> str:
     return "n/a" if r != r else f"{r:.3f} {_bracket(ci)}"
 
 
-def fmt_interval(ci):
+def fmt_interval(ci: Sequence[float]) -> str:
     return "n/a" if ci[0] != ci[0] else _bracket(ci)
 
 
-def fmt_p(p):
+def fmt_p(p: float) -> str:
     if p != p:
         return "n/a"
     return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
@@ -73,7 +74,8 @@ class Case:
 # margin (the contradiction of a directional claim, the support of an equality). Between
 # them lies what the machine cannot resolve: inconclusive, never "does not hold".
 
-def greater_than(num, den, t_support, t_contra, label, group, what="") -> Case:
+def greater_than(num: Sequence[float], den: Sequence[float], t_support: float, t_contra: float, label: str,
+                 group: tuple | None, what: str = "") -> Case:
     """The claim num/den > t: supported when the data show it above t_support (>= t_contra),
     contradicted when they show it below t_contra."""
     r, ci = stats.ratio(num, den)
@@ -81,7 +83,8 @@ def greater_than(num, den, t_support, t_contra, label, group, what="") -> Case:
                 [stats.shifted_p(num, den, t_contra, "less")], what or f"> {t_contra:.3g}")
 
 
-def between(num, den, lo, hi, lo_contra, hi_contra, label, group, what="") -> Case:
+def between(num: Sequence[float], den: Sequence[float], lo: float, hi: float, lo_contra: float, hi_contra: float,
+            label: str, group: tuple | None, what: str = "") -> Case:
     """The claim lo < num/den < hi (an equality when lo = 1 - m, hi = 1 + m): supported by
     both one-sided tests (TOST), contradicted when the data show it below lo_contra (<= lo)
     or above hi_contra (>= hi). Its interval is the 90% one, the interval that matches two
@@ -149,6 +152,6 @@ def interval_column(what: str, cases: list[Case]) -> str:
     return f"{what} [{named} interval{' (90%: an equivalence test)' if len(levels) > 1 else ''}]"
 
 
-def case_rows(cases: list[Case]):
+def case_rows(cases: list[Case]) -> list[list[str]]:
     return [[c.label, c.threshold, fmt_ratio(c.estimate, c.ci), c.result + (f" ({c.note})" if c.note else "")]
             for c in cases]
