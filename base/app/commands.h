@@ -2,6 +2,8 @@
 // the CLI11 app; main.cpp only wires them together.
 #pragma once
 
+#include "app/variant_name.h"
+
 #include <CLI/CLI.hpp>
 
 #include <string>
@@ -13,7 +15,6 @@ void add_verify_command(CLI::App& app);    // cmd_verify.cpp: independent tree c
 void add_generate_command(CLI::App& app);  // cmd_generate.cpp: procedural GLB scenes
 
 // What this binary is, for --version and the JSON reports (its runtime: app/runtime.h).
-std::string variant_name();          // variant_name.cpp, compiled once per variant
 std::string compiler_description();  // report.cpp
 
 }  // namespace app
