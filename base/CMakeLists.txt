@@ -86,7 +86,6 @@ foreach(entry IN LISTS SBVH_VARIANT_TABLE)
   # it included the app's); the runtime's glue is compiled once, sbvh_runtime_<runtime>.
   add_library(sbvh_identity_${variant} OBJECT app/variant_name.cpp)
   target_compile_definitions(sbvh_identity_${variant} PRIVATE SBVH_VARIANT="${variant}")
-  target_include_directories(sbvh_identity_${variant} PRIVATE ${SBVH_BASE})
   if(NOT TARGET sbvh_runtime_${runtime})
     if(runtime STREQUAL "openmp")
       add_library(sbvh_runtime_${runtime} STATIC ${CMAKE_SOURCE_DIR}/omp/runtime_openmp.cpp)

@@ -163,11 +163,11 @@ def build_cells(scene_list, compilers, chosen, threads, medium_threads, large_th
     cells = []
     anchor = registry.BASE_VARIANT if registry.BASE_VARIANT in chosen else chosen[0]
     medium = [sc for sc in scene_list if MEDIUM <= (sc.triangles or 0) < LARGE]
-    every_compiler = {min(medium, key=lambda sc: sc.triangles).name} if medium else set()
+    smallest_medium = min(medium, key=lambda sc: sc.triangles) if medium else None
     for sc in scene_list:
         size = sc.triangles or 0
         counts = large_threads if size >= LARGE else medium_threads if size >= MEDIUM else threads
-        some_compilers = size >= MEDIUM and sc.name not in every_compiler
+        some_compilers = size >= MEDIUM and sc is not smallest_medium
         for c in compilers:
             for v in chosen:
                 if some_compilers and v != anchor and c not in large_compilers:

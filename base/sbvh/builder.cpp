@@ -38,9 +38,8 @@ class Builder {
 public:
     Builder(const TriangleSoup& triangles, const BuildParams& params);
     Tree run(BuildStats* stats);
-    // The pool's size for `valid` triangles, and what the arrays below take for it.
+    // The pool's size for `valid` triangles (build_memory_bytes sizes the arrays below from it).
     static uint64_t capacity_for(uint64_t valid, double slack);
-    static uint64_t bytes_for(uint64_t capacity);
 
 private:
     void build(NodeTask task);
@@ -86,12 +85,6 @@ Builder::Builder(const TriangleSoup& triangles, const BuildParams& params)
 
 uint64_t Builder::capacity_for(uint64_t valid, double slack) {
     return valid + uint64_t(std::max(0.0, slack) * double(valid));
-}
-
-uint64_t Builder::bytes_for(uint64_t capacity) {
-    const uint64_t nodes = capacity > 0 ? 2 * capacity - 1 : 0;
-    const uint64_t per_axis = 2 * sizeof(SortKey) + sizeof(Bounds);  // AxisScratch
-    return capacity * (2 * sizeof(Reference) + 3 * per_axis) + nodes * (sizeof(Node) + sizeof(NodeKind));
 }
 
 // PATCHES: critical-node-allocation makes the block a critical section, the only
@@ -335,9 +328,12 @@ Tree build(const TriangleSoup& triangles, const BuildParams& params, BuildStats*
 
 uint64_t build_memory_bytes(uint64_t triangles, const BuildParams& params) {
     const uint64_t capacity = Builder::capacity_for(triangles, params.slack);
-    // The returned tree at its largest: every node, one reference per pool slot.
-    const uint64_t tree = (capacity > 0 ? 2 * capacity - 1 : 0) * sizeof(Node) + capacity * sizeof(uint32_t);
-    return Builder::bytes_for(capacity) + tree;
+    const uint64_t nodes = capacity > 0 ? 2 * capacity - 1 : 0;
+    const uint64_t per_axis = 2 * sizeof(SortKey) + sizeof(Bounds);  // AxisScratch
+    // The Builder's arrays (pool, staging, three axis scratches, nodes and their kinds), then
+    // the returned tree at its largest: every node, one reference per pool slot.
+    return capacity * (2 * sizeof(Reference) + 3 * per_axis) + nodes * (sizeof(Node) + sizeof(NodeKind)) +
+           nodes * sizeof(Node) + capacity * sizeof(uint32_t);
 }
 
 // The paper's builder has no tunables; a patch that adds one lists it here.

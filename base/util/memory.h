@@ -17,7 +17,7 @@ uint64_t peak_resident_bytes();
 // without swapping. Empty where /proc/meminfo does not say.
 std::optional<uint64_t> available_memory_bytes();
 
-// "6.25 GiB", "512.0 MiB", "900 B": for messages.
+// "6.25 GiB", "512.00 MiB", "900 B": for messages.
 std::string format_bytes(uint64_t bytes);
 
 // "8G", "512M", "64k", "1000" (bytes; binary units, case-insensitive, an optional trailing

@@ -11,6 +11,9 @@ from .. import stats
 from ..markdown import table
 
 GIB = 1024.0 ** 3
+BUILD_HEADER = ["variant", "compiler", "threads", "n", "build s", "verify", "references", "slack used", "fallbacks",
+                "peak GiB", "bound GiB", "limit GiB", "tree hash"]
+RENDER_HEADER = ["variant", "compiler", "threads", "n", "build s", "render", "kernel ms", "device", "peak GiB"]
 
 
 def _gib(value) -> str:
@@ -58,10 +61,9 @@ def section(results_root: str | Path) -> list[str]:
         for cell in sorted(mr.cells, key=lambda c: (c["kind"], c["compiler"], c["variant"], c["threads"])):
             samples = resultslib.valid_samples(cell)
             if not samples:
-                status = cell.get("status", "no sample")
-                row = [cell["variant"], cell["compiler"], cell["threads"], 0, status]
-                (builds if cell["kind"] == "build" else renders).append(row + ["-"] * (8 if cell["kind"] == "build"
-                                                                                        else 4))
+                row = [cell["variant"], cell["compiler"], cell["threads"], 0, cell.get("status", "no sample")]
+                header = BUILD_HEADER if cell["kind"] == "build" else RENDER_HEADER
+                (builds if cell["kind"] == "build" else renders).append(row + ["-"] * (len(header) - len(row)))
                 continue
             if cell["kind"] == "build":
                 builds.append(_build_row(cell, samples))
@@ -71,9 +73,7 @@ def section(results_root: str | Path) -> list[str]:
                           ("+dirty" if (c.get("git") or {}).get("dirty") else "") for c in mr.cells})
         lines += [f"### {mr.label()}, measured at {', '.join(commits)}", ""]
         if builds:
-            lines += table(["variant", "compiler", "threads", "n", "build s", "verify", "references", "slack used",
-                            "fallbacks", "peak GiB", "bound GiB", "limit GiB", "tree hash"], builds) + [""]
+            lines += table(BUILD_HEADER, builds) + [""]
         if renders:
-            lines += table(["variant", "compiler", "threads", "n", "build s", "render", "kernel ms", "device",
-                            "peak GiB"], renders) + [""]
+            lines += table(RENDER_HEADER, renders) + [""]
     return lines

@@ -65,7 +65,7 @@ def sample_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
     # A tuned spec "V@VALUE" runs V's binary with its Tunable's option set to VALUE.
     tuned = [] if cell.variant == EMBREE else registry.spec_args(cell.variant, registry.by_name())
     if cell.kind in ("build", "noise"):
-        verify = ["--verify"] if cfg.verify and cell.variant != EMBREE else []
+        verify = ["--verify"] if cell.spec.get("verify") else []  # cell_spec decides
         return [exe, "build", sc, "--threads", str(cell.threads), "--warmup", str(cfg.warmup),
                 "--reps", str(cfg.reps), "--json", json_out, *verify, *tuned]
     if cell.variant == EMBREE:  # sbvh-embree ao: the render cell's rays, Embree's tracer, no image
