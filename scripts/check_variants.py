@@ -20,8 +20,8 @@ the checks (the verifier takes about three times as long as the build it checks)
            the count that is parallel here: 1 thread and the oversubscribed 4 are the small
            scenes' job): every variant x compiler on the smallest of them, and on the others
            what a large scene gets (every variant with --large-compilers, the base with every
-           compiler), for the reason below: gcc's ParallelFor alone took 13-22 s a medium
-           scene, holding both cores;
+           compiler), for the reason below: gcc's ParallelFor alone took 12.9 s on bunny at
+           2 threads (clang's 1.1 s, the other variants 0.3-0.6 s), holding both cores;
   large    (LARGE and up: dragon) every variant at --large-threads (default 2) with one
            compiler, --large-compilers (default clang), and the base with every compiler:
            what a variant's source does at this size is the same with either compiler, and
