@@ -96,7 +96,12 @@ def test_a_chunked_variant_is_replayed_at_p_on_its_graph_of_p(calibration, tmp_p
     """FutureParallelTop's chunks follow the thread count (Builder::search_chunks): at P threads
     its time replays a graph traced as one worker told P, with more chunk tasks at 16 than at 2
     and none at 1; each such graph's work is scaled to the 1-thread graph's. A variant whose
-    graph does not follow the thread count gets no such graphs."""
+    graph does not follow the thread count gets no such graphs.
+
+    Only what holds for any task durations is asserted. Whether a graph of P has a shorter span
+    than the 1-thread graph compares two single traced builds: one preemption on a critical task
+    (CI runs pytest on both cores) lengthened a 34 ms span to 44 ms, so that is a measurement
+    for the report, not a pass/fail check."""
     scene = paths.GENERATED_SCENES / "interior-100k.glb"
     if not scene.exists():
         pytest.skip(f"needs {scene} (make scenes)")
@@ -115,11 +120,10 @@ def test_a_chunked_variant_is_replayed_at_p_on_its_graph_of_p(calibration, tmp_p
     assert e["tasks"] < g["2"]["tasks"] < g["16"]["tasks"]
     for t, x in g.items():
         assert x["work_ms"] == pytest.approx(e["work_ms"], rel=1e-6), "scaled to the 1-thread graph's work"
-        assert 0 < x["span_ms"] <= x["work_ms"] and x["span_ms"] <= e["span_ms"] * (1 + 1e-9)
+        assert 0 < x["span_ms"] <= x["work_ms"]
         assert x["raw_work_ratio"] > 0 and x["traced_ms"] > 0
         # Its own graph bounds the prediction at P below: no faster than its span or its work / P.
         assert e["predicted_ms"][t] >= max(x["span_ms"], x["work_ms"] / int(t)) * (1 - 1e-9)
-    assert g["16"]["span_ms"] < e["span_ms"], "the chunked root is off the critical path's serial part"
 
 
 def test_bad_arguments_are_clear_errors(calibration, tmp_path):
