@@ -60,6 +60,17 @@ target_link_libraries(sbvh_locality PUBLIC sbvh_render sbvh_core)
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS app/*.cpp)
 list(FILTER APP_SOURCES EXCLUDE REGEX ".*/(main|runtime_none|variant_name)\\.cpp$")
 add_library(sbvh_app STATIC ${APP_SOURCES})
+# Its files include CLI11 and nlohmann/json, whose parsing and inline code were most of their
+# compile time (CLI11 alone, 6.9 s a file with gcc), so they are compiled as two unity files:
+# the sbvh command's subcommands, which call the variant's builder, and what sbvh-embree
+# shares with them. It times nothing; the timed code, the builders, stays one unit per file.
+set(APP_COMMANDS ${APP_SOURCES})
+list(FILTER APP_COMMANDS INCLUDE REGEX ".*/cmd_[a-z_]+\\.cpp$")
+set(APP_SHARED ${APP_SOURCES})
+list(FILTER APP_SHARED EXCLUDE REGEX ".*/cmd_[a-z_]+\\.cpp$")
+set_source_files_properties(${APP_COMMANDS} PROPERTIES UNITY_GROUP commands)
+set_source_files_properties(${APP_SHARED} PROPERTIES UNITY_GROUP shared)
+set_target_properties(sbvh_app PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
 target_link_libraries(sbvh_app PUBLIC sbvh_scene sbvh_render sbvh_locality sbvh_core nlohmann_json::nlohmann_json CLI11::CLI11
                       PRIVATE sbvh_util)
 

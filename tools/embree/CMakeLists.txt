@@ -9,5 +9,8 @@ target_link_libraries(sbvh_embree PUBLIC sbvh_render sbvh_core ${SBVH_EMBREE_TAR
                       PRIVATE sbvh_util Threads::Threads)
 
 add_executable(sbvh-embree main.cpp cmd_build.cpp cmd_ao.cpp)
+# Its command-line files compiled as one unity file, as sbvh_app's (base/CMakeLists.txt): the
+# timed code, rtcBuildBVH's callbacks in bvh.cpp, is in the library above.
+set_target_properties(sbvh-embree PROPERTIES UNITY_BUILD ON)
 target_link_libraries(sbvh-embree PRIVATE sbvh_embree sbvh_app sbvh_scene sbvh_render sbvh_core sbvh_util
                       CLI11::CLI11)
