@@ -59,9 +59,10 @@ PORTABLE_CMAKE := -DCMAKE_BUILD_TYPE=Release -DSBVH_WITH_IMAGES=OFF -DSBVH_BUILD
 	-DCMAKE_EXE_LINKER_FLAGS=-Wl,--disable-new-dtags
 $(BUILD)/portable-%/CMakeCache.txt:
 	cmake -S . -B $(BUILD)/portable-$* -DCMAKE_CXX_COMPILER=$(CXX_$*) $(PORTABLE_CMAKE)
-# Two variants of it with gcc, which tests/test_portable.py compares with the normal build.
+# Two variants of it with clang (the faster compiler here), which tests/test_portable.py
+# compares with the normal build.
 $(BUILD)/portable-check/CMakeCache.txt:
-	cmake -S . -B $(BUILD)/portable-check -DCMAKE_CXX_COMPILER=g++ $(PORTABLE_CMAKE) \
+	cmake -S . -B $(BUILD)/portable-check -DCMAKE_CXX_COMPILER=clang++ $(PORTABLE_CMAKE) \
 	  -DSBVH_VARIANTS="NoOpenMP;TaskingOnly" > /dev/null
 
 # Only the sbvh binaries: nothing else is carried.

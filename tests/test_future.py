@@ -338,23 +338,23 @@ def test_ab_compare_builds_an_arm_from_a_commit(tmp_path, monkeypatch):
     """--a-commit REV builds REV's NoOpenMP from its tracked files (sbvhlib/commit_build.py)
     into BUILD/commits/<sha12>/<compiler>/, reuses it on the next run without building, and
     records the commit; the binary builds the same tree as the normal build's. A name that is
-    no commit is refused with the name."""
+    no commit is refused with the name. Built with clang, the faster compiler of the two here."""
     import ab_compare
     from sbvhlib import commit_build
-    exe = real_binary("gcc", "NoOpenMP")
+    exe = real_binary("clang", "NoOpenMP")
     if exe is None:
         pytest.skip("no build")
     if subprocess.run(["git", "-C", str(paths.ROOT), "rev-parse", "HEAD"], capture_output=True).returncode != 0:
         pytest.skip("not a git checkout")
     monkeypatch.setattr(paths, "BUILD", tmp_path / "build")
     out = tmp_path / "ab.json"
-    argv = ["--a-commit", "HEAD", "--compiler", "gcc", "--b", str(exe), "--scene", str(scene("tiny")), "--warmup", "0",
+    argv = ["--a-commit", "HEAD", "--compiler", "clang", "--b", str(exe), "--scene", str(scene("tiny")), "--warmup", "0",
             "--rounds", "1", "--out", str(out), "--results", str(tmp_path / "results")]
     with quiet():
         assert ab_compare.main(argv) == 0
     d = json.loads(out.read_text())
     head = commit_build.resolve("HEAD")
-    built = commit_build.folder(head, "gcc") / "base" / "sbvh-NoOpenMP"
+    built = commit_build.folder(head, "clang") / "base" / "sbvh-NoOpenMP"
     assert d["a_commit"] == head and d["a"] == str(built) and "b_commit" not in d
     assert d["same_tree"], "HEAD's export builds the tree of the normal build"
 
@@ -364,7 +364,7 @@ def test_ab_compare_builds_an_arm_from_a_commit(tmp_path, monkeypatch):
         assert cmd[0] != "cmake", f"built again: {cmd}"
         return run(cmd, *a, **k)
     monkeypatch.setattr(commit_build.subprocess, "run", no_build)
-    assert commit_build.binary("HEAD", "gcc") == built
+    assert commit_build.binary("HEAD", "clang") == built
     with pytest.raises(SystemExit, match="no-such-commit"), quiet():
         ab_compare.main(["--a-commit", "no-such-commit", "--b", str(exe), "--scene", str(scene("tiny"))])
 

@@ -60,9 +60,9 @@ def test_links_no_openimageio_and_finds_the_bundle_lib_first(variant):
 
 def test_builds_the_same_trees_as_the_normal_build(tmp_path):
     base, tasking = portable("NoOpenMP"), portable("TaskingOnly")
-    normal = real_binary("gcc", "NoOpenMP")
+    normal = real_binary("clang", "NoOpenMP")
     if normal is None:
-        pytest.skip("the normal gcc build is absent (make build)")
+        pytest.skip("the normal clang build is absent (make build)")
     scene = small_scene()
     want = build_report(normal, scene, tmp_path)
     got = build_report(base, scene, tmp_path)
