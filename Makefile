@@ -20,7 +20,7 @@ DEBIAN_PACKAGES := build-essential cmake pkg-config git clang libomp-dev libomp-
 	libtinygltf-dev libglm-dev nlohmann-json3-dev libcli11-dev libgtest-dev googletest \
 	libopenimageio-dev openimageio-tools pocl-opencl-icd ocl-icd-opencl-dev opencl-headers \
 	opencl-clhpp-headers clinfo libembree-dev libclang-rt-14-dev llvm-14 python3 python3-pip python3-matplotlib python3-numpy python3-scipy \
-	python3-tqdm python3-pytest python3-pytest-xdist valgrind
+	python3-tqdm python3-pytest python3-pytest-xdist valgrind linux-perf
 
 SCALE ?= default
 MACHINE ?=
@@ -29,7 +29,7 @@ BUNDLE ?= $(BUILD)/bundle
 .PHONY: all deps variants configure build scenes beyond target test lint test-python check-variants check-patches race-check \
 	bench bench-variants noise reproduce figures fetch-scenes clean portable portable-check bundle predict ceiling \
 	memory-check fuzz fuzz-smoke large \
-	instructions
+	instructions profile
 
 all: build
 
@@ -211,6 +211,13 @@ instructions: build scenes
 	$(PYTHON) scripts/instructions.py --scene $(INSTRUCTIONS_SCENE) --build $(BUILD) \
 	  $(if $(MACHINE),--machine $(MACHINE)) $(INSTRUCTIONS_ARGS)
 	$(PYTHON) scripts/report.py
+
+# Where the serial builder's time and instructions go, phase by phase (scripts/build_profile.py):
+# callgrind and perf's cpu-clock samples on a -g copy of the base, with each compiler, on dragon
+# and hairball-200k; writes results/<machine>/profile/ and docs/profile.md. Run it alone: the
+# time samples are taken one process at a time, and other work would slow them.
+profile: build scenes
+	$(PYTHON) scripts/build_profile.py --build $(BUILD) $(if $(MACHINE),--machine $(MACHINE)) $(PROFILE_ARGS)
 
 # The paper's largest scene size: interior-12.8m (12.8M triangles, generated here on demand)
 # built, verified and rendered (sweep preset `large`, docs/reproducing.md); not in make test.
