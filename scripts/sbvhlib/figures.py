@@ -6,6 +6,7 @@ import io
 import math
 import os
 import textwrap
+from collections.abc import Sequence
 
 import matplotlib
 
@@ -19,6 +20,8 @@ import matplotlib.image as mpimg
 import matplotlib.pyplot as plt
 import matplotlib.ticker
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
 # Each variant's colour follows its place in the registry (black for the base), and its line
 # style its group: dashed for the axis-only variants, dotted for those beyond the paper.
@@ -32,11 +35,11 @@ MARKERS = {"gcc": "o", "clang": "s"}
 EMBREE_STYLE = {"marker": "*", "color": "#ffbf00", "label": "Embree rtcBuildBVH, high quality (not a variant)"}
 
 
-def color(v):
+def color(v: str) -> str:
     return COLORS.get(v, "#7f7f7f")
 
 
-def save(fig, out_dir, name, written):
+def save(fig: Figure, out_dir: str, name: str, written: list[str]) -> None:
     os.makedirs(out_dir, exist_ok=True)
     for ext in ("png", "svg"):
         path = os.path.join(out_dir, f"{name}.{ext}")
@@ -57,7 +60,7 @@ def plain_number(v: float) -> str:
     return np.format_float_positional(v, precision=3, unique=True, trim="-")
 
 
-def log_axis(ax, which: str = "y", base: float = 10) -> None:
+def log_axis(ax: Axes, which: str = "y", base: float = 10) -> None:
     """A log scale on `which` ("x", "y") with plain tick labels; the minor ticks (2, 3, ...
     times a power) are labelled too where the axis spans a decade or less, their 2s and 5s
     where it spans two, none beyond (they would overlap)."""
@@ -99,18 +102,18 @@ def missing_note(panels: dict, preset_name: str | None) -> dict:
     return notes
 
 
-def grid(n, max_cols=3):
+def grid(n: int, max_cols: int = 3) -> tuple[int, int]:
     cols = min(n, max_cols)
     rows = (n + cols - 1) // cols
     return rows, cols
 
 
-def scene_title(mr, scene):
+def scene_title(mr: resultslib.MachineResults, scene: str) -> str:
     tri = mr.triangles(scene)
     return f"{scene} ({tri:,} triangles)" if tri else scene
 
 
-def timed_out_value(cell):
+def timed_out_value(cell: dict) -> float | None:
     """What a timed-out cell's build took at least (ms)."""
     part = cell.get("partial_build_ms") or []
     if part:
@@ -118,7 +121,7 @@ def timed_out_value(cell):
     return cell.get("build_ms_mean_lower_bound")
 
 
-def interval(values):
+def interval(values: Sequence[float]) -> tuple[float, float, float, bool]:
     """(median, low, high, exact): the 95% order-statistic interval, or the range when there
     are too few samples for it (exact False)."""
     m = stats.median(values)
@@ -130,7 +133,7 @@ def interval(values):
 
 # ---------------------------------------------------------------- figure 5
 
-def fig_renders(mr, out_dir, written):
+def fig_renders(mr: resultslib.MachineResults, out_dir: str, written: list[str]) -> None:
     images = []
     for scene in mr.scenes("build") + [s for s in mr.scenes("render") + mr.scenes("convergence")
                                        if s not in mr.scenes("build")]:
@@ -164,7 +167,7 @@ def fig_renders(mr, out_dir, written):
 
 # ---------------------------------------------------------------- figures 6 and 7
 
-def fig_build_time(mr, compiler, number, out_dir, written):
+def fig_build_time(mr: resultslib.MachineResults, compiler: str, number: int, out_dir: str, written: list[str]) -> None:
     scenes = [s for s in mr.scenes("build") if any(k[0] == s and k[1] == compiler for k in mr.builds)]
     if not scenes:
         return
@@ -226,7 +229,7 @@ def fig_build_time(mr, compiler, number, out_dir, written):
 
 # ---------------------------------------------------------------- figure 8
 
-def fig_scaling(mr, out_dir, written):
+def fig_scaling(mr: resultslib.MachineResults, out_dir: str, written: list[str]) -> str | None:
     scenes = [s for s in mr.scenes("build") if len(mr.threads(s)) > 1]
     if not scenes:
         return None
@@ -278,7 +281,7 @@ def fig_scaling(mr, out_dir, written):
 
 # ---------------------------------------------------------------- the scaling model (predictions)
 
-def fig_model_scaling(p, out_dir, written, max_threads=64):
+def fig_model_scaling(p: modellib.Predictions, out_dir: str, written: list[str], max_threads: int = 64) -> str | None:
     """Figure 8 from the model: predicted speedup (lines) with the measured medians (markers) on
     the largest scene predicted, one panel per compiler."""
     if not p.scenes:
@@ -328,7 +331,7 @@ def fig_model_scaling(p, out_dir, written, max_threads=64):
     return scene
 
 
-def fig_span_by_depth(p, out_dir, written, compiler="clang"):
+def fig_span_by_depth(p: modellib.Predictions, out_dir: str, written: list[str], compiler: str = "clang") -> list[str] | None:
     """The critical path's time by BVH depth, per tasking variant and scene (from the traces)."""
     scenes = [s for s in p.scene_order() if any(len(e.get("span_by_depth_ms") or []) > 1
                                                  for e in p.scenes[s]["variants"].values())]
@@ -360,7 +363,7 @@ def fig_span_by_depth(p, out_dir, written, compiler="clang"):
 
 # ---------------------------------------------------------------- figure 9
 
-def fig_render_time(mr, out_dir, written):
+def fig_render_time(mr: resultslib.MachineResults, out_dir: str, written: list[str]) -> None:
     panels = [(s, c) for s in mr.scenes("render") for c in mr.render_compilers(s)]
     if not panels:
         return
@@ -404,7 +407,8 @@ def fig_render_time(mr, out_dir, written):
 
 # ---------------------------------------------------------------- figure 9b: the cause
 
-def fig_locality(mr, out_dir, written, cache="gpu", level="l1"):
+def fig_locality(mr: resultslib.MachineResults, out_dir: str, written: list[str], cache: str = "gpu",
+                 level: str = "l1") -> None:
     panels = [(s, c) for s in mr.scenes("render") for c in mr.render_compilers(s)
               if any(mr.render_locality(s, c, v) for v in mr.variants())]
     if not panels:
@@ -450,7 +454,7 @@ def fig_locality(mr, out_dir, written, cache="gpu", level="l1"):
 
 # ---------------------------------------------------------------- error against time
 
-def fig_error_vs_time(mr, out_dir, written):
+def fig_error_vs_time(mr: resultslib.MachineResults, out_dir: str, written: list[str]) -> None:
     series = []
     for k, c in sorted(mr.convergence.items()):
         if c.get("status") != "ok":
@@ -483,7 +487,7 @@ def fig_error_vs_time(mr, out_dir, written):
 
 # ---------------------------------------------------------------- time to an image
 
-def fig_time_to_image(mr, out_dir, written):
+def fig_time_to_image(mr: resultslib.MachineResults, out_dir: str, written: list[str]) -> None:
     """What a user choosing a variant needs: build + render time against AO error. Every
     variant renders the same image (make test checks it), so the error per spp is the
     convergence ladder's; the render time per spp is the ladder's, scaled by each variant's
@@ -530,7 +534,7 @@ def fig_time_to_image(mr, out_dir, written):
 
 # ---------------------------------------------------------------- SAH against build time
 
-def fig_sah_vs_build(mr, out_dir, written):
+def fig_sah_vs_build(mr: resultslib.MachineResults, out_dir: str, written: list[str]) -> None:
     scenes = mr.scenes("build")
     if not scenes:
         return
@@ -593,7 +597,7 @@ def fig_sah_vs_build(mr, out_dir, written):
 
 # ---------------------------------------------------------------- speedup table
 
-def speedup_rows(machines):
+def speedup_rows(machines: dict[str, resultslib.MachineResults]) -> list[dict]:
     rows = []
     for mr in machines.values():
         for scene in mr.scenes("build"):
@@ -621,7 +625,7 @@ def speedup_rows(machines):
     return rows
 
 
-def write_speedup_table(machines, out_dir, written):
+def write_speedup_table(machines: dict[str, resultslib.MachineResults], out_dir: str, written: list[str]) -> None:
     rows = speedup_rows(machines)
     if not rows:
         return
@@ -679,7 +683,7 @@ def write_speedup_table(machines, out_dir, written):
 
 # ---------------------------------------------------------------- beyond the paper (issue 12)
 
-def fig_beyond(mr, out_dir, written):
+def fig_beyond(mr: resultslib.MachineResults, out_dir: str, written: list[str]) -> None:
     """Speedup over NoOpenMP at 2 threads (Hodges-Lehmann, 95% interval) of the best paper
     variants and the future ones (and Embree, when measured), one panel per scene."""
     scenes = [s for s in mr.scenes() if mr.build_ms(s, "clang", "NoOpenMP", 1)]
@@ -712,7 +716,7 @@ def fig_beyond(mr, out_dir, written):
     save(fig, out_dir, f"beyond_{mr.name}", written)
 
 
-def fig_cutoff(mr, out_dir, written):
+def fig_cutoff(mr: resultslib.MachineResults, out_dir: str, written: list[str]) -> None:
     """Each swept variant's build time at 2 threads against its cut-off (one panel per
     variant: FutureTaskCutoff, FutureParallelTopSerialBottom), relative to the best cut-off
     of each scene (medians and their 95% intervals)."""
