@@ -3,14 +3,17 @@ each mode does): trace each variant's task graph, calibrate the costs, replay th
 simulated workers, and put the sweep's measurements beside the predictions."""
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
 import random
 import sys
 import tempfile
+from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import TypeVar
 
 from . import machine as machinelib
 from . import model as modellib
@@ -40,6 +43,9 @@ GRID_FORK = (0,) + tuple(round(1e3 * 1.25 ** k) for k in range(42))  # 1 us .. 1
 COMPANIONS = (("clang", 1), ("clang", 2), ("gcc", 2))
 SLOW = {("gcc", "ParallelFor", 2)}
 GCC_PARALLEL_FOR_TIMEOUT_S = 150.0  # its nested teams take about 27 s a build on interior-100k here
+
+Item = TypeVar("Item")
+Value = TypeVar("Value")
 
 
 def openmp_variants() -> list[str]:
@@ -78,8 +84,8 @@ def build_sample(build: Path, compiler: str, variant: str, scene: Path, threads:
 FORK_LAW = {"clang": "log2", "gcc": "linear"}
 
 
-def run_model(build: Path, trace: Path, delta: float, threads, costs: dict | None = None, grid: dict | None = None,
-              work_scale: float = 1.0, compiler: str = "clang") -> dict:
+def run_model(build: Path, trace: Path, delta: float, threads: Iterable[int], costs: dict | None = None,
+              grid: dict | None = None, work_scale: float = 1.0, compiler: str = "clang") -> dict:
     costs = costs or {}
     cmd = [model_exe(build), trace, "--builds", "2", "--event-overhead", f"{delta:.3f}",
            "--threads", ",".join(str(t) for t in threads), "--work-scale", repr(float(work_scale)),
@@ -96,7 +102,7 @@ def run_model(build: Path, trace: Path, delta: float, threads, costs: dict | Non
         return json.loads(out.read_text())
 
 
-def analyses(fn, items):
+def analyses(fn: Callable[[Item], Value], items: Iterable[Item]) -> list[Value]:
     """fn over items on every CPU: the model's runs read finished traces and time nothing, so
     they run side by side, after the measurements (which run alone)."""
     with ThreadPoolExecutor(max_workers=max(1, machinelib.cpu_count())) as pool:
@@ -136,7 +142,8 @@ def log_error(pred: float, meas: float) -> float:
 
 # ---------------------------------------------------------------- calibration
 
-def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[str], progress=print) -> dict:
+def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[str],
+              progress: Callable[[str], None] = print) -> dict:
     jobs = [("traced", "clang", v, 1) for v in variants]
     jobs += [("plain", c, v, t) for c in ("clang", "gcc") for v in variants for t in (1, 2)]
     jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]
@@ -222,7 +229,8 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
         tmp.rmdir()
 
 
-def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dict:
+def fit_costs(build: Path, graphs: dict[str, dict], delta: float, scale: dict[str, float],
+              measured2: dict[str, float | None], progress: Callable[[str], None], compiler: str) -> dict:
     """The grid point with the least squared log error at 2 threads: spawn and steal over the
     variants with tasks and no fork, then fork over NoTaskingFor, then the nested fork over
     ParallelFor, each with the earlier ones fixed."""
@@ -264,7 +272,8 @@ def fit_costs(build, graphs, delta, scale, measured2, progress, compiler) -> dic
 
 # ---------------------------------------------------------------- prediction
 
-def measured(mr, scene: str, compiler: str, variant: str, tree_hash: str | None = None) -> dict:
+def measured(mr: resultslib.MachineResults | None, scene: str, compiler: str, variant: str,
+             tree_hash: str | None = None) -> dict:
     """Thread count -> median ms (and its 95% interval) of the sweep's samples; with tree_hash,
     only of cells that built that tree (a sweep of an older base measured another one)."""
     out = {}
@@ -280,8 +289,9 @@ def measured(mr, scene: str, compiler: str, variant: str, tree_hash: str | None 
     return out
 
 
-def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[int], cal: dict, mr,
-                  trace_samples: int = 3, seed: int = 1, progress=print) -> dict:
+def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[int], cal: dict,
+                  mr: resultslib.MachineResults | None, trace_samples: int = 3, seed: int = 1,
+                  progress: Callable[[str], None] = print) -> dict:
     delta = cal["event_overhead_ns"]
     out = {"schema": SCHEMA, "scene": scene.stem, "scene_file": paths.relative_to_root(scene),
            "calibration_scene": cal["scene"], "is_calibration_scene": scene.stem == cal["scene"],
@@ -385,7 +395,7 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
 
 
 def per_threads_graphs(build: Path, graphs: dict, sample: dict, counted: dict, match: dict, delta: float,
-                       cal: dict, runs: dict, progress=print) -> dict:
+                       cal: dict, runs: dict, progress: Callable[[str], None] = print) -> dict:
     """The graphs of P threads (predict_scene's "graph" builds) replayed at P: their times
     replace the 1-thread graph's in `runs` at those P. Each is one traced build, which varies
     by more than its chunks cost at one worker, so its work is scaled to equal the variant's
@@ -418,7 +428,7 @@ def per_threads_graphs(build: Path, graphs: dict, sample: dict, counted: dict, m
     return out
 
 
-def attach_sweep(pred: dict, mr) -> dict:
+def attach_sweep(pred: dict, mr: resultslib.MachineResults | None) -> dict:
     """Puts the sweep's medians of this machine beside a prediction (`measured`, `measured_ms`
     per compiler, `base_measured_ms`), only of cells that built the traced tree: at prediction
     time, and again by --remeasure after a later sweep. The prediction itself is not touched."""
@@ -435,7 +445,7 @@ def attach_sweep(pred: dict, mr) -> dict:
     return pred
 
 
-def remeasure(files: list[Path], mr, progress=print) -> int:
+def remeasure(files: list[Path], mr: resultslib.MachineResults | None, progress: Callable[[str], None] = print) -> int:
     """--remeasure: the sweep's current medians put beside stored predictions."""
     for f in files:
         pred = read_json(f)
@@ -469,7 +479,7 @@ def parse_threads(text: str) -> list[int]:
         raise SystemExit(f"predict.py: --threads {text}: a comma-separated list of positive integers")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """What scripts/predict.py's parsed `args` ask for: --remeasure, --calibrate, --all or one
     --scene; its exit status."""
     build = Path(args.build).resolve()
