@@ -5,6 +5,7 @@ is shown; the report keeps it apart from the measured verdicts."""
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,7 +24,7 @@ class Predictions:
     calibration: dict | None
     scenes: dict            # scene name -> predict.py's output
 
-    def scene_order(self):
+    def scene_order(self) -> list[str]:
         """Scenes, largest first (triangles, then the clang work), the calibration scene last."""
         def size(s):
             d = self.scenes[s]
@@ -105,7 +106,8 @@ def checks(p: Predictions, source: str = "companion") -> list[Check]:
     return out
 
 
-def validated_error(cs: list[Check], variants=TARGET_VARIANTS, compilers=("clang",), threads=None) -> float | None:
+def validated_error(cs: list[Check], variants: Collection[str] = TARGET_VARIANTS, compilers: Collection[str] = ("clang",),
+                    threads: Collection[int] | None = None) -> float | None:
     """The largest |error| over the scenes not calibrated on, for these variants and compilers."""
     errs = [abs(c.error) for c in cs if not c.calibration_scene and not c.matched and c.variant in variants
             and c.compiler in compilers

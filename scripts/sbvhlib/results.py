@@ -7,6 +7,7 @@ machine folder, 5 reps of one process treated as 5 samples) are not read."""
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,24 +88,24 @@ class MachineResults:
 
     # what the machine is
     @property
-    def cpus(self):
+    def cpus(self) -> int:
         cpu = self.meta.get("cpu", {})
         return cpu.get("usable_cpus") or cpu.get("logical_cpus") or 0
 
     @property
-    def cpu_model(self):
+    def cpu_model(self) -> str:
         return self.meta.get("cpu_model", "unknown CPU")
 
-    def label(self):
+    def label(self) -> str:
         return f"{self.name} ({self.cpu_model}, {self.cpus} CPUs)"
 
     @property
-    def max_threads(self):
+    def max_threads(self) -> int:
         ts = [k[3] for k, c in self.builds.items() if valid_samples(c)]
         return max(ts) if ts else 0
 
     # what was measured
-    def scenes(self, kind="build"):
+    def scenes(self, kind: str = "build") -> list[str]:
         table = {"build": self.builds, "render": self.renders, "convergence": self.convergence}[kind]
         out = []
         for k in table:
@@ -112,61 +113,61 @@ class MachineResults:
                 out.append(k[0])
         return sorted(out, key=lambda s: -(self.triangles(s) or 0))
 
-    def compilers(self):
+    def compilers(self) -> list[str]:
         return sorted({k[1] for k in self.builds}, key=lambda c: (c != "gcc", c))
 
-    def variants(self):
+    def variants(self) -> list[str]:
         present = {k[2] for k in self.builds} | {k[2] for k in self.renders}
         known = variant_names()
         return [v for v in known if v in present] + sorted(present - set(known))
 
-    def threads(self, scene=None, compiler=None):
+    def threads(self, scene: str | None = None, compiler: str | None = None) -> list[int]:
         return sorted({k[3] for k in self.builds if (scene is None or k[0] == scene)
                        and (compiler is None or k[1] == compiler)})
 
-    def triangles(self, scene):
+    def triangles(self, scene: str) -> int | None:
         for table in (self.builds, self.renders, self.convergence):
             for k, c in table.items():
                 if k[0] == scene and c.get("report"):
                     return c["report"].get("triangles")
         return None
 
-    def build_cell(self, scene, compiler, variant, threads):
+    def build_cell(self, scene: str, compiler: str, variant: str, threads: int) -> dict | None:
         if variant == "NoOpenMP":
             threads = 1
         return self.builds.get((scene, compiler, variant, threads))
 
-    def build_ms(self, scene, compiler, variant, threads):
+    def build_ms(self, scene: str, compiler: str, variant: str, threads: int) -> list[float]:
         """The cell's samples (ms per build, one per process), else []."""
         c = self.build_cell(scene, compiler, variant, threads)
         return [s["value"] for s in valid_samples(c)] if c else []
 
-    def build_rounds(self, scene, compiler, variant, threads):
+    def build_rounds(self, scene: str, compiler: str, variant: str, threads: int) -> list[tuple[int | None, float]]:
         """(round, value) of the cell's samples: for splitting a cell by round."""
         c = self.build_cell(scene, compiler, variant, threads)
         return [(s.get("round"), s["value"]) for s in valid_samples(c)] if c else []
 
-    def timed_out(self, scene, compiler, variant, threads):
+    def timed_out(self, scene: str, compiler: str, variant: str, threads: int) -> dict | None:
         c = self.build_cell(scene, compiler, variant, threads)
         return c if c is not None and c.get("status") == "timed_out" else None
 
-    def precision(self, scene, compiler, variant, threads):
+    def precision(self, scene: str, compiler: str, variant: str, threads: int) -> dict:
         c = self.build_cell(scene, compiler, variant, threads)
         return (c or {}).get("precision") or {}
 
-    def render_cell(self, scene, compiler, variant, relayout=False):
+    def render_cell(self, scene: str, compiler: str, variant: str, relayout: bool = False) -> dict | None:
         """The render cell (relayout: the one whose tree was renumbered depth-first)."""
         for k, c in (self.relayouts if relayout else self.renders).items():
             if k[0] == scene and k[1] == compiler and k[2] == variant:
                 return c
         return None
 
-    def render_groups(self, scene, compiler, variant, relayout=False):
+    def render_groups(self, scene: str, compiler: str, variant: str, relayout: bool = False) -> list[list[float]]:
         """Kernel ms of every timed rep, one list per fresh build (sample)."""
         c = self.render_cell(scene, compiler, variant, relayout)
         return [list(s["report"].get("kernel_ms", [])) for s in valid_samples(c)] if c else []
 
-    def render_locality(self, scene, compiler, variant, relayout=False):
+    def render_locality(self, scene: str, compiler: str, variant: str, relayout: bool = False) -> list[dict]:
         """The `locality` report of every fresh build (sample) that has one (sbvh render
         --locality): deterministic for its tree, so it varies only with the node order, and
         a disturbed sample's counts are as good as any."""
@@ -174,14 +175,14 @@ class MachineResults:
         return [s["report"]["locality"] for s in (c or {}).get("samples", [])
                 if s.get("status") == "ok" and (s.get("report") or {}).get("locality")]
 
-    def render_compilers(self, scene):
+    def render_compilers(self, scene: str) -> list[str]:
         return sorted({k[1] for k in self.renders if k[0] == scene}, key=lambda c: (c != "clang", c))
 
-    def noise_arms(self):
+    def noise_arms(self) -> list[list[float]]:
         """The noise floor's arms: lists of sample values."""
         return [[s["value"] for s in valid_samples(c)] for c in self.noise]
 
-    def samples(self):
+    def samples(self) -> Iterator[tuple[dict, dict]]:
         """Every stored sample, with its cell."""
         for c in self.cells:
             for s in c.get("samples", []):

@@ -250,7 +250,7 @@ def _group_stat(rows: np.ndarray, stat: str) -> np.ndarray:
     return np.where(counts > 1, spread, np.nan)
 
 
-def log_fit(threads, speedup):
+def log_fit(threads: Sequence[float], speedup: Sequence[float]) -> tuple[float, float, float]:
     """Least-squares fit speedup = a + b ln(threads); returns (a, b, r2)."""
     t = np.log(np.asarray(threads, dtype=float))
     s = np.asarray(speedup, dtype=float)

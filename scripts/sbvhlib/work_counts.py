@@ -45,7 +45,8 @@ def commit_of(record: dict | None) -> str | None:
     return ((record or {}).get("git") or {}).get("commit")
 
 
-def cpu_ratio(timing_sets: dict, scene, compiler, variant, threads, counted: dict):
+def cpu_ratio(timing_sets: dict[str, resultslib.MachineResults], scene: str, compiler: str, variant: str, threads: int,
+              counted: dict) -> tuple[str, str, float, tuple[float, tuple[float, float]]] | None:
     """(preset, commit, CPU ms median of the cell, Hodges-Lehmann ratio to the base at 1 thread
     with its 95% interval) from the first timing set holding both cells, timed from the same
     builder sources and on the same scene file as the count (`counted`, its record;
