@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
+from pathlib import Path
 
 from . import host_speed, registry, stats
 from . import model as modellib
@@ -105,7 +107,7 @@ def _best(mr, scene, compiler, variants, threads, base):
     return max(timed, key=lambda t: stats.ratio(base, t[1])[0])[0] if timed else None
 
 
-def variants_table(mr) -> list[str]:
+def variants_table(mr: resultslib.MachineResults) -> list[str]:
     lines = []
     for scene in mr.scenes():
         for compiler in mr.compilers():
@@ -174,7 +176,7 @@ def variants_table(mr) -> list[str]:
     return lines
 
 
-def external_verdict(lo, hi, sah_ours, sah_theirs) -> str:
+def external_verdict(lo: float, hi: float, sah_ours: float | None, sah_theirs: float | None) -> str:
     """Issue 12's second target on one scene: ours faster than the baseline at 2 threads (the
     95% interval of baseline / ours above 1) at an SAH no worse than the baseline's. A worse
     SAH fails it whatever the times say; an interval that holds 1 leaves it unresolved."""
@@ -186,13 +188,14 @@ def external_verdict(lo, hi, sah_ours, sah_theirs) -> str:
     return "not met (slower)" if verdict == "not met" else verdict
 
 
-def load_ceiling(mr, scene):
+def load_ceiling(mr: resultslib.MachineResults, scene: str) -> dict | None:
     """scripts/ceiling.py's result for this machine and scene, or None."""
     d = read_json(os.path.join(os.path.dirname(mr.folder), "ceiling", f"{scene}.json"))
     return d if d and d.get("result") else None
 
 
-def ceiling_share(base, fastest, alone, together, copies) -> tuple[float, tuple[float, float]]:
+def ceiling_share(base: Sequence[float], fastest: Sequence[float], alone: Sequence[float], together: Sequence[float],
+                  copies: int) -> tuple[float, tuple[float, float]]:
     """The fastest variant's speedup (base / fastest) as a share of the ceiling (copies x alone
     / together), with an interval of at least 95%: the two come from independent runs, so each
     ratio's 97.5% interval is taken and their ends combined (Bonferroni)."""
@@ -201,7 +204,8 @@ def ceiling_share(base, fastest, alone, together, copies) -> tuple[float, tuple[
     return s / (copies * c), (s_lo / (copies * c_hi), s_hi / (copies * c_lo) if c_lo > 0 else math.inf)
 
 
-def ceiling_lines(mr, scene, fastest, base, fastest_ms) -> list[str]:
+def ceiling_lines(mr: resultslib.MachineResults, scene: str, fastest: str, base: Sequence[float],
+                  fastest_ms: Sequence[float]) -> list[str]:
     """The machine's throughput ceiling beside the fastest variant's speedup (scripts/ceiling.py)."""
     d = load_ceiling(mr, scene)
     if d is None:
@@ -233,7 +237,7 @@ CUTOFF_MEANING = {
 }
 
 
-def swept_specs(mr) -> dict[str, list[tuple[int, str]]]:
+def swept_specs(mr: resultslib.MachineResults) -> dict[str, list[tuple[int, str]]]:
     """The tuned specs of a result set ("V@VALUE"), by variant in registry order, each
     sorted by value."""
     out: dict[str, list[tuple[int, str]]] = {}
@@ -251,7 +255,7 @@ def cutoff_meaning(name: str) -> str:
     return f"--{tunable}: {CUTOFF_MEANING.get(tunable, 'its value')}"
 
 
-def cutoff_table(mr) -> list[str]:
+def cutoff_table(mr: resultslib.MachineResults) -> list[str]:
     lines = []
     for name, specs in swept_specs(mr).items():
         for scene in mr.scenes():
@@ -281,7 +285,7 @@ def cutoff_table(mr) -> list[str]:
     return lines
 
 
-def predicted_table(predictions) -> list[str]:
+def predicted_table(predictions: dict[str, modellib.Predictions]) -> list[str]:
     """Predicted speedups at 16 and 64 threads of the future variants (scaling model)."""
     reg = registry.by_name()
     lines = []
@@ -330,7 +334,7 @@ def _host_speed(mr) -> list[str]:
     return got + [""] if got else []
 
 
-def section(results_root) -> list[str]:
+def section(results_root: str | Path) -> list[str]:
     """The whole section, or [] when neither preset has results."""
     beyond, cutoff, target = ({k: v for k, v in resultslib.load(results_root, preset).items() if v.cells}
                               for preset in ("beyond", "cutoff", "target"))
