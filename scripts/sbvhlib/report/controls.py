@@ -21,7 +21,7 @@ class Context:
     failed_render_controls: set = field(default_factory=set)
     control_lines: list = field(default_factory=list)
 
-    def margin(self, m):
+    def margin(self, m: float) -> float:
         """The smallest effect called a difference: the claim's margin, or the noise floor if
         larger. An unknown floor (too few noise samples) makes every comparison inconclusive
         through the "*" control (measure_noise); the thresholds only need to stay finite."""

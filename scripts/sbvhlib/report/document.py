@@ -44,10 +44,10 @@ class Judged:
     per_machine: list   # (MachineResults, Part)
 
     @property
-    def key(self):
+    def key(self) -> str:
         return f"{self.number}" + (chr(ord("a") + self.part) if self.part is not None else "")
 
-    def deciding(self):
+    def deciding(self) -> tuple[resultslib.MachineResults, Part] | None:
         """The (MachineResults, Part) the verdict is taken from: the machine with the most
         threads among those that can test the claim (or among all, where none can); None
         without results."""
@@ -55,7 +55,7 @@ class Judged:
         pool = testable or self.per_machine
         return max(pool, key=lambda x: x[0].max_threads) if pool else None
 
-    def overall(self, where=True):
+    def overall(self, where: bool = True) -> tuple[str, str]:
         """(verdict, why); `where`: the why names the machine where there are several."""
         if self.deciding() is None:
             return UNTESTABLE, "no results"

@@ -28,7 +28,7 @@ def _decide_band(cases):
     return INCONCLUSIVE, "; ".join(w for c, w in cases if c != HOLDS)
 
 
-def predicted_verdicts(p):
+def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
     """Claims 1, 2, 4 and 6 judged on the model's predictions for the scenes it was not
     calibrated on, each predicted time taken as uncertain by the model's largest validated error
     for that compiler. Rows: (claim, title, verdict, why)."""
@@ -96,7 +96,7 @@ def predicted_verdicts(p):
     return rows
 
 
-def model_section(predictions):
+def model_section(predictions: dict[str, modellib.Predictions]) -> list[str]:
     """The model's own sections: predicted verdicts, calibration, work and span, predicted
     speedups and the validation against every measurement, per machine that has predictions."""
     lines = []
@@ -212,7 +212,7 @@ def model_section(predictions):
     return lines
 
 
-def graphs_by_threads(p) -> list[str]:
+def graphs_by_threads(p: modellib.Predictions) -> list[str]:
     """The graphs of P threads of the variants whose chunks follow the thread count."""
     shown = ("1", "2", "16", "64")
     rows = []
