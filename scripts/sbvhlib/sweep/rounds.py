@@ -43,7 +43,7 @@ class Progress:
         self.enabled = enabled
         self.bar = None
 
-    def start_round(self, index, total_s, n):
+    def start_round(self, index: int, total_s: float, n: int) -> None:
         self.close()
         if not self.enabled:
             return
@@ -56,13 +56,13 @@ class Progress:
             return
         self.n, self.done = n, 0
 
-    def write(self, msg):
+    def write(self, msg: str) -> None:
         if self.bar is not None:
             self.bar.write(msg, file=sys.stderr)
         else:
             print(msg, file=sys.stderr, flush=True)
 
-    def step(self, est_s, label):
+    def step(self, est_s: float, label: str) -> None:
         if self.bar is None:
             print(label, file=sys.stderr, flush=True)
             return
@@ -71,7 +71,7 @@ class Progress:
         self.bar.set_postfix_str(label.split(" ", 1)[1] if " " in label else "", refresh=False)
         self.bar.update(est_s)
 
-    def close(self):
+    def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
             self.bar = None

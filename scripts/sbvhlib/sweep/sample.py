@@ -16,7 +16,7 @@ from .cells import BASE, EMBREE, PROGRESS_RE, RENDER_KINDS, ROOT, Cell, SweepCon
 from .records import precision_of, sample_value, valid_values
 
 
-def base_ms(records: dict, group) -> float | None:
+def base_ms(records: dict, group: tuple[str, str]) -> float | None:
     """Median ms of one base build of this scene x compiler, from the samples so far."""
     scene, compiler = group
     rec = records.get(cell_key("build", scene, compiler, BASE, 1))
@@ -44,7 +44,7 @@ def sample_timeout(cfg: SweepConfig, cell: Cell, base: float | None) -> float:
     return max(cfg.timeout_min, min(cfg.timeout_max, cfg.timeout_factor * need))
 
 
-def camera_args(scene: scenelib.Scene, manifest):
+def camera_args(scene: scenelib.Scene, manifest: str) -> list[str]:
     if scene.in_manifest and scene.camera:
         return ["--manifest", manifest]
     cam = scene.camera
@@ -60,7 +60,7 @@ def binary(cfg: SweepConfig, cell: Cell) -> str:
     return str(paths.sbvh_binary(cfg.build, cell.compiler, cell.variant))
 
 
-def sample_command(cfg: SweepConfig, cell: Cell, exe, json_out, image_out):
+def sample_command(cfg: SweepConfig, cell: Cell, exe: str, json_out: str, image_out: str | None) -> list[str]:
     sc = str(cell.scene.path)
     # A tuned spec "V@VALUE" runs V's binary with its Tunable's option set to VALUE.
     tuned = [] if cell.variant == EMBREE else registry.spec_args(cell.variant, registry.by_name())
@@ -108,7 +108,7 @@ def image_relpath(cell: Cell) -> str:
     return os.path.join("renders", cell.scene.name, name)
 
 
-def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir, round_index: int, position: int,
+def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir: str, round_index: int, position: int,
                timeout: float, retry_of: int | None) -> dict:
     exe = binary(cfg, cell)
     sample = {"round": round_index, "position": position, "retry_of": retry_of, "timeout_s": round(timeout, 1),
