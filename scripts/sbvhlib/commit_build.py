@@ -18,6 +18,7 @@ import shutil
 import subprocess
 import tarfile
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 from . import paths
@@ -46,7 +47,7 @@ def _executables(out: Path, name: str) -> list[Path]:
 
 
 def binary(rev: str, compiler: str = "clang", variant: str = BASE_VARIANT, build: Path | str | None = None,
-           jobs: int = 2, progress=print) -> Path:
+           jobs: int = 2, progress: Callable[[str], None] = print) -> Path:
     """The sbvh-<variant> binary of commit `rev` built with `compiler`, building it first where
     it is not there yet."""
     if compiler not in paths.CXX:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+from collections.abc import Iterator
 
 # 14-30 ms in CPython on amd-epyc-2c (median 17): short beside a sample, long beside the clock.
 ITERATIONS = 200_000
@@ -25,7 +26,7 @@ def host_probe_ms(iterations: int = ITERATIONS) -> float:
 
 
 @contextlib.contextmanager
-def around():
+def around() -> Iterator[list[float]]:
     """`with around() as probe_ms:` times the probe before and after the block into the list
     probe_ms ([before, after], ms), as every sample stores it."""
     probe_ms = [round(host_probe_ms(), 2)]

@@ -3,9 +3,13 @@ nothing (callers test for None). Off a terminal it redraws every 30 s, so a CI l
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 
-def bar(total: float, what: str, unit: str = "run", bar_format: str | None = None):
+def bar(total: float, what: str, unit: str = "run", bar_format: str | None = None) -> tqdm | None:
     try:
         from tqdm import tqdm
     except ImportError:

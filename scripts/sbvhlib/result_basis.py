@@ -5,6 +5,7 @@ current one without reading on."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from . import paths
 from .machine import BUILDER_SOURCES, command_output
@@ -34,7 +35,7 @@ class Basis:
                 f"since then change the builder's sources ({', '.join(BUILDER_SOURCES)}), so its times are of an older builder")
 
 
-def builder_changes_since(commit: str, root=paths.ROOT) -> int | None:
+def builder_changes_since(commit: str, root: str | Path = paths.ROOT) -> int | None:
     """How many commits after `commit` up to HEAD touch the builder's sources; None where git
     or the commit is not at hand (a results folder copied from elsewhere)."""
     out = command_output(["git", "--no-optional-locks", "rev-list", "--count", f"{commit}..HEAD", "--", *BUILDER_SOURCES],
@@ -42,7 +43,7 @@ def builder_changes_since(commit: str, root=paths.ROOT) -> int | None:
     return int(out) if out and out.isdigit() else None
 
 
-def basis(name: str, preset: str, cells: list[dict], root=paths.ROOT) -> Basis:
+def basis(name: str, preset: str, cells: list[dict], root: str | Path = paths.ROOT) -> Basis:
     """The Basis of one machine's result set from its cells (each records `git` and its samples'
     `started`)."""
     gits = [c.get("git") or {} for c in cells]
