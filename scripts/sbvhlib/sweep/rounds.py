@@ -100,118 +100,181 @@ def shuffled(cells: list[Cell], seed: int, index: int, records: dict) -> list[Ce
     return first + [c for c in order if c not in first]
 
 
-def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict, args: argparse.Namespace) -> int:
-    by_key = {c.key: c for c in cells}
-    records = {c.key: load_record(cfg, pdir, c, args.force, machine_meta["git"]) for c in cells}
-    rounds_path = os.path.join(pdir, "rounds.json")
-    state = read_json(rounds_path) if not args.force else None
-    if not state or state.get("seed") != cfg.seed:
-        state = {"seed": cfg.seed, "rounds": []}
-    progress = Progress(not args.no_progress)
-    # The base against this machine's other result sets: a slowed host shows there, not in steal.
-    speed_refs = host_speed.references(os.path.abspath(args.results), machine_meta["name"], cfg.preset)
-    speed_warned = set()
-    start = time.monotonic()
-    samples_run = failed = timed_out = retried = 0
-    stopped = slowed = None
-    round_stored = True
-    try:
+class _Sweep:
+    """One run of the sweep: its records, the stored rounds (rounds.json) and what this run has
+    done so far, shared by the steps below: which round to visit, a cell's samples, storing
+    each, and the closing line."""
+
+    def __init__(self, cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict, args: argparse.Namespace):
+        self.cfg, self.cells, self.pdir, self.machine_meta, self.args = cfg, cells, pdir, machine_meta, args
+        self.by_key = {c.key: c for c in cells}
+        self.records = {c.key: load_record(cfg, pdir, c, args.force, machine_meta["git"]) for c in cells}
+        self.rounds_path = os.path.join(pdir, "rounds.json")
+        state = read_json(self.rounds_path) if not args.force else None
+        if not state or state.get("seed") != cfg.seed:
+            state = {"seed": cfg.seed, "rounds": []}
+        self.state = state
+        self.progress = Progress(not args.no_progress)
+        # The base against this machine's other result sets: a slowed host shows there, not in steal.
+        self.speed_refs = host_speed.references(os.path.abspath(args.results), machine_meta["name"], cfg.preset)
+        self.speed_warned: set[tuple[str, str]] = set()
+        self.start = time.monotonic()
+        self.samples_run = self.failed = self.timed_out = self.retried = 0
+        self.stopped: str | None = None
+        self.slowed: str | None = None
+        self.round_stored = True
+
+    def out_of_time(self) -> bool:
+        return time.monotonic() - self.start > self.cfg.budget_s
+
+    def limit_reached(self) -> str | None:
+        """Why no further sample is taken in this run (the time budget, --max-cells), else None."""
+        if self.out_of_time():
+            return f"the time budget of {self.cfg.budget_s / 60:g} min is spent"
+        if self.args.max_cells is not None and self.samples_run >= self.args.max_cells:
+            return f"--max-cells {self.args.max_cells}"
+        return None
+
+    def next_round(self) -> tuple[dict, list[Cell]] | None:
+        """The round to visit and its cells still to sample: the interrupted round resumed in
+        its stored order, else a new one; None (and `stopped` says why) when every cell has
+        its samples."""
+        rounds = self.state["rounds"]
+        if rounds and not rounds[-1].get("finished"):
+            rnd = rounds[-1]  # resume the interrupted round in its stored order
+            order = [self.by_key[k] for k in rnd["order"] if k in self.by_key]
+            done_keys = {k for k in rnd["order"] if any(s.get("round") == rnd["index"]
+                                                       for s in self.records.get(k, {}).get("samples", []))}
+            self.round_stored = True
+            return rnd, [c for c in order if c.key not in done_keys]
+        todo = round_cells(self.cells, self.records)
+        if not todo:
+            self.stopped = "every cell has its samples"
+            return None
+        index = len(rounds)
+        order = shuffled(todo, self.cfg.seed, index, self.records)
+        rnd = {"index": index, "order": [c.key for c in order],
+               "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
+        rounds.append(rnd)
+        # Stored with its first sample: a run that stops before one (a slowed host, an
+        # interrupt) leaves the stored rounds as they were.
+        self.round_stored = False
+        return rnd, order
+
+    def run_rounds(self) -> None:
+        """Round after round until every cell has its samples or a limit stops the run."""
         while True:
-            rounds = state["rounds"]
-            if rounds and not rounds[-1].get("finished"):
-                rnd = rounds[-1]  # resume the interrupted round in its stored order
-                order = [by_key[k] for k in rnd["order"] if k in by_key]
-                done_keys = {k for k in rnd["order"] if any(s.get("round") == rnd["index"]
-                                                           for s in records.get(k, {}).get("samples", []))}
-                order = [c for c in order if c.key not in done_keys]
-                round_stored = True
-            else:
-                todo = round_cells(cells, records)
-                if not todo:
-                    stopped = "every cell has its samples"
-                    break
-                index = len(rounds)
-                order = shuffled(todo, cfg.seed, index, records)
-                rnd = {"index": index, "order": [c.key for c in order],
-                       "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
-                rounds.append(rnd)
-                # Stored with its first sample: a run that stops before one (a slowed host, an
-                # interrupt) leaves the stored rounds as they were.
-                round_stored = False
-            progress.start_round(rnd["index"], sum(est_sample_s(cfg, c, records) for c in order), len(order))
+            got = self.next_round()
+            if got is None:
+                return
+            rnd, order = got
+            self.progress.start_round(rnd["index"], sum(est_sample_s(self.cfg, c, self.records) for c in order),
+                                      len(order))
             for cell in order:
                 pos = rnd["order"].index(cell.key)
-                if time.monotonic() - start > cfg.budget_s:
-                    stopped = f"the time budget of {cfg.budget_s / 60:g} min is spent"
+                why = self.limit_reached()
+                if why:
+                    self.stopped = why
                     break
-                if args.max_cells is not None and samples_run >= args.max_cells:
-                    stopped = f"--max-cells {args.max_cells}"
-                    break
-                record = records[cell.key]
+                record = self.records[cell.key]
                 if record["status"] in ("timed_out", "failed"):
                     continue
-                timeout = sample_timeout(cfg, cell, base_ms(records, cell.group))
-                retry_of = None
-                for attempt in range(1 + RETRIES):
-                    sample = run_sample(cfg, cell, record, pdir, rnd["index"], pos, timeout, retry_of)
-                    warning = note = None
-                    if sample["status"] == "ok" and cell.kind == "build":
-                        key = (cell.scene.name, cell.compiler)
-                        ref = host_speed.reference_for(speed_refs, cell.scene.name, sample["report"],
-                                                       sha256_now(cell.scene.path))
-                        warning = host_speed.sample_warning(ref, sample["value"])
-                        note = host_speed.sample_note(ref, sample["value"])
-                    if warning and not args.slow_host_ok:
-                        progress.write(f"{warning} The sweep stops here and does not keep this sample: run it "
-                                       f"again on a steady host, or with --slow-host-ok to measure anyway.")
-                        stopped = slowed = "the host ran slowed (a base sample far off this machine's other sets)"
-                        break
-                    if (warning or note) and key not in speed_warned:  # once per scene x compiler
-                        speed_warned.add(key)
-                        progress.write(warning or note)
-                    finish_record(record, cell, sample, machine_meta)
-                    if not samples_run:  # this run's machine, with its first sample
-                        write_json_atomic(os.path.join(pdir, "machine.json"), machine_meta)
-                    if not round_stored:
-                        write_json_atomic(rounds_path, state)
-                        round_stored = True
-                    write_json_atomic(cell_path(pdir, cell), record)
-                    samples_run += 1
-                    if sample["status"] == "timed_out":
-                        timed_out += 1
-                        progress.write(f"timed out after {timeout:g} s: {cell.key} (builds done: "
-                                       f"{', '.join(f'{x:.0f} ms' for x in sample['partial_build_ms']) or 'none'})")
-                    elif sample["status"] == "failed":
-                        failed += 1
-                        progress.write(f"FAILED {cell.key}: {(sample.get('error') or sample.get('stderr_tail', ''))[-400:]}")
-                    if not sample.get("disturbed") or sample["status"] != "ok":
-                        break
-                    if time.monotonic() - start > cfg.budget_s:  # a retry is a sample too
-                        break
-                    retried += attempt < RETRIES
-                    retry_of = len(record["samples"]) - 1
-                if slowed:
+                self.take_samples(cell, record, rnd["index"], pos)
+                if self.slowed:
                     break
-                progress.step(est_sample_s(cfg, cell, records),
-                              f"{rnd['index'] + 1}: {pos + 1}/{len(rnd['order'])} {cell.key} {record['status']}")
-            if stopped:
-                break
+                self.progress.step(est_sample_s(self.cfg, cell, self.records),
+                                   f"{rnd['index'] + 1}: {pos + 1}/{len(rnd['order'])} {cell.key} {record['status']}")
+            if self.stopped:
+                return
             rnd["finished"] = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
-            write_json_atomic(rounds_path, state)
+            write_json_atomic(self.rounds_path, self.state)
+
+    def take_samples(self, cell: Cell, record: dict, round_index: int, pos: int) -> None:
+        """One sample of the cell, taken again (up to RETRIES times, within the budget) while
+        the machine disturbed it; each one stored as it is taken."""
+        timeout = sample_timeout(self.cfg, cell, base_ms(self.records, cell.group))
+        retry_of = None
+        for attempt in range(1 + RETRIES):
+            sample = run_sample(self.cfg, cell, record, self.pdir, round_index, pos, timeout, retry_of)
+            if not self.host_speed_ok(cell, sample):
+                return
+            self.store(cell, record, sample)
+            self.tell_outcome(cell, sample, timeout)
+            if not sample.get("disturbed") or sample["status"] != "ok":
+                break
+            if self.out_of_time():  # a retry is a sample too
+                break
+            self.retried += attempt < RETRIES
+            retry_of = len(record["samples"]) - 1
+
+    def host_speed_ok(self, cell: Cell, sample: dict) -> bool:
+        """A build sample against this machine's other result sets: False, with the run
+        stopped and the sample not kept, where the host ran slowed (unless --slow-host-ok);
+        a warning or note is shown once per scene x compiler."""
+        if sample["status"] != "ok" or cell.kind != "build":
+            return True
+        key = (cell.scene.name, cell.compiler)
+        ref = host_speed.reference_for(self.speed_refs, cell.scene.name, sample["report"], sha256_now(cell.scene.path))
+        warning = host_speed.sample_warning(ref, sample["value"])
+        note = host_speed.sample_note(ref, sample["value"])
+        if warning and not self.args.slow_host_ok:
+            self.progress.write(f"{warning} The sweep stops here and does not keep this sample: run it "
+                                f"again on a steady host, or with --slow-host-ok to measure anyway.")
+            self.stopped = self.slowed = "the host ran slowed (a base sample far off this machine's other sets)"
+            return False
+        if (warning or note) and key not in self.speed_warned:  # once per scene x compiler
+            self.speed_warned.add(key)
+            self.progress.write(warning or note)
+        return True
+
+    def store(self, cell: Cell, record: dict, sample: dict) -> None:
+        """The sample into its cell's record, written at once with the machine (with this run's
+        first sample) and the round (with the round's first)."""
+        finish_record(record, cell, sample, self.machine_meta)
+        if not self.samples_run:  # this run's machine, with its first sample
+            write_json_atomic(os.path.join(self.pdir, "machine.json"), self.machine_meta)
+        if not self.round_stored:
+            write_json_atomic(self.rounds_path, self.state)
+            self.round_stored = True
+        write_json_atomic(cell_path(self.pdir, cell), record)
+        self.samples_run += 1
+
+    def tell_outcome(self, cell: Cell, sample: dict, timeout: float) -> None:
+        """A timed-out or failed sample: counted for the closing line, and shown."""
+        if sample["status"] == "timed_out":
+            self.timed_out += 1
+            self.progress.write(f"timed out after {timeout:g} s: {cell.key} (builds done: "
+                                f"{', '.join(f'{x:.0f} ms' for x in sample['partial_build_ms']) or 'none'})")
+        elif sample["status"] == "failed":
+            self.failed += 1
+            self.progress.write(f"FAILED {cell.key}: {(sample.get('error') or sample.get('stderr_tail', ''))[-400:]}")
+
+    def finish(self) -> int:
+        """rounds.json with why the run stopped, the closing line, and the exit status."""
+        self.progress.close()
+        state = self.state
+        if not self.round_stored:
+            state["rounds"].pop()
+        state["stopped"] = self.stopped
+        if self.samples_run or not self.args.force:  # a --force run that stored nothing leaves the old set whole
+            write_json_atomic(self.rounds_path, state)
+        reached = sum(1 for c in self.cells if self.records[c.key].get("precision", {}).get("reached"))
+        print(f"took {self.samples_run} samples in {(time.monotonic() - self.start) / 60:.1f} min over "
+              f"{len(state['rounds'])} rounds ({self.retried} retried as disturbed, {self.timed_out} timed out, "
+              f"{self.failed} failed); stopped: {self.stopped}; {reached} of {len(self.cells)} cells reached their "
+              f"precision", file=sys.stderr)
+        print(f"results in {self.pdir}", file=sys.stderr)
+        return 3 if self.slowed else 1 if self.failed else 0
+
+
+def run_sweep(cfg: SweepConfig, cells: list[Cell], pdir: str, machine_meta: dict, args: argparse.Namespace) -> int:
+    """The sweep over `cells` into `pdir`, resumable: an interrupt keeps every sample taken."""
+    sweep = _Sweep(cfg, cells, pdir, machine_meta, args)
+    try:
+        sweep.run_rounds()
     except KeyboardInterrupt:
-        progress.close()
-        print(f"\ninterrupted: {samples_run} samples taken in this run are stored; run the same command again "
+        sweep.progress.close()
+        print(f"\ninterrupted: {sweep.samples_run} samples taken in this run are stored; run the same command again "
               f"to resume", file=sys.stderr)
         return 130
-    progress.close()
-    if not round_stored:
-        state["rounds"].pop()
-    state["stopped"] = stopped
-    if samples_run or not args.force:  # a --force run that stored nothing leaves the old set whole
-        write_json_atomic(rounds_path, state)
-    reached = sum(1 for c in cells if records[c.key].get("precision", {}).get("reached"))
-    print(f"took {samples_run} samples in {(time.monotonic() - start) / 60:.1f} min over {len(state['rounds'])} "
-          f"rounds ({retried} retried as disturbed, {timed_out} timed out, {failed} failed); stopped: {stopped}; "
-          f"{reached} of {len(cells)} cells reached their precision", file=sys.stderr)
-    print(f"results in {pdir}", file=sys.stderr)
-    return 3 if slowed else 1 if failed else 0
+    return sweep.finish()
