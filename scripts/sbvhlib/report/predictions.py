@@ -102,114 +102,149 @@ def model_section(predictions: dict[str, modellib.Predictions]) -> list[str]:
     lines = []
     for name, p in predictions.items():
         cal = p.calibration or {}
-        cs = modellib.checks(p)
-        lines += [f"### {name}", ""]
-        for source, what in (("companion", "the builds measured beside the traces"), ("sweep", "the sweep's medians")):
-            target = [c for c in modellib.checks(p, source) if c.variant in modellib.TARGET_VARIANTS
-                      and c.compiler == "clang" and c.threads == 2 and c.scene in modellib.TARGET_SCENES
-                      and not c.calibration_scene]
-            if target:
-                worst = max(abs(c.error) for c in target)
-                # Met only when every one of the target's cells was judged (a sweep of another
-                # tree, or a scene not predicted, leaves a cell out).
-                missing = sorted({(s, v) for s in modellib.TARGET_SCENES for v in modellib.TARGET_VARIANTS}
-                                 - {(c.scene, c.variant) for c in target})
-                verdict = ("not met" if worst > modellib.TARGET_ERROR else "met" if not missing
-                           else "not tested in full")
-                gap = (f"; nothing to judge {', '.join(f'{s} {v}' for s, v in missing)} against" if missing else "")
-                lines += [f"Target (issue 10): within {100 * modellib.TARGET_ERROR:g}% at 2 threads for TaskingOnly, "
-                          f"Tasks and Taskloop on dragon and hairball-200k with clang, against {what}: largest error "
-                          f"{100 * worst:.1f}% ({', '.join(f'{c.scene} {c.variant} {100 * c.error:+.1f}%' for c in target)}"
-                          f"{gap}): **{verdict}**.", ""]
+        lines += [f"### {name}", ""] + _target_lines(p)
         if cal:
-            lines += [f"Calibration on {cal.get('scene')} ({cal.get('samples')} interleaved rounds, commit "
-                      f"{((cal.get('machine') or {}).get('git') or {}).get('commit', '?')[:12]}): the trace tool costs "
-                      f"{cal.get('event_overhead_ns', 0):.0f} ns per event (traced minus untraced 1-thread builds "
-                      f"against events, through the origin):", ""]
-            lines += table(["variant", "traced ms", "untraced ms", "events", "ns per event", "overhead"],
-                           [[v, f"{x['traced_ms']:.0f}", f"{x['untraced_ms']:.0f}", f"{x['events']:,}",
-                             f"{x['ns_per_event']:.0f}" if x.get("ns_per_event") is not None else "-",
-                             f"{100 * (x['traced_ms'] / x['untraced_ms'] - 1):+.0f}%"]
-                            for v, x in (cal.get("trace_overhead") or {}).items()])
-            lines += [""]
-            rows = []
-            for c, costs in (cal.get("costs") or {}).items():
-                fit = (cal.get("fit") or {}).get(c, {})
-                rms = ", ".join(f"{k}: {100 * f['rms_log_error']:.0f}%" for k, f in fit.items() if "rms_log_error" in f)
-                rows.append([c, f"{costs['spawn_ns']:.0f}", f"{costs['steal_ns']:.0f}", f"{costs['fork_ns']:.0f}",
-                             f"{costs['nested_fork_ns']:.0f}", (cal.get("fork_law") or {}).get(c, "?"), rms or "-"])
-            lines += table(["compiler", "spawn ns", "steal ns", "fork ns per thread", "nested fork ns per thread",
-                            "fork law", "rms log error of the fit at 2 thr."], rows)
-            if cal.get("timed_out"):
-                lines += ["", f"Timed out in the calibration (not fitted): {', '.join(cal['timed_out'])}."]
-            lines += [""]
-        matched = [(s, v, e["match_scale"]) for s in p.scene_order() for v, e in p.scenes[s]["variants"].items()
-                   if e.get("matched_to_ms") is not None and e.get("match_scale") is not None]
-        if matched:
-            lines += ["Each graph's own work (after the calibrated cost per event) is scaled to match the untraced "
-                      "clang build at 1 thread beside it, by: " +
-                      "; ".join(f"{s} {v} {x:.3f}" for s, v, x in matched) + ".", ""]
-        lines += ["Work and span (clang task graphs traced at 1 thread; W and S include the serial set-up outside "
-                  "the parallel regions, which the trace does not see; burdened: every spawn pays the fitted spawn "
-                  "cost and every child a steal):", ""]
-        rows = []
-        for s in p.scene_order():
-            for v, e in p.scenes[s]["variants"].items():
-                depth = e.get("span_by_depth_ms") or []
-                deep = ""
-                if len(depth) > 1:
-                    k = max(range(len(depth)), key=lambda i: depth[i])
-                    deep = f"{k} ({100 * depth[k] / sum(depth):.0f}%), root {100 * depth[0] / sum(depth):.0f}%"
-                rows.append([s, v, f"{e.get('tasks', 0):,}", f"{e['work_ms']:.0f}", f"{e['span_ms']:.0f}",
-                             f"{e['parallelism']:.2f}", f"{e['burdened_span_ms']:.0f}", f"{e['burdened_parallelism']:.2f}",
-                             f"{e['setup_ms']:.0f}", deep or "serial recursion"])
-        lines += table(["scene", "variant", "tasks", "W ms", "S ms", "W/S", "burdened S ms", "burdened W/S",
-                        "serial set-up ms", "depth with most of the path"], rows)
-        lines += graphs_by_threads(p)
-        lines += ["", "Predicted speedup over the measured NoOpenMP 1-thread median (PREDICTIONS):", ""]
-        rows = []
-        for s in p.scene_order():
-            d = p.scenes[s]
-            for v in d["variants"]:
-                for c in ("clang", "gcc"):
-                    xs = [modellib.speedup(d, v, c, t) for t in (2, 8, 16, 64)]
-                    if any(xs):
-                        rows.append([s, c, v] + [f"{x:.2f}" if x else "-" for x in xs])
-        lines += table(["scene", "compiler", "variant", "2 thr.", "8 thr.", "16 thr.", "64 thr."], rows)
-        lines += ["", "Validation: predicted against every measured median. *Beside*: the untraced builds "
-                  "predict.py measured interleaved with the traces, the same machine at the same time, so the "
-                  "difference is the model's own error (these are the errors used above); *sweep*: the sweep's "
-                  "medians on this machine, measured at another time, so they also carry the machine's drift "
-                  "between the two. The calibration scene's rows are marked and left out of the errors used above. Each "
-                  "clang graph's own work is scaled to match the untraced clang build at 1 thread beside it, so those "
-                  "rows are *matched, not validated* and left out too; gcc's 1-thread rows and every row at 2 threads "
-                  "or more are tests.", ""]
-        sweep = {(c.scene, c.compiler, c.variant, c.threads): c for c in modellib.checks(p, "sweep")}
-        keys = list(dict.fromkeys([(c.scene, c.compiler, c.variant, c.threads) for c in cs] + list(sweep)))
-        now = {(c.scene, c.compiler, c.variant, c.threads): c for c in cs}
-
-        def cell(c):
-            if c is None:
-                return ["-", "-"]
-            err = f"{100 * c.error:+.1f}%" + (" (matched, not validated)" if c.matched else "")
-            return [f"{c.measured:.0f} [{c.ci[0]:.0f}, {c.ci[1]:.0f}]", err]
-        rows = []
-        for k in keys:
-            a, b = now.get(k), sweep.get(k)
-            first = a or b
-            rows.append([k[0] + (" (calibration scene)" if first.calibration_scene else ""), k[1], k[2], k[3],
-                         f"{first.predicted:.0f}"] + cell(a) + cell(b))
-        lines += table(["scene", "compiler", "variant", "threads", "predicted ms", "beside: measured ms [95%]",
-                        "error", "sweep: median ms [95%]", "error"], rows)
-        lines += ["", "What the model leaves out: code layout (each task's work is its 1-thread time, so a slowdown "
-                  "that only one variant's 2-thread call chain brings, like the cache-line-split stack store that "
-                  "chop_reference once had, is not seen), memory bandwidth and caches (threads sharing them run slower than "
-                  "alone), oversubscribed cores (a nested team's threads are taken as free), the differences between a "
-                  "loop's iterations (taken as equal), libgomp's central task queue (gcc is modelled as libomp "
-                  "with gcc's costs); the fork cost's "
-                  "growth past 2 threads (log2 P for libomp, P - 1 for libgomp) is assumed, not fitted. Its error past "
-                  "2 threads is unknown until a many-core result set exists.", ""]
+            lines += _calibration_lines(cal)
+        lines += _matched_lines(p) + _work_span_lines(p) + graphs_by_threads(p) + _speedup_lines(p)
+        lines += _validation_lines(p) + _LEFT_OUT
     return lines
+
+
+def _target_lines(p: modellib.Predictions) -> list[str]:
+    """Issue 10's target judged against each source of measurements (the builds beside the
+    traces, the sweep's medians), where it has cells to judge."""
+    lines = []
+    for source, what in (("companion", "the builds measured beside the traces"), ("sweep", "the sweep's medians")):
+        target = [c for c in modellib.checks(p, source) if c.variant in modellib.TARGET_VARIANTS
+                  and c.compiler == "clang" and c.threads == 2 and c.scene in modellib.TARGET_SCENES
+                  and not c.calibration_scene]
+        if target:
+            worst = max(abs(c.error) for c in target)
+            # Met only when every one of the target's cells was judged (a sweep of another
+            # tree, or a scene not predicted, leaves a cell out).
+            missing = sorted({(s, v) for s in modellib.TARGET_SCENES for v in modellib.TARGET_VARIANTS}
+                             - {(c.scene, c.variant) for c in target})
+            verdict = ("not met" if worst > modellib.TARGET_ERROR else "met" if not missing
+                       else "not tested in full")
+            gap = (f"; nothing to judge {', '.join(f'{s} {v}' for s, v in missing)} against" if missing else "")
+            lines += [f"Target (issue 10): within {100 * modellib.TARGET_ERROR:g}% at 2 threads for TaskingOnly, "
+                      f"Tasks and Taskloop on dragon and hairball-200k with clang, against {what}: largest error "
+                      f"{100 * worst:.1f}% ({', '.join(f'{c.scene} {c.variant} {100 * c.error:+.1f}%' for c in target)}"
+                      f"{gap}): **{verdict}**.", ""]
+    return lines
+
+
+def _calibration_lines(cal: dict) -> list[str]:
+    """The calibration: the trace tool's cost per event, and the fitted costs per compiler."""
+    lines = [f"Calibration on {cal.get('scene')} ({cal.get('samples')} interleaved rounds, commit "
+             f"{((cal.get('machine') or {}).get('git') or {}).get('commit', '?')[:12]}): the trace tool costs "
+             f"{cal.get('event_overhead_ns', 0):.0f} ns per event (traced minus untraced 1-thread builds "
+             f"against events, through the origin):", ""]
+    lines += table(["variant", "traced ms", "untraced ms", "events", "ns per event", "overhead"],
+                   [[v, f"{x['traced_ms']:.0f}", f"{x['untraced_ms']:.0f}", f"{x['events']:,}",
+                     f"{x['ns_per_event']:.0f}" if x.get("ns_per_event") is not None else "-",
+                     f"{100 * (x['traced_ms'] / x['untraced_ms'] - 1):+.0f}%"]
+                    for v, x in (cal.get("trace_overhead") or {}).items()])
+    lines += [""]
+    rows = []
+    for c, costs in (cal.get("costs") or {}).items():
+        fit = (cal.get("fit") or {}).get(c, {})
+        rms = ", ".join(f"{k}: {100 * f['rms_log_error']:.0f}%" for k, f in fit.items() if "rms_log_error" in f)
+        rows.append([c, f"{costs['spawn_ns']:.0f}", f"{costs['steal_ns']:.0f}", f"{costs['fork_ns']:.0f}",
+                     f"{costs['nested_fork_ns']:.0f}", (cal.get("fork_law") or {}).get(c, "?"), rms or "-"])
+    lines += table(["compiler", "spawn ns", "steal ns", "fork ns per thread", "nested fork ns per thread",
+                    "fork law", "rms log error of the fit at 2 thr."], rows)
+    if cal.get("timed_out"):
+        lines += ["", f"Timed out in the calibration (not fitted): {', '.join(cal['timed_out'])}."]
+    return lines + [""]
+
+
+def _matched_lines(p: modellib.Predictions) -> list[str]:
+    """The factors that matched each graph to its untraced 1-thread build, where any did."""
+    matched = [(s, v, e["match_scale"]) for s in p.scene_order() for v, e in p.scenes[s]["variants"].items()
+               if e.get("matched_to_ms") is not None and e.get("match_scale") is not None]
+    if not matched:
+        return []
+    return ["Each graph's own work (after the calibrated cost per event) is scaled to match the untraced "
+            "clang build at 1 thread beside it, by: " +
+            "; ".join(f"{s} {v} {x:.3f}" for s, v, x in matched) + ".", ""]
+
+
+def _work_span_lines(p: modellib.Predictions) -> list[str]:
+    """Each clang graph's work, span and parallelism (plain and burdened), and the BVH depth
+    where most of its critical path runs."""
+    lines = ["Work and span (clang task graphs traced at 1 thread; W and S include the serial set-up outside "
+             "the parallel regions, which the trace does not see; burdened: every spawn pays the fitted spawn "
+             "cost and every child a steal):", ""]
+    rows = []
+    for s in p.scene_order():
+        for v, e in p.scenes[s]["variants"].items():
+            depth = e.get("span_by_depth_ms") or []
+            deep = ""
+            if len(depth) > 1:
+                k = max(range(len(depth)), key=lambda i: depth[i])
+                deep = f"{k} ({100 * depth[k] / sum(depth):.0f}%), root {100 * depth[0] / sum(depth):.0f}%"
+            rows.append([s, v, f"{e.get('tasks', 0):,}", f"{e['work_ms']:.0f}", f"{e['span_ms']:.0f}",
+                         f"{e['parallelism']:.2f}", f"{e['burdened_span_ms']:.0f}", f"{e['burdened_parallelism']:.2f}",
+                         f"{e['setup_ms']:.0f}", deep or "serial recursion"])
+    return lines + table(["scene", "variant", "tasks", "W ms", "S ms", "W/S", "burdened S ms", "burdened W/S",
+                          "serial set-up ms", "depth with most of the path"], rows)
+
+
+def _speedup_lines(p: modellib.Predictions) -> list[str]:
+    """The predicted speedups at 2, 8, 16 and 64 threads, per scene, compiler and variant."""
+    lines = ["", "Predicted speedup over the measured NoOpenMP 1-thread median (PREDICTIONS):", ""]
+    rows = []
+    for s in p.scene_order():
+        d = p.scenes[s]
+        for v in d["variants"]:
+            for c in ("clang", "gcc"):
+                xs = [modellib.speedup(d, v, c, t) for t in (2, 8, 16, 64)]
+                if any(xs):
+                    rows.append([s, c, v] + [f"{x:.2f}" if x else "-" for x in xs])
+    return lines + table(["scene", "compiler", "variant", "2 thr.", "8 thr.", "16 thr.", "64 thr."], rows)
+
+
+def _validation_lines(p: modellib.Predictions) -> list[str]:
+    """Every prediction against every measured median: the builds beside the traces and the
+    sweep's, side by side."""
+    lines = ["", "Validation: predicted against every measured median. *Beside*: the untraced builds "
+             "predict.py measured interleaved with the traces, the same machine at the same time, so the "
+             "difference is the model's own error (these are the errors used above); *sweep*: the sweep's "
+             "medians on this machine, measured at another time, so they also carry the machine's drift "
+             "between the two. The calibration scene's rows are marked and left out of the errors used above. Each "
+             "clang graph's own work is scaled to match the untraced clang build at 1 thread beside it, so those "
+             "rows are *matched, not validated* and left out too; gcc's 1-thread rows and every row at 2 threads "
+             "or more are tests.", ""]
+    cs = modellib.checks(p)
+    sweep = {(c.scene, c.compiler, c.variant, c.threads): c for c in modellib.checks(p, "sweep")}
+    keys = list(dict.fromkeys([(c.scene, c.compiler, c.variant, c.threads) for c in cs] + list(sweep)))
+    now = {(c.scene, c.compiler, c.variant, c.threads): c for c in cs}
+
+    def cell(c):
+        if c is None:
+            return ["-", "-"]
+        err = f"{100 * c.error:+.1f}%" + (" (matched, not validated)" if c.matched else "")
+        return [f"{c.measured:.0f} [{c.ci[0]:.0f}, {c.ci[1]:.0f}]", err]
+    rows = []
+    for k in keys:
+        a, b = now.get(k), sweep.get(k)
+        first = a or b
+        rows.append([k[0] + (" (calibration scene)" if first.calibration_scene else ""), k[1], k[2], k[3],
+                     f"{first.predicted:.0f}"] + cell(a) + cell(b))
+    return lines + table(["scene", "compiler", "variant", "threads", "predicted ms", "beside: measured ms [95%]",
+                          "error", "sweep: median ms [95%]", "error"], rows)
+
+
+# What the model leaves out, closing each machine's model section.
+_LEFT_OUT = ["", "What the model leaves out: code layout (each task's work is its 1-thread time, so a slowdown "
+             "that only one variant's 2-thread call chain brings, like the cache-line-split stack store that "
+             "chop_reference once had, is not seen), memory bandwidth and caches (threads sharing them run slower than "
+             "alone), oversubscribed cores (a nested team's threads are taken as free), the differences between a "
+             "loop's iterations (taken as equal), libgomp's central task queue (gcc is modelled as libomp "
+             "with gcc's costs); the fork cost's "
+             "growth past 2 threads (log2 P for libomp, P - 1 for libgomp) is assumed, not fitted. Its error past "
+             "2 threads is unknown until a many-core result set exists.", ""]
 
 
 def graphs_by_threads(p: modellib.Predictions) -> list[str]:
