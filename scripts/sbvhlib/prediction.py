@@ -144,61 +144,24 @@ def log_error(pred: float, meas: float) -> float:
 
 def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[str],
               progress: Callable[[str], None] = print) -> dict:
+    """The costs the model replays with, fitted on `scene`: the trace tool's cost per event,
+    each variant's graph matched to its untraced 1-thread build, then the spawn, steal, fork
+    and nested fork costs per compiler (calibration.json)."""
     jobs = [("traced", "clang", v, 1) for v in variants]
     jobs += [("plain", c, v, t) for c in ("clang", "gcc") for v in variants for t in (1, 2)]
     jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]
     if samples < 1:
         raise SystemExit("predict.py: --samples must be at least 1")
-    rng = random.Random(seed)
-    data: dict[tuple, list] = {j: [] for j in jobs}
-    timed_out: set[tuple] = set()
     tmp = Path(tempfile.mkdtemp(prefix="sbvh-calibration-", dir=paths.BUILD if paths.BUILD.exists() else None))
-    n = 0
     try:
-        for r in range(samples):
-            # gcc's ParallelFor at 2 threads takes tens of seconds a build here: measured once.
-            order = [j for j in jobs if j not in timed_out and not (r > 0 and j[1:] == ("gcc", "ParallelFor", 2))]
-            rng.shuffle(order)
-            for j in order:
-                kind, c, v, t = j
-                n += 1
-                progress(f"  calibration round {r + 1}/{samples}: {kind} {c} {v} {t} thr. ({n})")
-                trace = tmp / f"{v}-{r}.csv" if kind == "traced" else None
-                limit = GCC_PARALLEL_FOR_TIMEOUT_S if (c, v, t) == ("gcc", "ParallelFor", 2) else TIMEOUT_S
-                s = build_sample(build, c, v, scene, t, trace, timeout=limit)
-                if s is None:
-                    timed_out.add(j)
-                    continue
-                if trace is not None:
-                    s["trace"] = str(trace)
-                data[j].append(s)
+        data, timed_out = _calibration_rounds(build, scene, samples, seed, jobs, tmp, progress)
         traced = [s for (kind, *_), xs in data.items() if kind == "traced" for s in xs]
         progress(f"  reading {len(traced)} traces")
         for s, m in zip(traced, analyses(lambda x: run_model(build, Path(x["trace"]), 0.0, [1]), traced)):
             s.update(events=m["events"], window_ms=m["window_ms"])
         med = {j: median([s["ms"] for s in v]) if v else None for j, v in data.items()}
-
-        # The tool's cost per event: traced minus untraced, against events, through the origin.
-        per_variant, num, den = {}, 0.0, 0.0
-        for v in variants:
-            tr, pl = data[("traced", "clang", v, 1)], med[("plain", "clang", v, 1)]
-            events = median([s["events"] for s in tr])
-            d_ns = (median([s["ms"] for s in tr]) - pl) * 1e6
-            per_variant[v] = {"traced_ms": median([s["ms"] for s in tr]), "untraced_ms": pl, "events": events,
-                              "ns_per_event": d_ns / events if events else None}
-            num += d_ns * events
-            den += events * events
-        delta = max(0.0, num / den) if den else 0.0
-
-        # Each variant's graph from its median traced sample.
-        graphs = {}
-        for v in variants:
-            tr = sorted(data[("traced", "clang", v, 1)], key=lambda s: s["ms"])
-            pick = tr[len(tr) // 2]
-            graphs[v] = {"trace": Path(pick["trace"]), "setup_ms": pick["ms"] - pick["window_ms"]}
-        counted = analyses(lambda v: run_model(build, graphs[v]["trace"], delta, [1]), variants)
-        for v, m in zip(variants, counted):
-            graphs[v]["match"] = matched_scale(graphs[v]["setup_ms"] + m["window_ms"], m, med[("plain", "clang", v, 1)])
+        per_variant, delta = _event_overhead(data, med, variants)
+        graphs = _calibration_graphs(build, data, med, variants, delta)
 
         fitted = {}
         for c in ("clang", "gcc"):
@@ -227,6 +190,66 @@ def calibrate(build: Path, scene: Path, samples: int, seed: int, variants: list[
         for f in tmp.glob("*"):
             f.unlink()
         tmp.rmdir()
+
+
+def _calibration_rounds(build: Path, scene: Path, samples: int, seed: int, jobs: list[tuple], tmp: Path,
+                        progress: Callable[[str], None]) -> tuple[dict[tuple, list], set[tuple]]:
+    """The calibration's measurements: every job (kind, compiler, variant, threads) once a
+    round, in an order shuffled afresh each round; the traced ones write their traces into
+    `tmp`. Returns each job's samples and the jobs that timed out (not measured again)."""
+    rng = random.Random(seed)
+    data: dict[tuple, list] = {j: [] for j in jobs}
+    timed_out: set[tuple] = set()
+    n = 0
+    for r in range(samples):
+        # gcc's ParallelFor at 2 threads takes tens of seconds a build here: measured once.
+        order = [j for j in jobs if j not in timed_out and not (r > 0 and j[1:] == ("gcc", "ParallelFor", 2))]
+        rng.shuffle(order)
+        for j in order:
+            kind, c, v, t = j
+            n += 1
+            progress(f"  calibration round {r + 1}/{samples}: {kind} {c} {v} {t} thr. ({n})")
+            trace = tmp / f"{v}-{r}.csv" if kind == "traced" else None
+            limit = GCC_PARALLEL_FOR_TIMEOUT_S if (c, v, t) == ("gcc", "ParallelFor", 2) else TIMEOUT_S
+            s = build_sample(build, c, v, scene, t, trace, timeout=limit)
+            if s is None:
+                timed_out.add(j)
+                continue
+            if trace is not None:
+                s["trace"] = str(trace)
+            data[j].append(s)
+    return data, timed_out
+
+
+def _event_overhead(data: dict[tuple, list], med: dict[tuple, float | None],
+                    variants: list[str]) -> tuple[dict[str, dict], float]:
+    """The tool's cost per event: traced minus untraced, against events, through the origin.
+    Returns each variant's own figures and the fitted cost (ns per event)."""
+    per_variant, num, den = {}, 0.0, 0.0
+    for v in variants:
+        tr, pl = data[("traced", "clang", v, 1)], med[("plain", "clang", v, 1)]
+        events = median([s["events"] for s in tr])
+        d_ns = (median([s["ms"] for s in tr]) - pl) * 1e6
+        per_variant[v] = {"traced_ms": median([s["ms"] for s in tr]), "untraced_ms": pl, "events": events,
+                          "ns_per_event": d_ns / events if events else None}
+        num += d_ns * events
+        den += events * events
+    return per_variant, max(0.0, num / den) if den else 0.0
+
+
+def _calibration_graphs(build: Path, data: dict[tuple, list], med: dict[tuple, float | None], variants: list[str],
+                        delta: float) -> dict[str, dict]:
+    """Each variant's graph from its median traced sample: its trace, its serial set-up, and
+    the factor that matches it to the untraced 1-thread build (matched_scale)."""
+    graphs = {}
+    for v in variants:
+        tr = sorted(data[("traced", "clang", v, 1)], key=lambda s: s["ms"])
+        pick = tr[len(tr) // 2]
+        graphs[v] = {"trace": Path(pick["trace"]), "setup_ms": pick["ms"] - pick["window_ms"]}
+    counted = analyses(lambda v: run_model(build, graphs[v]["trace"], delta, [1]), variants)
+    for v, m in zip(variants, counted):
+        graphs[v]["match"] = matched_scale(graphs[v]["setup_ms"] + m["window_ms"], m, med[("plain", "clang", v, 1)])
+    return graphs
 
 
 def fit_costs(build: Path, graphs: dict[str, dict], delta: float, scale: dict[str, float],
