@@ -315,59 +315,18 @@ def measured(mr: resultslib.MachineResults | None, scene: str, compiler: str, va
 def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[int], cal: dict,
                   mr: resultslib.MachineResults | None, trace_samples: int = 3, seed: int = 1,
                   progress: Callable[[str], None] = print) -> dict:
+    """Each variant's predicted times on `scene` at `threads` from its traced clang graph,
+    with the calibration `cal`, beside the untraced builds measured with the traces and the
+    sweep's medians (attach_sweep)."""
     delta = cal["event_overhead_ns"]
     out = {"schema": SCHEMA, "scene": scene.stem, "scene_file": paths.relative_to_root(scene),
            "calibration_scene": cal["scene"], "is_calibration_scene": scene.stem == cal["scene"],
            "event_overhead_ns": delta, "costs": cal["costs"], "threads": threads, "variants": {}}
     with tempfile.TemporaryDirectory(prefix="sbvh-predict-", dir=paths.BUILD if paths.BUILD.exists() else None) as tmp:
-        # Each variant traced `trace_samples` times, its graph the trace of the median build (a
-        # single 1-thread build here varies by 10% and more); interleaved with them in shuffled
-        # rounds, untraced companion builds at 1 and 2 threads: the same machine at the same
-        # time, so their difference from the prediction is the model's error alone (the sweep's
-        # medians, measured another day, also carry the machine's drift).
-        rng = random.Random(seed)
-        traced: dict[str, list] = {v: [] for v in variants}
-        companion: dict[tuple, list] = {}
-        jobs = [("traced", "clang", v, 1) for v in variants]
-        jobs += [("plain", c, v, t) for v in variants for c, t in COMPANIONS if (c, v, t) not in SLOW]
-        jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]  # the base of the speedups
-        # A variant whose chunks follow the thread count has a graph per thread count P >= 2:
-        # one worker told P (build_once's one_worker), traced once for each P, spread over the
-        # rounds. Its 1-thread graph stays the one of its untraced 1-thread build.
-        reg = registry.by_name()
-        graph_jobs = [("graph", "clang", v, t) for v in variants if reg[v].graph_depends_on_threads
-                      for t in threads if t >= 2]
-        graphs: dict[tuple, dict] = {}
-        for r in range(trace_samples):
-            order = jobs + graph_jobs[r::trace_samples]
-            rng.shuffle(order)
-            for n, (kind, c, v, t) in enumerate(order):
-                progress(f"  {scene.stem} round {r + 1}/{trace_samples}: {kind} {c} {v} {t} thr. ({n + 1}/{len(order)})")
-                if kind == "plain":
-                    s = build_sample(build, c, v, scene, t)
-                    companion.setdefault((c, v, t), []).append(s["ms"] if s else None)
-                    continue
-                if kind == "graph":
-                    f = Path(tmp) / f"{v}-graph{t}.csv"
-                    s = build_sample(build, "clang", v, scene, t, f, one_worker=True)
-                    if s is None:
-                        raise SystemExit(f"predict.py: the traced {v} build of {scene} as one worker told {t} threads timed out")
-                    s["trace"] = f
-                    graphs[(v, t)] = s
-                    continue
-                s = build_sample(build, "clang", v, scene, 1, Path(tmp) / f"{v}-{r}.csv")
-                if s is None:
-                    raise SystemExit(f"predict.py: the traced {v} build of {scene} timed out")
-                s["trace"] = Path(tmp) / f"{v}-{r}.csv"
-                traced[v].append(s)
+        traced, companion, graphs = _scene_rounds(build, scene, variants, threads, Path(tmp), trace_samples, seed,
+                                                  progress)
         out["triangles"] = next(iter(traced.values()))[0].get("triangles")
-        sample = {}
-        for v, xs in traced.items():
-            xs.sort(key=lambda x: x["ms"])
-            sample[v] = xs[len(xs) // 2]
-            for x in xs:
-                if x is not sample[v]:
-                    x["trace"].unlink()
+        sample = _median_traced(traced)
         out["base_companion_ms"] = {c: {"median": median([x for x in companion[(c, BASE, 1)] if x is not None]),
                                         "samples": len(companion[(c, BASE, 1)])} for c in ("clang", "gcc")}
         # Each graph matched to the untraced clang build at 1 thread measured beside it.
@@ -383,38 +342,106 @@ def predict_scene(build: Path, scene: Path, variants: list[str], threads: list[i
                                  compiler=vc[1]), pairs)))
         graph_entries = per_threads_graphs(build, graphs, sample, counted, match, delta, cal, runs, progress)
         for v in variants:
-            s = sample[v]
-            entry = {"traced_ms": s["ms"], "traced_samples_ms": [x["ms"] for x in traced[v]],
-                     "match_scale": match[v], "matched_to_ms": untraced1[v] if match[v] != 1.0 else None,
-                     "tree_hash": s["tree_hash"], "disturbed": s["disturbed"], "retry_of": s.get("retry_of"),
-                     "by_compiler": {}}
-            for c in ("clang", "gcc"):
-                scale = cal["work_scale"][c].get(v, 1.0)
-                m = runs[(v, c)]
-                setup = (s["ms"] - m["window_ms"]) * scale
-                pred = predicted_ms(m, setup)
-                entry["by_compiler"][c] = {
-                    "work_scale": scale, "setup_ms": setup,
-                    **with_setup(m, setup),
-                    "burdened_span_ms": m["burdened_span_ms"] + setup,
-                    "burdened_parallelism": (m["work_ms"] + setup) / (m["burdened_span_ms"] + setup),
-                    "span_by_depth_ms": m["span_by_depth_ms"], "predicted_ms": pred,
-                    "companion": {str(t): {"median": median([x for x in xs if x is not None]),
-                                           "ci": list(median_ci([x for x in xs if x is not None])),
-                                           "samples": len([x for x in xs if x is not None])}
-                                  for (cc, vv, t), xs in companion.items()
-                                  if cc == c and vv == v and any(x is not None for x in xs)}}
-                if c == "clang":
-                    entry.update({k: m[k] for k in ("tasks", "forks", "events", "window_ms", "task_sites",
-                                                    "critical_tasks")})
-                    if v in graph_entries:
-                        entry["graph_by_threads"] = {t: dict(g, **with_setup(g, setup))
-                                                     for t, g in graph_entries[v].items()}
-            entry.update({k: entry["by_compiler"]["clang"][k] for k in
-                          ("work_ms", "span_ms", "parallelism", "burdened_span_ms", "burdened_parallelism",
-                           "span_by_depth_ms", "setup_ms", "predicted_ms")})
-            out["variants"][v] = entry
+            out["variants"][v] = _variant_entry(v, sample[v], traced[v], match[v], untraced1[v], cal, runs, companion,
+                                                graph_entries.get(v))
     return attach_sweep(out, mr)
+
+
+def _scene_rounds(build: Path, scene: Path, variants: list[str], threads: list[int], tmp: Path, trace_samples: int,
+                  seed: int, progress: Callable[[str], None]) -> tuple[dict[str, list], dict[tuple, list], dict[tuple, dict]]:
+    """predict_scene's measurements, traces into `tmp`. Returns each variant's traced 1-thread
+    samples, the companion builds' ms ((compiler, variant, threads) -> ms or None where one timed
+    out) and the graphs of P threads ((variant, P) -> its traced sample)."""
+    # Each variant traced `trace_samples` times, its graph the trace of the median build (a
+    # single 1-thread build here varies by 10% and more); interleaved with them in shuffled
+    # rounds, untraced companion builds at 1 and 2 threads: the same machine at the same
+    # time, so their difference from the prediction is the model's error alone (the sweep's
+    # medians, measured another day, also carry the machine's drift).
+    rng = random.Random(seed)
+    traced: dict[str, list] = {v: [] for v in variants}
+    companion: dict[tuple, list] = {}
+    jobs = [("traced", "clang", v, 1) for v in variants]
+    jobs += [("plain", c, v, t) for v in variants for c, t in COMPANIONS if (c, v, t) not in SLOW]
+    jobs += [("plain", c, BASE, 1) for c in ("clang", "gcc")]  # the base of the speedups
+    # A variant whose chunks follow the thread count has a graph per thread count P >= 2:
+    # one worker told P (build_once's one_worker), traced once for each P, spread over the
+    # rounds. Its 1-thread graph stays the one of its untraced 1-thread build.
+    reg = registry.by_name()
+    graph_jobs = [("graph", "clang", v, t) for v in variants if reg[v].graph_depends_on_threads
+                  for t in threads if t >= 2]
+    graphs: dict[tuple, dict] = {}
+    for r in range(trace_samples):
+        order = jobs + graph_jobs[r::trace_samples]
+        rng.shuffle(order)
+        for n, (kind, c, v, t) in enumerate(order):
+            progress(f"  {scene.stem} round {r + 1}/{trace_samples}: {kind} {c} {v} {t} thr. ({n + 1}/{len(order)})")
+            if kind == "plain":
+                s = build_sample(build, c, v, scene, t)
+                companion.setdefault((c, v, t), []).append(s["ms"] if s else None)
+                continue
+            if kind == "graph":
+                f = tmp / f"{v}-graph{t}.csv"
+                s = build_sample(build, "clang", v, scene, t, f, one_worker=True)
+                if s is None:
+                    raise SystemExit(f"predict.py: the traced {v} build of {scene} as one worker told {t} threads timed out")
+                s["trace"] = f
+                graphs[(v, t)] = s
+                continue
+            s = build_sample(build, "clang", v, scene, 1, tmp / f"{v}-{r}.csv")
+            if s is None:
+                raise SystemExit(f"predict.py: the traced {v} build of {scene} timed out")
+            s["trace"] = tmp / f"{v}-{r}.csv"
+            traced[v].append(s)
+    return traced, companion, graphs
+
+
+def _median_traced(traced: dict[str, list]) -> dict[str, dict]:
+    """Each variant's traced sample of median time, whose graph is replayed; the other
+    samples' traces are deleted."""
+    sample = {}
+    for v, xs in traced.items():
+        xs.sort(key=lambda x: x["ms"])
+        sample[v] = xs[len(xs) // 2]
+        for x in xs:
+            if x is not sample[v]:
+                x["trace"].unlink()
+    return sample
+
+
+def _variant_entry(v: str, s: dict, traced: list[dict], match: float, untraced1: float | None, cal: dict, runs: dict,
+                   companion: dict[tuple, list], graph_entry: dict | None) -> dict:
+    """One variant's prediction: its traced graph, per compiler its work, span and predicted
+    times with the companion builds beside them, and (clang's, at the top level too) the
+    graph's counts and its graphs of P threads."""
+    entry = {"traced_ms": s["ms"], "traced_samples_ms": [x["ms"] for x in traced],
+             "match_scale": match, "matched_to_ms": untraced1 if match != 1.0 else None,
+             "tree_hash": s["tree_hash"], "disturbed": s["disturbed"], "retry_of": s.get("retry_of"),
+             "by_compiler": {}}
+    for c in ("clang", "gcc"):
+        scale = cal["work_scale"][c].get(v, 1.0)
+        m = runs[(v, c)]
+        setup = (s["ms"] - m["window_ms"]) * scale
+        pred = predicted_ms(m, setup)
+        entry["by_compiler"][c] = {
+            "work_scale": scale, "setup_ms": setup,
+            **with_setup(m, setup),
+            "burdened_span_ms": m["burdened_span_ms"] + setup,
+            "burdened_parallelism": (m["work_ms"] + setup) / (m["burdened_span_ms"] + setup),
+            "span_by_depth_ms": m["span_by_depth_ms"], "predicted_ms": pred,
+            "companion": {str(t): {"median": median([x for x in xs if x is not None]),
+                                   "ci": list(median_ci([x for x in xs if x is not None])),
+                                   "samples": len([x for x in xs if x is not None])}
+                          for (cc, vv, t), xs in companion.items()
+                          if cc == c and vv == v and any(x is not None for x in xs)}}
+        if c == "clang":
+            entry.update({k: m[k] for k in ("tasks", "forks", "events", "window_ms", "task_sites",
+                                            "critical_tasks")})
+            if graph_entry is not None:
+                entry["graph_by_threads"] = {t: dict(g, **with_setup(g, setup)) for t, g in graph_entry.items()}
+    entry.update({k: entry["by_compiler"]["clang"][k] for k in
+                  ("work_ms", "span_ms", "parallelism", "burdened_span_ms", "burdened_parallelism",
+                   "span_by_depth_ms", "setup_ms", "predicted_ms")})
+    return entry
 
 
 def per_threads_graphs(build: Path, graphs: dict, sample: dict, counted: dict, match: dict, delta: float,
