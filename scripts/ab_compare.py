@@ -82,7 +82,8 @@ def verdict(a, b, margin, statistic="unpaired", level=0.95):
     return res
 
 
-def main(argv=None):
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The command line (the module docstring's usage)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     for arm, what in (("a", "the reference"), ("b", "the one judged against it")):
         one = ap.add_mutually_exclusive_group(required=True)
@@ -109,7 +110,13 @@ def main(argv=None):
                     help="where this machine's result sets are, for the slowed-host rule (default: results/)")
     ap.add_argument("--slow-host-ok", action="store_true",
                     help="go on where a base sample says the host runs slowed (sbvhlib/host_speed.py): warn only")
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
+
+
+def arm_binaries(args: argparse.Namespace) -> dict[str, str]:
+    """Each arm's binary: an arm given as a commit is built (commit_build) and `args.a` or
+    `args.b` set to its binary. Returns {"a_commit" / "b_commit": sha} of those arms; stops
+    where an arm has no executable."""
     commits = {}
     for arm in ("a", "b"):
         rev = getattr(args, f"{arm}_commit")
@@ -123,6 +130,32 @@ def main(argv=None):
     for exe in (args.a, args.b):
         if not os.access(exe, os.X_OK):
             raise SystemExit(f"ab_compare.py: {exe} is not an executable")
+    return commits
+
+
+def record_round(state: dict, args: argparse.Namespace, out: str) -> None:
+    """After each round: both arms' values, the verdict so far, whether the arms built one
+    tree (and numbered it alike), written to `out` at once and summed up on stderr."""
+    a, b = paired.valid_values(state, "a"), paired.valid_values(state, "b")
+    state["a_ms"], state["b_ms"] = a, b
+    if args.statistic == "paired":
+        state["a_pairs_ms"], state["b_pairs_ms"] = pa, pb = paired.paired_values(state, ("a", "b"))
+        state["result"] = verdict(pa, pb, args.margin, "paired", args.level) if pa else None
+    else:
+        state["result"] = verdict(a, b, args.margin, "unpaired", args.level) if a and b else None
+    samples = [s for r in state["rounds"] for arm in ("a", "b") for s in r["samples"][arm]]
+    state["same_tree"] = len({s["tree_hash"] for s in samples}) == 1
+    state["same_order"] = len({s["tree_order_hash"] for s in samples}) == 1
+    write_json_atomic(out, state)
+    res = state["result"] or {}
+    print(f"round {len(state['rounds'])}/{args.rounds}: A {stats.median(a):.0f} ms, B {stats.median(b):.0f} ms, "
+          f"B/A {res.get('ratio_b_over_a', float('nan')):.4f} {res.get('ci95', res.get('ci'))}", file=sys.stderr,
+          flush=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    commits = arm_binaries(args)
     scene = scenelib.resolve([args.scene])[0]
     if not scene:
         raise SystemExit(f"ab_compare.py: no scene {args.scene}")
@@ -146,26 +179,9 @@ def main(argv=None):
         return one_sample(args.a if arm == "a" else args.b, scene, args.threads, args.warmup, args.reps, timeout,
                           guard)
 
-    def after_round(state):
-        a, b = paired.valid_values(state, "a"), paired.valid_values(state, "b")
-        state["a_ms"], state["b_ms"] = a, b
-        if args.statistic == "paired":
-            state["a_pairs_ms"], state["b_pairs_ms"] = pa, pb = paired.paired_values(state, ("a", "b"))
-            state["result"] = verdict(pa, pb, args.margin, "paired", args.level) if pa else None
-        else:
-            state["result"] = verdict(a, b, args.margin, "unpaired", args.level) if a and b else None
-        samples = [s for r in state["rounds"] for arm in ("a", "b") for s in r["samples"][arm]]
-        state["same_tree"] = len({s["tree_hash"] for s in samples}) == 1
-        state["same_order"] = len({s["tree_order_hash"] for s in samples}) == 1
-        write_json_atomic(out, state)
-        res = state["result"] or {}
-        print(f"round {len(state['rounds'])}/{args.rounds}: A {stats.median(a):.0f} ms, B {stats.median(b):.0f} ms, "
-              f"B/A {res.get('ratio_b_over_a', float('nan')):.4f} {res.get('ci95', res.get('ci'))}", file=sys.stderr,
-              flush=True)
-
-    return paired.measure(state, ("a", "b"), sample, args.rounds, args.seed, after_round, "ab_compare.py",
-                          ("label", "same_tree", "same_order", "result"), "the two binaries built different trees")
-
+    return paired.measure(state, ("a", "b"), sample, args.rounds, args.seed, lambda st: record_round(st, args, out),
+                          "ab_compare.py", ("label", "same_tree", "same_order", "result"),
+                          "the two binaries built different trees")
 
 if __name__ == "__main__":
     sys.exit(main())
