@@ -91,26 +91,36 @@ def folder_bytes(root: Path) -> int:
     return sum(p.stat().st_size for p in root.rglob("*") if p.is_file() and not p.is_symlink())
 
 
-def main(argv=None):
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The command line (the module docstring's usage)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default=str(paths.BUILD), help="holds portable-<compiler>/ (make portable)")
     ap.add_argument("--compilers", nargs="+", default=list(paths.COMPILERS), choices=paths.COMPILERS)
     ap.add_argument("--out", required=True)
     ap.add_argument("--preset", default="manycore", help="the sweep preset run.sh runs (its shared scenes are carried)")
     ap.add_argument("--max-mib", type=float, default=64.0)
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
 
-    out = Path(args.out)
-    if out.exists():  # made afresh, but never over a folder that is not a bundle, nor over results
+
+def clear_out(out: Path) -> None:
+    """`out` removed for a fresh bundle, but never a folder that is not a bundle, nor one
+    that holds a sweep's results."""
+    if out.exists():
         if any(out.iterdir()) and not (out / "bundle.json").is_file():
             sys.exit(f"bundle.py: {out} is not a bundle: not replacing it")
         if (out / "results").exists():
             sys.exit(f"bundle.py: {out}/results holds a sweep's results: move them out first")
         shutil.rmtree(out)
+
+
+def copy_binaries(build: Path, compilers: list[str], out: Path) -> tuple[dict[str, Path], dict[str, str]]:
+    """Each compiler's portable binaries, stripped, into bin/<compiler>/base/ with the OpenCL
+    kernel beside them; stops on a binary that is missing or not of the portable flavour.
+    Returns the libraries they need (soname -> file) and each compiler's `--version`."""
     libs: dict[str, Path] = {}
     versions = {}
-    for c in args.compilers:
-        src = Path(args.build) / f"portable-{c}" / "base"
+    for c in compilers:
+        src = build / f"portable-{c}" / "base"
         dst = out / "bin" / c / "base"
         (dst / "kernels").mkdir(parents=True)
         for kernel_file in sorted((paths.BASE / "render" / "kernels").iterdir()):
@@ -125,12 +135,21 @@ def main(argv=None):
             libs.update(libraries(exe))
             run(["strip", "-o", dst / exe.name, exe])
         versions[c] = run([dst / "sbvh-NoOpenMP", "--version"]).strip()
+    return libs, versions
+
+
+def copy_libraries(libs: dict[str, Path], out: Path) -> None:
+    """The binaries' libraries into lib/, each under the name the loader asks for; never
+    OpenImageIO, which the portable flavour leaves out."""
     if any(name.startswith("libOpenImageIO") for name in libs):
         sys.exit("bundle.py: the binaries link OpenImageIO: configure with SBVH_WITH_IMAGES=OFF (make portable)")
     (out / "lib").mkdir()
     for name, path in sorted(libs.items()):
         shutil.copy2(path, out / "lib" / name)  # the file itself, under the name the loader asks for
 
+
+def copy_repo(out: Path) -> None:
+    """What sweep.py reads (REPO_PARTS) into repo/."""
     repo = out / "repo"
     for part in REPO_PARTS:
         src = paths.ROOT / part
@@ -140,27 +159,45 @@ def main(argv=None):
             (repo / part).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, repo / part)
 
-    # The preset's shared scenes (generated ones can be made there: scripts/scenes.py).
+
+def copy_scenes(preset: str, out: Path) -> list[str]:
+    """The preset's shared scenes into shared/scenes/ (generated ones can be made there:
+    scripts/scenes.py); stops where one is absent. Returns the names carried."""
     catalog = scenelib.catalog()
     carried = []
-    for name in PRESETS[args.preset].scenes:
+    for name in PRESETS[preset].scenes:
         sc = catalog.get(name)
         if sc is None or sc.source != "shared":
             continue
         if not sc.available:
-            sys.exit(f"bundle.py: scene {name} ({sc.path}) is absent: the {args.preset} preset measures it "
+            sys.exit(f"bundle.py: scene {name} ({sc.path}) is absent: the {preset} preset measures it "
                      f"(make SHARED_SCENES=... points elsewhere)")
         (out / "shared" / "scenes").mkdir(parents=True, exist_ok=True)
         shutil.copy2(sc.path, out / "shared" / "scenes" / sc.path.name)
         carried.append(name)
+    return carried
 
-    git = machine.git_info()
+
+def write_run_sh(out: Path, preset: str, git: dict) -> None:
+    """run.sh, with the commit the bundle was made at and the preset it runs."""
     run_sh = out / "run.sh"
     run_sh.write_text(RUN_SH.format(commit=git["commit"] or "unknown", dirty="1" if git["dirty"] else "0",
                                     sources=git.get("sources") or "",
                                     dirty_note=", with uncommitted changes" if git["dirty"] else "",
-                                    preset=args.preset), encoding="utf-8")
+                                    preset=preset), encoding="utf-8")
     run_sh.chmod(0o755)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    out = Path(args.out)
+    clear_out(out)
+    libs, versions = copy_binaries(Path(args.build), args.compilers, out)
+    copy_libraries(libs, out)
+    copy_repo(out)
+    carried = copy_scenes(args.preset, out)
+    git = machine.git_info()
+    write_run_sh(out, args.preset, git)
 
     sizes = {part: folder_bytes(out / part) for part in ("bin", "lib", "repo", "shared") if (out / part).exists()}
     meta = {"git": git, "preset": args.preset, "compilers": versions, "libraries": sorted(libs),
@@ -173,7 +210,6 @@ def main(argv=None):
     if mib > args.max_mib:
         sys.exit(f"bundle.py: {mib:.1f} MiB is over the {args.max_mib:g} MiB limit")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())
