@@ -35,6 +35,7 @@ import datetime
 import os
 import sys
 import tempfile
+from collections.abc import Sequence
 
 from sbvhlib import commit_build, files, host_speed, paired, paths, probe, runner, stats
 from sbvhlib import machine as machinelib
@@ -44,7 +45,8 @@ from sbvhlib.files import read_json, write_json_atomic
 from sbvhlib.registry import BASE_VARIANT
 
 
-def one_sample(exe, scene, threads, warmup, reps, timeout, guard: host_speed.Guard | None = None):
+def one_sample(exe: str, scene: str, threads: int, warmup: int, reps: int, timeout: float,
+               guard: host_speed.Guard | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="ab-") as tmp:
         out = os.path.join(tmp, "r.json")
         with probe.around() as probe_ms:
@@ -61,7 +63,8 @@ def one_sample(exe, scene, threads, warmup, reps, timeout, guard: host_speed.Gua
             "started": datetime.datetime.now().astimezone().isoformat(timespec="seconds")}
 
 
-def verdict(a, b, margin, statistic="unpaired", level=0.95):
+def verdict(a: Sequence[float], b: Sequence[float], margin: float, statistic: str = "unpaired",
+            level: float = 0.95) -> dict:
     """B / A against 1 + margin. "unpaired": the two-sample Hodges-Lehmann ratio (the tool's
     rule from the start); "paired": the Hodges-Lehmann ratio of the rounds' B / A pairs
     (stats.paired_ratio), which lets what a round's two samples share (the host's speed in

@@ -70,7 +70,7 @@ exec "$py" scripts/sweep.py --preset {preset} --build "$here/bin" --results "${{
 """
 
 
-def run(cmd) -> str:
+def run(cmd: list[str | Path]) -> str:
     return subprocess.run([str(c) for c in cmd], check=True, capture_output=True, text=True).stdout
 
 

@@ -33,6 +33,7 @@ import datetime
 import os
 import sys
 import tempfile
+from collections.abc import Sequence
 
 from sbvhlib import files, host_speed, paired, paths, probe, runner, stats
 from sbvhlib import machine as machinelib
@@ -60,7 +61,8 @@ def sibling_disturbance(rep: dict, siblings: int) -> list[str]:
     return why
 
 
-def one_sample(exe, scene, copies, warmup, reps, guard: host_speed.Guard | None = None):
+def one_sample(exe: str, scene: str, copies: int, warmup: int, reps: int,
+               guard: host_speed.Guard | None = None) -> dict:
     """`copies` processes of `exe build scene --threads 1` started at once (1: the one alone,
     judged by guard where one is given)."""
     with tempfile.TemporaryDirectory(prefix="ceiling-") as tmp:
@@ -89,13 +91,13 @@ def one_sample(exe, scene, copies, warmup, reps, guard: host_speed.Guard | None 
             **(guard.judge(reports[0]) if guard and copies == 1 else {})}
 
 
-def ceiling(alone, together, copies):
+def ceiling(alone: Sequence[float], together: Sequence[float], copies: int) -> dict:
     """P x alone / together, Hodges-Lehmann with its distribution-free 95% interval."""
     r, (lo, hi) = stats.ratio(alone, together)
     return {"slowdown": 1.0 / r, "ceiling": copies * r, "ci95": [copies * lo, copies * hi]}
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--exe", help="the 1-thread binary (default: the clang NoOpenMP build)")
     ap.add_argument("--scene", default="dragon")
