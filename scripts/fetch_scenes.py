@@ -26,6 +26,7 @@ import urllib.error
 import urllib.parse
 import urllib.request
 import zipfile
+from collections.abc import Callable, Sequence
 
 from sbvhlib.files import copy_file_atomic, read_json, sha256_of, write_json_atomic
 from sbvhlib.paths import FETCH_CONFIG, ROOT
@@ -35,18 +36,18 @@ class FetchError(Exception):
     pass
 
 
-def archive_name(entry):
+def archive_name(entry: dict) -> str:
     return os.path.basename(urllib.parse.urlparse(entry["url"]).path) or f"{entry['name']}.{entry.get('archive', 'zip')}"
 
 
-def human(n):
+def human(n: float) -> str:
     for unit in ("B", "KiB", "MiB", "GiB"):
         if n < 1024 or unit == "GiB":
             return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
         n /= 1024.0
 
 
-def download(url, dest, timeout, log):
+def download(url: str, dest: str, timeout: float, log: Callable[[str], None]) -> None:
     """Stream url to dest; FetchError with the reason on any failure (dest is then partial
     and lies in a temporary folder that the caller removes)."""
     req = urllib.request.Request(url, headers={"User-Agent": "sbvh-reproduction-fetch/1"})
@@ -74,7 +75,7 @@ def download(url, dest, timeout, log):
         raise FetchError(f"{type(e).__name__}: {e}") from None
 
 
-def members(archive, kind, patterns):
+def members(archive: str, kind: str, patterns: Sequence[str]) -> list[str]:
     """Names inside the archive matching any glob (case-insensitive), largest first."""
     if kind == "zip":
         with zipfile.ZipFile(archive) as z:
@@ -92,7 +93,7 @@ def members(archive, kind, patterns):
     return [n for n, _ in sorted(chosen, key=lambda x: -x[1])]
 
 
-def extract(archive, kind, name, dest_dir):
+def extract(archive: str, kind: str, name: str, dest_dir: str) -> str:
     safe = os.path.normpath(name).lstrip(os.sep)
     if safe.startswith(".."):
         raise FetchError(f"unsafe member path {name}")
@@ -113,7 +114,7 @@ def extract(archive, kind, name, dest_dir):
     return out
 
 
-def convert_files(paths, fmt, tmp, log):
+def convert_files(paths: list[str], fmt: str | None, tmp: str, log: Callable[[str], None]) -> tuple[str, dict | None]:
     from sbvhlib import meshconv
     parts = []
     for p in paths:
@@ -140,7 +141,7 @@ def convert_files(paths, fmt, tmp, log):
     return out, {"vertices": int(len(pos)), "triangles": int(len(tri)), "groups": groups}
 
 
-def fetch_one(entry, args, log):
+def fetch_one(entry: dict, args: argparse.Namespace, log: Callable[[str], None]) -> str:
     out = os.path.normpath(os.path.join(args.out_root, entry["out"]))
     stamp = out + ".json"
     if os.path.exists(out) and not args.force:
@@ -187,7 +188,7 @@ def fetch_one(entry, args, log):
     return "fetched"
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--config", default=str(FETCH_CONFIG))
     ap.add_argument("--out-root", default=str(ROOT), help="paths in the config are relative to this (default: the repo)")

@@ -14,6 +14,8 @@ import argparse
 import os
 import re
 import sys
+from pathlib import Path
+from typing import Any
 
 from sbvhlib import paths, runner
 from sbvhlib import scenes as scenelib
@@ -23,41 +25,41 @@ ROOT = str(paths.ROOT)
 DEFAULT_MANIFEST = str(paths.MANIFEST)
 
 
-def load_manifest(path):
+def load_manifest(path: str | Path) -> dict[str, Any]:
     try:
         return scenelib.load_manifest(path)
     except scenelib.ManifestError as e:
         sys.exit(f"scenes.py: {e}")
 
 
-def absolute(relative):
+def absolute(relative: str) -> str:
     return os.path.normpath(os.path.join(ROOT, relative))
 
 
-def stamp_of(scene):
+def stamp_of(scene: dict) -> dict:
     # Everything that decides the file's bytes or the count the manifest promises.
     return {"generator": scene["generator"], "path": scene["path"], "triangles": scene["triangles"]}
 
 
-def stamp_path(scene):
+def stamp_path(scene: dict) -> str:
     return absolute(scene["path"]) + ".stamp"
 
 
-def read_stamp(scene):
+def read_stamp(scene: dict) -> dict | None:
     return read_json(stamp_path(scene))
 
 
-def generated_state(scene):
+def generated_state(scene: dict) -> str:
     if not os.path.isfile(absolute(scene["path"])):
         return "missing"
     return "ok" if read_stamp(scene) == stamp_of(scene) else "stale"
 
 
-def write_stamp(scene):
+def write_stamp(scene: dict) -> None:
     write_json_atomic(stamp_path(scene), stamp_of(scene))
 
 
-def cmd_generate(args):
+def cmd_generate(args: argparse.Namespace) -> None:
     manifest = load_manifest(args.manifest)
     generated = [s for s in manifest["scenes"] if s["source"] == "generated"]
     if args.only:
@@ -114,7 +116,7 @@ def cmd_generate(args):
         sys.exit("scenes.py: %d scene(s) failed: %s" % (len(failed), ", ".join(failed)))
 
 
-def availability(scene):
+def availability(scene: dict) -> str:
     source = scene["source"]
     if source == "generated":
         return {"ok": "generated", "missing": "missing (scenes.py generate)",
@@ -129,7 +131,7 @@ def availability(scene):
     return "unknown source"
 
 
-def cmd_list(args):
+def cmd_list(args: argparse.Namespace) -> None:
     manifest = load_manifest(args.manifest)
     rows = [("name", "source", "triangles", "availability")]
     for s in manifest["scenes"]:
@@ -140,7 +142,7 @@ def cmd_list(args):
         print("  ".join([r[0].ljust(widths[0]), r[1].ljust(widths[1]), r[2].rjust(widths[2]), r[3]]))
 
 
-def main():
+def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--manifest", default=DEFAULT_MANIFEST, help="manifest path (default: scenes/manifest.json)")
     sub = parser.add_subparsers(dest="command", required=True)
