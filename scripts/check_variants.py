@@ -97,7 +97,8 @@ def run_all(cells: list[Cell], build: Path, jobs: int, what: str) -> dict[Cell, 
     return results
 
 
-def judge_builds(tally: Tally, sc: scenes.Scene, results: dict[Cell, runner.Report], known) -> None:
+def judge_builds(tally: Tally, sc: scenes.Scene, results: dict[Cell, runner.Report],
+                 known: dict[str, registry.Variant]) -> None:
     by_hash = collections.defaultdict(list)
     fixed_orders = collections.defaultdict(list)   # order hash -> labels, serial-recursion variants
     orders = collections.defaultdict(set)          # variant -> distinct order hashes
@@ -157,7 +158,8 @@ def judge_renders(tally: Tally, results: dict[Cell, runner.Report]) -> None:
                  "distinct node orders per variant: " + ", ".join(f"{v} {len(o)}" for v, o in orders.items()))
 
 
-def build_cells(scene_list, compilers, chosen, threads, medium_threads, large_threads, large_compilers) -> list[Cell]:
+def build_cells(scene_list: list[scenes.Scene], compilers: list[str], chosen: list[str], threads: list[int],
+                medium_threads: list[int], large_threads: list[int], large_compilers: list[str]) -> list[Cell]:
     """The build cells, by scene size (the module's docstring), the largest scenes first so
     that the last cells to finish are short ones."""
     cells = []

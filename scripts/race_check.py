@@ -40,7 +40,7 @@ SCENES = [paths.GENERATED_SCENES / "interior-10k.glb", paths.GENERATED_SCENES / 
 NESTED_REGION_PATCH = "axis-parallel-for.patch"  # opens a parallel for in each split search
 
 
-def find_archer():
+def find_archer() -> str:
     for pattern in ("/usr/lib/llvm-*/lib/libarcher.so", "/usr/lib/*/libarcher.so"):
         hits = sorted(glob.glob(pattern))
         if hits:
@@ -71,7 +71,7 @@ class Run:
     output: str
 
 
-def run(exe, scene, threads, archer, extra_env=None) -> Run:
+def run(exe: Path, scene: Path | None, threads: int, archer: str, extra_env: dict[str, str] | None = None) -> Run:
     env = dict(os.environ, OMP_TOOL_LIBRARIES=archer, ARCHER_OPTIONS="verbose=1", **(extra_env or {}),
                TSAN_OPTIONS="halt_on_error=0 exitcode=66 report_signal_unsafe=0 history_size=4 "
                              "ignore_noninstrumented_modules=1")  # libomp itself is not instrumented
@@ -83,7 +83,7 @@ def run(exe, scene, threads, archer, extra_env=None) -> Run:
                f.output)
 
 
-def main():
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", type=Path, default=paths.BUILD / "tsan")
     ap.add_argument("--threads", nargs="+", type=int, default=[2, 4])

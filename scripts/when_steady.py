@@ -34,6 +34,8 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from pathlib import Path
 
 from sbvhlib import machine, paths, probe
 
@@ -46,7 +48,7 @@ def utcnow() -> datetime.datetime:
     return datetime.datetime.now(datetime.timezone.utc)
 
 
-def log(*words) -> None:
+def log(*words: object) -> None:
     print(utcnow().strftime("%H:%M:%S"), *words, flush=True)
 
 
@@ -54,11 +56,11 @@ def probe_median(calls: int = 5) -> float:
     return statistics.median(probe.host_probe_ms() for _ in range(calls))
 
 
-def git(repo, *args) -> subprocess.CompletedProcess:
+def git(repo: str | Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True)
 
 
-def busy(pattern) -> bool:
+def busy(pattern: str) -> bool:
     """A process other than this one matches pattern (pgrep -f)."""
     if not pattern:
         return False
@@ -66,7 +68,8 @@ def busy(pattern) -> bool:
     return any(int(pid) != os.getpid() for pid in got)
 
 
-def wait_until_steady(below, in_a_row, deadline, read=probe_median, sleep=time.sleep) -> bool:
+def wait_until_steady(below: float, in_a_row: int, deadline: datetime.datetime | None,
+                      read: Callable[[], float] = probe_median, sleep: Callable[[float], None] = time.sleep) -> bool:
     """True once in_a_row readings in a row lie under `below` ms; False at the deadline."""
     good = 0
     while good < in_a_row:
@@ -80,7 +83,7 @@ def wait_until_steady(below, in_a_row, deadline, read=probe_median, sleep=time.s
     return True
 
 
-def run_once(command, repo, deadline, poll=1.0) -> int:
+def run_once(command: list[str], repo: str | Path, deadline: datetime.datetime | None, poll: float = 1.0) -> int:
     """The command in its own process group; SIGINT to the group at the deadline, or when
     this process gets one (the command, in its own session, gets no terminal's Ctrl-C)."""
     proc = subprocess.Popen(command, cwd=str(repo), start_new_session=True)
@@ -103,7 +106,8 @@ ENDED = {0: "done", RESUMABLE: "stopped by the slowed-host rule, resumable",
          INTERRUPTED: "interrupted at the deadline, resumable"}
 
 
-def commit_results(repo, label, command, started, ended, rc, below, in_a_row) -> bool:
+def commit_results(repo: str | Path, label: str, command: list[str], started: datetime.datetime,
+                   ended: datetime.datetime, rc: int, below: float, in_a_row: int) -> bool:
     """Commit results/ as one commit; True where there was something to commit."""
     git(repo, "add", "-A", "results")
     if git(repo, "diff", "--cached", "--quiet").returncode == 0:
@@ -121,7 +125,8 @@ def commit_results(repo, label, command, started, ended, rc, below, in_a_row) ->
     return True
 
 
-def main(argv=None, read=probe_median, sleep=time.sleep) -> int:
+def main(argv: list[str] | None = None, read: Callable[[], float] = probe_median,
+         sleep: Callable[[float], None] = time.sleep) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--below", type=float, default=25.0, help="ms a probe median must stay under (default 25)")
     ap.add_argument("--in-a-row", type=int, default=2, help="probe medians in a row under --below (default 2)")
