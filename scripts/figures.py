@@ -40,7 +40,7 @@ from sbvhlib.figures import draw_all
 from sbvhlib.paths import ROOT
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", default=str(ROOT / "results"))
     ap.add_argument("--out", help="default: RESULTS/figures")

@@ -93,7 +93,7 @@ def count_build(exe: Path, scene: Path, threads: int, timeout: float | None) -> 
                        f"{paths.relative_to_root(scene)} --threads {threads} --warmup 0|1 --reps 1"}
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", required=True, metavar="NAME|FILE")
     ap.add_argument("--compiler", default="clang", choices=paths.COMPILERS)

@@ -10,7 +10,7 @@ import sys
 from sbvhlib import machine
 
 
-def main():
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default="build")
     ap.add_argument("--machine", help="name to use instead of the CPU-model slug")

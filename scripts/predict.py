@@ -36,7 +36,7 @@ from sbvhlib import paths
 from sbvhlib.prediction import THREADS, run
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--calibrate", action="store_true", help="calibrate the costs (on --scene, default interior-100k)")
     ap.add_argument("--all", action="store_true", help="calibrate, then predict every default scene present")

@@ -16,7 +16,7 @@ from sbvhlib.paths import ROOT
 from sbvhlib.report import Context, make_report, measure_noise
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--results", default=str(ROOT / "results"))
     ap.add_argument("--out", help="default: RESULTS/REPORT.md")

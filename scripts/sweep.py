@@ -78,7 +78,7 @@ from sbvhlib.presets import PRESETS
 from sbvhlib.sweep import KINDS, run
 
 
-def parse_args(argv=None):
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--preset", "--scale", dest="preset", choices=sorted(PRESETS),
                     default=os.environ.get("SCALE") or "default")
@@ -119,7 +119,7 @@ def parse_args(argv=None):
     return ap.parse_args(argv)
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     return run(parse_args(argv))
 
 

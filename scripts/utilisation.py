@@ -176,7 +176,7 @@ def traced_run(variant: str, scene: Path, threads: int, compiler: str, build: Pa
     return s
 
 
-def print_summary(u: dict, label: str):
+def print_summary(u: dict, label: str) -> None:
     print(f"{label}: build window {u['window_ms']:.0f} ms, busy {100 * u['busy_fraction']:.1f}% of "
           f"{len(u['threads'])} threads x window")
     for th, x in u["threads"].items():
@@ -188,7 +188,7 @@ def print_summary(u: dict, label: str):
           " ".join(f"{x:.2f}" for x in u["busy_threads_by_bin"]))
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("trace", nargs="?", help="a task trace (CSV of omp/trace/task_trace.cpp)")
     ap.add_argument("--variant", help="trace a build of this variant (instead of reading TRACE)")
