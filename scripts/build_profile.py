@@ -62,6 +62,79 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
+def cells_to_measure(found: list, compilers: list[str], folder: Path, git: dict, force: bool) -> list[tuple]:
+    """The (scene, compiler) cells not kept: missing, --force, or measured from other sources."""
+    todo = []
+    for sc in found:
+        for c in compilers:
+            out = prof.cell_file(folder, sc.name, c)
+            stored = None if force else read_json(out)
+            why_again = provenance.measured_apart(stored, git, sc.path) if stored else None
+            if stored and not why_again:
+                print(f"kept {paths.relative_to_root(out)} (--force measures it again)")
+                continue
+            if why_again:
+                print(f"measuring {sc.name} {c} again: {why_again}")
+            todo.append((sc, c))
+    return todo
+
+
+def profile_binaries(args: argparse.Namespace, compilers: set[str], check_scene: Path) -> tuple[dict, dict]:
+    """Each compiler's profile binary, and its same-code check against the timed binary."""
+    exes, same = {}, {}
+    for c in sorted(compilers):
+        print(f"building the profile binary with {c} (build/profile-{c})")
+        try:
+            exes[c] = prof.profile_build(args.build, c, args.jobs)
+        except RuntimeError as e:
+            sys.exit(f"build_profile.py: {e}")
+        timed = paths.sbvh_binary(args.build, c, registry.BASE_VARIANT)
+        if not timed.is_file():
+            sys.exit(f"build_profile.py: {timed}: no such binary (run `make build`): the check needs it")
+        same[c] = prof.same_code_check(exes[c], timed, check_scene, args.timeout)
+        print(f"{c}: the profile binary executes {same[c]['profile_binary']:,} instructions on "
+              f"{check_scene.name}, the timed binary {same[c]['timed_binary']:,}")
+    return exes, same
+
+
+def measure(args: argparse.Namespace, todo: list[tuple], check_scene: Path, no_perf: str | None,
+            folder: Path, machine: str, git: dict) -> None:
+    """Time samples first, one process at a time; then the instruction counts, two at a time;
+    each cell written whole."""
+    exes, same = profile_binaries(args, {c for _, c in todo}, check_scene)
+    times = {}
+    bar = progress.bar(len(todo), "time profiles", unit="cell")
+    for sc, c in todo:
+        if no_perf:
+            times[(sc.name, c)] = {"skipped": no_perf}
+        else:
+            s = prof.sample_time(exes[c], sc.path, args.warmup, args.reps, args.timeout)
+            times[(sc.name, c)] = prof.time_profile(exes[c], s)
+        if bar:
+            bar.update()
+    if bar:
+        bar.close()
+    print(f"counting instructions of {len(todo)} cells under callgrind, two at a time")
+    counted = prof.instruction_cells([(exes[c], sc.path) for sc, c in todo], args.timeout)
+    valgrind = machinelib.command_output(["valgrind", "--version"], timeout=30)
+    perf = machinelib.command_output(["perf", "--version"], timeout=30)
+    for (sc, c), ins in zip(todo, counted):
+        out = prof.cell_file(folder, sc.name, c)
+        cell = {"schema": prof.SCHEMA, "scene": sc.name, "scene_path": paths.relative_to_root(sc.path),
+                "triangles": sc.triangles, "scene_sha256": sha256_now(sc.path), "compiler": c,
+                "variant": registry.BASE_VARIANT, "machine": machine, "git": git, "valgrind": valgrind,
+                "perf": perf, "warmup": args.warmup, "reps": args.reps,
+                "commands": {"instructions": " ".join(prof.callgrind_command(exes[c], sc.path, Path("OUT"))),
+                             "time": f"perf record -e cpu-clock -F {prof.PERF_HZ} -- {exes[c]} build "
+                                     f"{sc.path} --warmup {args.warmup} --reps {args.reps} --quiet"},
+                "same_code": same[c], "instructions": prof.instruction_profile(exes[c], ins),
+                "time": times[(sc.name, c)]}
+        write_json_atomic(out, cell)
+        t = cell["time"]
+        print(f"{sc.name} {c}: {ins.total / 1e9:.3f} G instructions"
+              + (f", {t['samples']:.0f} samples" if "samples" in t else "") + f" -> {paths.relative_to_root(out)}")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if shutil.which("valgrind") is None:
@@ -81,71 +154,14 @@ def main(argv: list[str] | None = None) -> int:
     machine = machinelib.machine_name(args.machine)
     folder = args.results / machine / "profile"
     git = machinelib.git_info()
-    todo = []
-    for sc in found:
-        for c in args.compilers:
-            stored = None if args.force else read_json(prof.cell_file(folder, sc.name, c))
-            why_again = provenance.measured_apart(stored, git, sc.path) if stored else None
-            if stored and not why_again:
-                print(f"kept {paths.relative_to_root(prof.cell_file(folder, sc.name, c))} (--force measures it again)")
-                continue
-            if why_again:
-                print(f"measuring {sc.name} {c} again: {why_again}")
-            todo.append((sc, c))
-
+    todo = cells_to_measure(found, args.compilers, folder, git, args.force)
     if todo:
-        exes = {}
-        for c in sorted({c for _, c in todo}):
-            print(f"building the profile binary with {c} (build/profile-{c})")
-            try:
-                exes[c] = prof.profile_build(args.build, c, args.jobs)
-            except RuntimeError as e:
-                sys.exit(f"build_profile.py: {e}")
-        same = {}
-        for c, exe in exes.items():
-            timed = paths.sbvh_binary(args.build, c, registry.BASE_VARIANT)
-            if not timed.is_file():
-                sys.exit(f"build_profile.py: {timed}: no such binary (run `make build`): the check needs it")
-            same[c] = prof.same_code_check(exe, timed, check[0].path, args.timeout)
-            print(f"{c}: the profile binary executes {same[c]['profile_binary']:,} instructions on "
-                  f"{check[0].name}, the timed binary {same[c]['timed_binary']:,}")
-        times = {}
-        bar = progress.bar(len(todo), "time profiles", unit="cell")
-        for sc, c in todo:  # alone, one process at a time
-            if no_perf:
-                times[(sc.name, c)] = {"skipped": no_perf}
-            else:
-                s = prof.sample_time(exes[c], sc.path, args.warmup, args.reps, args.timeout)
-                times[(sc.name, c)] = prof.time_profile(exes[c], s)
-            if bar:
-                bar.update()
-        if bar:
-            bar.close()
-        print(f"counting instructions of {len(todo)} cells under callgrind, two at a time")
-        counted = prof.instruction_cells([(exes[c], sc.path) for sc, c in todo], args.timeout)
-        valgrind = machinelib.command_output(["valgrind", "--version"], timeout=30)
-        perf = machinelib.command_output(["perf", "--version"], timeout=30)
-        for (sc, c), ins in zip(todo, counted):
-            out = prof.cell_file(folder, sc.name, c)
-            cell = {"schema": prof.SCHEMA, "scene": sc.name, "scene_path": paths.relative_to_root(sc.path),
-                    "triangles": sc.triangles, "scene_sha256": sha256_now(sc.path), "compiler": c,
-                    "variant": registry.BASE_VARIANT, "machine": machine, "git": git, "valgrind": valgrind,
-                    "perf": perf, "warmup": args.warmup, "reps": args.reps,
-                    "commands": {"instructions": " ".join(prof.callgrind_command(exes[c], sc.path, Path("OUT"))),
-                                 "time": f"perf record -e cpu-clock -F {prof.PERF_HZ} -- {exes[c]} build "
-                                         f"{sc.path} --warmup {args.warmup} --reps {args.reps} --quiet"},
-                    "same_code": same[c], "instructions": prof.instruction_profile(exes[c], ins),
-                    "time": times[(sc.name, c)]}
-            write_json_atomic(out, cell)
-            t = cell["time"]
-            print(f"{sc.name} {c}: {ins.total / 1e9:.3f} G instructions"
-                  + (f", {t['samples']:.0f} samples" if "samples" in t else "") + f" -> {paths.relative_to_root(out)}")
+        measure(args, todo, check[0].path, no_perf, folder, machine, git)
 
     cells = [read_json(f) for f in sorted(folder.glob("*.json"))] if folder.is_dir() else []
     cells = [c for c in cells if c and c.get("schema") == prof.SCHEMA]
     if cells:
-        body = prof.table(cells)
-        write_text_atomic(args.doc, f"{DOC_HEAD}\n## {machine}\n\n{body}")
+        write_text_atomic(args.doc, f"{DOC_HEAD}\n## {machine}\n\n{prof.table(cells)}")
         print(f"wrote {paths.relative_to_root(args.doc)} ({len(cells)} cells)")
     return 0
 
