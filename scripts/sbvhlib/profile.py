@@ -13,7 +13,7 @@ Two measures, each over the whole of sbvh::build and nothing else of the process
 be told apart:
   instructions  callgrind, collecting only inside sbvh::build (--toggle-collect); a call from
                 the builder into another library (memmove, malloc) counts, inclusively, at its
-                call site. Exact and repeatable on a noisy host.
+                call site. Exact, and the same for the same command whatever the load.
   time          perf's cpu-clock samples (this VM has no hardware counters) over a process of
                 `--warmup W --reps R` builds: the builder's own samples by phase; samples in
                 the C library and the kernel (page faults of first touch) cannot be split
