@@ -35,10 +35,11 @@ rules. Measured with `make profile` (scripts/build_profile.py); the data are in
 
 How to read it: an instruction count is exact, and the same again for the same command (a
 scene path of another length moved interior-10k's by 32 of 860 million, in memcpy: the heap's
-layout); a time share carries the sampling error of its count (its 95% interval beside it). Time in the C library and the kernel (page
-faults on first touch of the builder's arrays) cannot be split between the build and the
-scene's load, so those rows stand apart; so does the binary's own code outside base/sbvh (the
-load, the report, the tree hashes), which the instruction count leaves out.
+layout); a time share carries the sampling error of its count (its 95% interval beside it).
+Time in the C library and the kernel (page faults on first touch of the builder's arrays) cannot
+be split between the build and the scene's load, so those rows stand apart; so does the binary's
+own code outside base/sbvh (the load, the report, the tree hashes), which the instruction count
+leaves out.
 """
 
 
