@@ -28,11 +28,12 @@ the checks (the verifier takes about three times as long as the build it checks)
            each compiler's code and runtime meet every variant on the medium scenes (gcc's
            ParallelFor alone took 165 s of dragon's 2.3 minutes here, nested regions in
            libgomp).
-  On medium and large scenes the verifier runs on the base, once per compiler; every other
-  build is tied to that verified tree by the structural hash (a hash of every node box and
-  leaf reference, children as an unordered pair, so an equal hash is the verified tree up
-  to node numbering) and by its reference count, and the serial-recursion variants by the
-  node-order hash too (bit for bit).
+  On medium and large scenes the verifier runs once, on the base built with the first of
+  --large-compilers; every other build is tied to that verified tree by the structural hash
+  (a hash of every node box and leaf reference, children as an unordered pair, so an equal
+  hash is the verified tree up to node numbering) and by its reference count, and the
+  serial-recursion variants, the other compiler's base among them, by the node-order hash too
+  (bit for bit), so a second verifier run on the same tree would be repetition.
 
 Usage: check_variants.py [--build build] [--compilers gcc clang] [--variants V ...]
                          [--threads 1 2 4] [--medium-threads 2] [--large-threads 2]
@@ -164,6 +165,7 @@ def build_cells(scene_list: list[scenes.Scene], compilers: list[str], chosen: li
     that the last cells to finish are short ones."""
     cells = []
     anchor = registry.BASE_VARIANT if registry.BASE_VARIANT in chosen else chosen[0]
+    verifier = next((c for c in large_compilers if c in compilers), compilers[0])
     medium = [sc for sc in scene_list if MEDIUM <= (sc.triangles or 0) < LARGE]
     smallest_medium = min(medium, key=lambda sc: sc.triangles) if medium else None
     for sc in scene_list:
@@ -175,9 +177,9 @@ def build_cells(scene_list: list[scenes.Scene], compilers: list[str], chosen: li
                 if some_compilers and v != anchor and c not in large_compilers:
                     continue
                 for t in counts:
-                    # A medium or large scene's verifier runs once per compiler, on the base: every
-                    # other build must give that verified tree's structural hash and reference count.
-                    verify = size < MEDIUM or (t == max(counts) and v == anchor)
+                    # A medium or large scene's verifier runs once, on the base: every other build
+                    # must give that verified tree's structural hash and reference count.
+                    verify = size < MEDIUM or (t == max(counts) and v == anchor and c == verifier)
                     cells.append(Cell("build", sc, c, v, t, verify=verify))
     cells.sort(key=lambda c: -(c.scene.triangles or 0))
     return cells
@@ -225,7 +227,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{len(args.compilers)} compilers x {len(chosen)} variants x threads {' '.join(map(str, args.threads))} "
           f"(scenes of {MEDIUM:,}+ triangles: {' '.join(map(str, args.medium_threads))}; "
           f"of {LARGE:,}+: {' '.join(map(str, args.large_threads))} with {' '.join(large_compilers)}, the base "
-          f"with every compiler; the base verified on both)", flush=True)
+          f"with every compiler; the base verified with {large_compilers[0]})", flush=True)
     tally = Tally()
     results = run_all(cells, args.build, args.jobs, "builds")
     for sc in scene_list:

@@ -48,7 +48,8 @@ def test_large_scenes_take_every_variant_with_one_compiler_and_the_base_with_all
     """The matrix by scene size: a small scene gets every variant x compiler x thread count,
     all verified; the smallest medium one every variant x compiler at its thread count, the
     other medium ones and a large one every variant with the large compilers only and the base
-    with every compiler, the base verified once per compiler; the largest scenes come first."""
+    with every compiler, the base verified once, with the large compiler; the largest scenes
+    come first."""
     from pathlib import Path
 
     from sbvhlib import registry, scenes
@@ -64,11 +65,11 @@ def test_large_scenes_take_every_variant_with_one_compiler_and_the_base_with_all
         by.setdefault(c.scene.name, []).append(c)
     assert len(by["small"]) == 2 * len(chosen) * 3 and all(c.verify for c in by["small"])
     assert len(by["medium"]) == 2 * len(chosen) and {c.threads for c in by["medium"]} == {2}
-    assert sorted((c.compiler, c.variant) for c in by["medium"] if c.verify) == [("clang", "NoOpenMP"), ("gcc", "NoOpenMP")]
+    assert [(c.compiler, c.variant) for c in by["medium"] if c.verify] == [("clang", "NoOpenMP")]
     assert {(c.compiler, c.variant) for c in by["medium2"] if c.compiler == "gcc"} == {("gcc", "NoOpenMP")}
     assert {c.variant for c in by["medium2"] if c.compiler == "clang"} == set(chosen)
-    assert sorted(c.compiler for c in by["medium2"] if c.verify) == ["clang", "gcc"]
+    assert [c.compiler for c in by["medium2"] if c.verify] == ["clang"]
     assert {(c.compiler, c.variant) for c in by["large"] if c.compiler == "gcc"} == {("gcc", "NoOpenMP")}
     assert {c.variant for c in by["large"] if c.compiler == "clang"} == set(chosen)
-    assert sorted(c.compiler for c in by["large"] if c.verify) == ["clang", "gcc"]
+    assert [(c.compiler, c.variant) for c in by["large"] if c.verify] == [("clang", "NoOpenMP")]
     assert [c.scene.name for c in cells[:len(by["large"])]] == ["large"] * len(by["large"]), "largest first"
