@@ -139,12 +139,16 @@ endif()
 message(STATUS "Embree driver (tools/embree/sbvh-embree): ${embree_status}")
 
 # The scaling model (model/): task graphs from 1-thread traces, work/span and the scheduling
-# simulator, as a library (for the tests) and the sbvh-model command. No OpenMP in it.
+# simulator, as a library (for the tests) and the sbvh-model command. No OpenMP in it. The
+# sanitized builds run the library's tests but never the command, whose main (CLI11 and JSON)
+# took 33 s of clang's compile time under AddressSanitizer: they leave it out.
 add_library(sbvh_model STATIC model/task_graph.cpp model/span.cpp model/simulate.cpp)
 target_include_directories(sbvh_model PUBLIC ${CMAKE_SOURCE_DIR})
-add_executable(sbvh-model model/main.cpp)
-set_target_properties(sbvh-model PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/model)
-target_link_libraries(sbvh-model PRIVATE sbvh_model sbvh_util CLI11::CLI11 nlohmann_json::nlohmann_json)
+if(NOT (SBVH_SANITIZE_ADDRESS OR SBVH_SANITIZE_THREAD))
+  add_executable(sbvh-model model/main.cpp)
+  set_target_properties(sbvh-model PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/model)
+  target_link_libraries(sbvh-model PRIVATE sbvh_model sbvh_util CLI11::CLI11 nlohmann_json::nlohmann_json)
+endif()
 
 if(SBVH_FUZZ)
   add_subdirectory(fuzz)
