@@ -63,7 +63,8 @@ add_library(sbvh_app STATIC ${APP_SOURCES})
 # Its files include CLI11 and nlohmann/json, whose parsing and inline code were most of their
 # compile time (CLI11 alone, 6.9 s a file with gcc), so they are compiled as two unity files:
 # the sbvh command's subcommands, which call the variant's builder, and what sbvh-embree
-# shares with them. It times nothing; the timed code, the builders, stays one unit per file.
+# shares with them (a unity object is linked whole, and sbvh-embree links no builder). It
+# times nothing; the timed code, the builders, stays one unit per file.
 set(APP_COMMANDS ${APP_SOURCES})
 list(FILTER APP_COMMANDS INCLUDE REGEX ".*/cmd_[a-z_]+\\.cpp$")
 set(APP_SHARED ${APP_SOURCES})
