@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from conftest import real_binary
-from sbvhlib import paths
+from sbvhlib import callgrind, paths
 from sbvhlib import profile as prof
 
 B = "/src/base/sbvh/"
@@ -97,7 +97,7 @@ def test_callgrind_files_are_read_own_costs_and_calls_out(tmp_path):
         0x7000 300
         summary: 365
         """))
-    got = prof.read_callgrind(cg, exe)
+    got = callgrind.address_costs(cg, exe)
     assert got.total == 365
     assert dict(got.own) == {0x401000: 10, 0x401004: 5, 0x402000: 50}, "a call within the binary is not counted twice"
     assert dict(got.calls_out) == {0x401008: 300}, "a call out counts at its call site, the callee's own costs not again"

@@ -14,7 +14,9 @@ holding the call's inclusive cost, which is not the caller's own; every other co
 from __future__ import annotations
 
 import collections
+import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 _NAME = re.compile(r"^\((\d+)\)(?: (.*))?$")
@@ -114,3 +116,85 @@ def process_costs(out_file: Path | str, event: str = "Ir") -> collections.Counte
     for p in parts:
         total.update(exclusive_costs(p, event))
     return total
+
+
+@dataclass
+class AddressCosts:
+    """Ir by instruction address in one binary, from a file written with --dump-instr=yes,
+    --dump-line=no and --compress-pos=no (positions are offsets in their object)."""
+    total: int                                   # the file's total
+    own: collections.Counter                     # the binary's own instructions, by address
+    calls_out: collections.Counter               # its calls into other objects, inclusive, by call site
+    calls_out_by_callee: collections.Counter     # the same, by (object file name, function) called
+
+
+def address_costs(path: Path | str, binary: Path | str) -> AddressCosts:
+    """`binary`'s instructions by address. A call from it into another object counts at its
+    call site, inclusively, unless that callee calls back into the binary (libc's start-up,
+    whose arc holds everything collected): those are the stack above the collected code."""
+    path = Path(path)
+    objects: dict[str, str] = {}
+    functions: dict[str, str] = {}
+    own: collections.Counter = collections.Counter()
+    arcs: list[tuple[int, tuple[str, str], int]] = []
+    callees: dict[tuple[str, str], set] = collections.defaultdict(set)  # another object's calls
+    calls_binary: set = set()
+    ob = fn = cob = cfn = ""
+    in_call = False
+    total = None
+    names = {str(binary), os.path.realpath(binary)}
+    try:
+        f = open(path, encoding="utf-8", errors="replace")
+    except OSError as e:
+        raise CallgrindError(f"{path}: cannot open ({e.strerror})")
+    with f:
+        for n, line in enumerate(f, 1):
+            key, _, value = line.rstrip("\n").partition("=")
+            if key == "ob":
+                ob = _resolve(objects, value, path, n)
+            elif key == "cob":
+                cob = _resolve(objects, value, path, n)
+            elif key == "cfn":
+                cfn = _resolve(functions, value, path, n)
+            elif key == "fn":
+                fn, cob = _resolve(functions, value, path, n), ""
+            elif key == "calls":
+                in_call = True
+            elif line.startswith(("summary:", "totals:")):
+                total = int(line.split()[1])
+            elif line[:1].isdigit():
+                parts = line.split()
+                if len(parts) < 2:
+                    continue
+                addr, cost = int(parts[0], 0), int(parts[1])
+                in_binary = ob in names
+                if in_call:
+                    callee = (cob or ob, cfn)
+                    if in_binary and callee[0] not in names:
+                        arcs.append((addr, callee, cost))
+                    elif not in_binary:
+                        if callee[0] in names:
+                            calls_binary.add((ob, fn))
+                        else:
+                            callees[(ob, fn)].add(callee)
+                    in_call, cob = False, ""
+                elif in_binary:
+                    own[addr] += cost
+    if total is None:
+        raise CallgrindError(f"{path}: no summary line (callgrind did not finish?)")
+    # Every other object's function that calls into the binary, directly or through others.
+    back = set(calls_binary)
+    grew = True
+    while grew:
+        grew = False
+        for caller, called in callees.items():
+            if caller not in back and called & back:
+                back.add(caller)
+                grew = True
+    calls_out: collections.Counter = collections.Counter()
+    by_callee: collections.Counter = collections.Counter()
+    for addr, callee, cost in arcs:
+        if callee not in back:
+            calls_out[addr] += cost
+            by_callee[(os.path.basename(callee[0]), callee[1])] += cost
+    return AddressCosts(total, own, calls_out, by_callee)

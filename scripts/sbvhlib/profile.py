@@ -22,7 +22,6 @@ be told apart:
 from __future__ import annotations
 
 import collections
-import math
 import os
 import re
 import shutil
@@ -31,7 +30,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import paths, runner
+from scipy.stats import binomtest
+
+from . import callgrind, paths, runner
 
 # Phases in the order of a node's work; key -> what the table calls it.
 PHASES: dict[str, str] = {
@@ -53,20 +54,19 @@ OTHER_ROWS: dict[str, str] = {
 }
 
 # (source file in base/sbvh, function name pattern, phase). The function is addr2line's name of
-# an inlined frame or symbol, without its arguments. find_object_split is split at its call of
-# sort_keys (FIND_OBJECT_SPLIT_SORT_CALL): the key loop before it, the sweep after.
+# an inlined frame or symbol, cut before its arguments (_plain_name: a lambda counts as the
+# function it is in). find_object_split is split at its call of sort_keys
+# (FIND_OBJECT_SPLIT_SORT_CALL): the key loop before it, the sweep after.
 PHASE_RULES: list[tuple[str, str, str]] = [
     ("object_split.cpp", r"(order_key)$", "keys"),
-    ("object_split.cpp", r"(radix_sort|sort_keys|digit)$|sort_keys.*(lambda|\$_)", "sort"),
+    ("object_split.cpp", r"(radix_sort|sort_keys|digit)$", "sort"),
     ("object_split.cpp", r"(imbalance|better)$", "object_sweep"),
     ("object_split.cpp", r"find_object_split$", "find_object_split"),
     ("spatial_split.cpp", r".", "spatial"),
-    ("reference.cpp", r"(chop_reference|chop_along(<\d>)?)$|chop_along.*(lambda|\$_)", "spatial"),
+    ("reference.cpp", r"(chop_reference|chop_along(<\d>)?)$", "spatial"),
     ("reference.cpp", r"split_reference$", "partition"),
-    ("builder.cpp", r"(object_partition|spatial_partition|place_children)$|spatial_partition.*(lambda|\$_)",
-     "partition"),
-    ("builder.cpp", r"(Builder::build|make_leaf|may_become_leaf|allocate_nodes)$|Builder::build\(.*(lambda|\$_)",
-     "recursion"),
+    ("builder.cpp", r"(object_partition|spatial_partition|place_children)$", "partition"),
+    ("builder.cpp", r"(Builder::build|make_leaf|may_become_leaf|allocate_nodes)$", "recursion"),
     ("builder.cpp", r"(Builder::Builder|Builder::run|capacity_for|sbvh::build|Builder::~Builder)$", "setup"),
 ]
 FIND_OBJECT_SPLIT_SORT_CALL = re.compile(r"=\s*sort_keys\(")
@@ -84,19 +84,18 @@ class Frame:
 
 
 def _plain_name(function: str) -> str:
-    """addr2line's demangled name without its argument list and template arguments at the end:
-    'sbvh::(anonymous namespace)::Builder::build(sbvh::NodeTask)' -> '...Builder::build'."""
-    depth, cut = 0, len(function)
-    for i, ch in enumerate(function):
-        if ch == "(" and depth == 0 and i > 0 and function[i - 1] not in ": " and \
-                not function.startswith("(anonymous", i):
-            cut = i
-            break
-        if ch in "<":
+    """addr2line's demangled name cut before its argument list (so a lambda's name is its
+    enclosing function's), template arguments kept:
+    'sbvh::(anonymous namespace)::Builder::build(sbvh::NodeTask)' -> 'sbvh::Builder::build'."""
+    name = function.replace("(anonymous namespace)::", "")
+    depth = 0
+    for i, ch in enumerate(name):
+        if ch == "<":
             depth += 1
-        elif ch in ">":
+        elif ch == ">":
             depth -= 1
-    name = function[:cut].replace("(anonymous namespace)::", "")
+        elif ch == "(" and depth == 0 and i > 0:
+            return name[:i]
     return name
 
 
@@ -229,87 +228,8 @@ def callgrind_command(exe: Path, scene: Path, out: Path) -> list[str]:
             str(exe), "build", str(scene), "--warmup", "0", "--reps", "1", "--quiet"]
 
 
-@dataclass
-class Instructions:
-    total: int                                   # every instruction executed inside sbvh::build
-    own: collections.Counter                     # the builder binary's own, by address
-    calls_out: collections.Counter               # calls into other objects, inclusive, by call site
-    calls_out_by_callee: collections.Counter     # the same, by (object, function) called
-
-
-def read_callgrind(path: Path, exe: Path) -> Instructions:
-    """Reads a callgrind file written with callgrind_command's options (no compression;
-    positions are instruction offsets in their object). A call from the binary into another
-    object counts at its call site, inclusively, unless that callee calls back into the binary
-    (libc's start-up, whose arc holds the whole collected build): those are the stack above
-    sbvh::build, not work of it."""
-    own: collections.Counter = collections.Counter()
-    arcs: list[tuple[int, tuple[str, str], int]] = []
-    callees: dict[tuple[str, str], set] = collections.defaultdict(set)  # another object's calls
-    calls_exe: set = set()
-    ob = fn = cob = cfn = ""
-    in_call = False
-    total = None
-    exe_names = {str(exe), os.path.realpath(exe)}
-    with open(path, errors="replace") as f:
-        for line in f:
-            if line.startswith("ob="):
-                ob = line[3:].strip()
-            elif line.startswith("cob="):
-                cob = line[4:].strip()
-            elif line.startswith("cfn="):
-                cfn = line[4:].strip()
-            elif line.startswith("fn="):
-                fn, cob = line[3:].strip(), ""
-            elif line.startswith("calls="):
-                in_call = True
-            elif line.startswith(("summary:", "totals:")):
-                total = int(line.split()[1])
-            elif line[:1].isdigit():
-                parts = line.split()
-                if len(parts) < 2:
-                    continue
-                addr, cost = int(parts[0], 0), int(parts[1])
-                caller_is_exe = ob in exe_names
-                if in_call:
-                    callee = (cob or ob, cfn)
-                    if caller_is_exe and callee[0] not in exe_names:
-                        arcs.append((addr, callee, cost))
-                    elif not caller_is_exe:
-                        if callee[0] in exe_names:
-                            calls_exe.add((ob, fn))
-                        else:
-                            callees[(ob, fn)].add(callee)
-                    in_call, cob = False, ""
-                elif caller_is_exe:
-                    own[addr] += cost
-    if total is None:
-        raise RuntimeError(f"{path}: no summary line (callgrind did not finish?)")
-    # Every other object's function that calls into the binary, directly or through others.
-    back = set(calls_exe)
-    grew = True
-    while grew:
-        grew = False
-        for caller, called in callees.items():
-            if caller not in back and called & back:
-                back.add(caller)
-                grew = True
-    calls_out: collections.Counter = collections.Counter()
-    by_callee: collections.Counter = collections.Counter()
-    for addr, callee, cost in arcs:
-        if callee not in back:
-            calls_out[addr] += cost
-            by_callee[(os.path.basename(callee[0]), callee[1])] += cost
-    return Instructions(total, own, calls_out, by_callee)
-
-
-def count_instructions(exe: Path, scene: Path, timeout: float | None = None) -> Instructions:
-    with tempfile.TemporaryDirectory(prefix="sbvh-profile-") as tmp:
-        out = Path(tmp) / "cg.out"
-        done = runner.run(callgrind_command(exe, scene, out), timeout=timeout,
-                          env=dict(os.environ, OMP_NUM_THREADS="1"))
-        _check(done, f"callgrind of {exe} on {scene}")
-        return read_callgrind(out, exe)
+def count_instructions(exe: Path, scene: Path, timeout: float | None = None) -> callgrind.AddressCosts:
+    return instruction_cells([(exe, scene)], timeout)[0]
 
 
 # --- time: perf samples ------------------------------------------------------------------------
@@ -372,17 +292,15 @@ def dso_row(dso: str) -> str:
 
 # --- the profile of one scene with one compiler ------------------------------------------------
 
-def binomial_interval(k: float, n: float, z: float = 1.96) -> tuple[float, float]:
-    """Wilson's 95% interval of a share k / n."""
+def binomial_interval(k: float, n: float) -> tuple[float, float]:
+    """Wilson's 95% interval of a share k / n (scipy's)."""
     if n <= 0:
         return (0.0, 0.0)
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    ci = binomtest(int(round(k)), int(round(n))).proportion_ci(0.95, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
-def instruction_profile(exe: Path, counted: Instructions) -> dict:
+def instruction_profile(exe: Path, counted: callgrind.AddressCosts) -> dict:
     """Instructions by phase. Everything callgrind counted is inside sbvh::build, so code of
     no base/sbvh frame (core/ or util/ called out of line) is "other builder code" here."""
     phases, left = builder_phases(exe, counted.own + counted.calls_out)
@@ -436,10 +354,10 @@ def same_code_check(profile_exe: Path, timed_exe: Path, scene: Path, timeout: fl
             "equal": a == b, "with_dynamic_linker": [a_all, b_all]}
 
 
-def instruction_cells(cells: list[tuple], timeout: float | None) -> list[Instructions]:
+def instruction_cells(cells: list[tuple], timeout: float | None) -> list[callgrind.AddressCosts]:
     """callgrind over each (exe, scene) pair, two at a time (valgrind runs on one core each and
     counts do not depend on the load)."""
-    out: list[Instructions] = []
+    out: list[callgrind.AddressCosts] = []
     for i in range(0, len(cells), 2):
         pair = cells[i:i + 2]
         with tempfile.TemporaryDirectory(prefix="sbvh-profile-") as tmp:
@@ -448,7 +366,7 @@ def instruction_cells(cells: list[tuple], timeout: float | None) -> list[Instruc
                                        timeout=timeout, env=dict(os.environ, OMP_NUM_THREADS="1"))
             for ((exe, scene), f), d in zip(zip(pair, files), done):
                 _check(d, f"callgrind of {exe} on {scene}")
-                out.append(read_callgrind(f, exe))
+                out.append(callgrind.address_costs(f, exe))
     return out
 
 
