@@ -126,10 +126,7 @@ def whole_process(exe, scene):
         out = Path(tmp) / "cg"
         subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), "build", str(scene),
                         "--quiet"], check=True, capture_output=True)
-        for line in out.read_text().splitlines():
-            if line.startswith(("summary:", "totals:")):
-                return int(line.split()[1])
-    raise AssertionError("no summary")
+        return sum(callgrind.exclusive_costs(out).values())
 
 
 @pytest.mark.parametrize("function,phase", [
