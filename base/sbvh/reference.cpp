@@ -1,7 +1,13 @@
 #include "reference.h"
 
+#include "core/build.h"
+
 #include <algorithm>
 #include <cmath>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace sbvh {
 namespace {
@@ -56,11 +62,67 @@ void split_reference(const Triangle& triangle, const Bounds& box, int axis, floa
 namespace sbvh {
 namespace {
 
-// chop_reference with its axis known at compile time: every coordinate is then a register
-// rather than an element picked at run time, which keeps the boxes below out of memory.
+// Two doubles, a point's coordinates on the two axes across the chopping axis, with the few
+// operations chop_along needs: one SSE2 instruction each where the target has SSE2 (every
+// x86-64), plain doubles elsewhere. Both are the same IEEE operations, so the same bits.
+struct Pair {
+#if defined(__SSE2__)
+    __m128d v;
+    Pair() = default;
+    Pair(double u, double w) : v(_mm_set_pd(w, u)) {}
+    explicit Pair(double x) : v(_mm_set1_pd(x)) {}
+    Pair(__m128d m) : v(m) {}
+    friend Pair operator+(Pair a, Pair b) { return _mm_add_pd(a.v, b.v); }
+    friend Pair operator-(Pair a, Pair b) { return _mm_sub_pd(a.v, b.v); }
+    friend Pair operator*(Pair a, Pair b) { return _mm_mul_pd(a.v, b.v); }
+    friend Pair min(Pair a, Pair b) { return _mm_min_pd(a.v, b.v); }
+    friend Pair max(Pair a, Pair b) { return _mm_max_pd(a.v, b.v); }
+    double u() const { return _mm_cvtsd_f64(v); }
+    double w() const { return _mm_cvtsd_f64(_mm_unpackhi_pd(v, v)); }
+#else
+    double pu, pw;
+    Pair() = default;
+    Pair(double u, double w) : pu(u), pw(w) {}
+    explicit Pair(double x) : pu(x), pw(x) {}
+    friend Pair operator+(Pair a, Pair b) { return {a.pu + b.pu, a.pw + b.pw}; }
+    friend Pair operator-(Pair a, Pair b) { return {a.pu - b.pu, a.pw - b.pw}; }
+    friend Pair operator*(Pair a, Pair b) { return {a.pu * b.pu, a.pw * b.pw}; }
+    friend Pair min(Pair a, Pair b) { return {a.pu < b.pu ? a.pu : b.pu, a.pw < b.pw ? a.pw : b.pw}; }
+    friend Pair max(Pair a, Pair b) { return {a.pu > b.pu ? a.pu : b.pu, a.pw > b.pw ? a.pw : b.pw}; }
+    double u() const { return pu; }
+    double w() const { return pw; }
+#endif
+};
+
+// The slabs of [first, last] that hold a vertex at x along the axis: slab i holds it when x
+// lies in [planes[i], planes[i + 1]], the first slab reaching out to -inf and the last to +inf.
+// The planes are non-decreasing, so these slabs are one run, [lo, hi] (never empty). The
+// search starts from the end given (the lowest vertex is near the first slab, the highest
+// near the last), or is binary.
+enum class From { First, Last, Middle };
+void slabs_holding(float x, const float* planes, int first, int last, From from, int& lo, int& hi) {
+    switch (from) {
+    case From::First:
+        for (lo = first; lo < last && planes[lo + 1] < x;) ++lo;
+        for (hi = lo; hi < last && planes[hi + 1] <= x;) ++hi;
+        return;
+    case From::Last:
+        for (hi = last; hi > first && planes[hi] > x;) --hi;
+        for (lo = hi; lo > first && planes[lo] >= x;) --lo;
+        return;
+    case From::Middle:
+        lo = int(std::lower_bound(planes + first + 1, planes + last + 1, x) - planes) - 1;
+        hi = int(std::upper_bound(planes + lo + 1, planes + last + 1, x) - planes) - 1;
+        return;
+    }
+}
+
+// chop_reference with its axis known at compile time: the two other axes, u and w, are then
+// fixed lanes of a Pair.
 template <int axis>
 void chop_along(const Triangle& triangle, const Bounds& box, const float* planes, int first, int last,
                 Bounds* slab_boxes) {
+    constexpr int u = (axis + 1) % 3, w = (axis + 2) % 3;
     // Vertices sorted along the axis: a <= b <= c. The triangle's cross-section at x is the
     // segment between edge ac and edge ab (x < b) or bc (x >= b), so each plane costs two
     // interpolations, and a slab's part is bounded by its two cross-sections and the
@@ -83,64 +145,57 @@ void chop_along(const Triangle& triangle, const Bounds& box, const float* planes
     // rounded to float, widened by a bound on the error of both steps (a few units in the
     // last place of the triangle's largest coordinate). Along the axis every value is a plane
     // or a vertex, exact already.
-    //
-    // Each array starts on 16 bytes, since the compiler moves lo[0..1] and hi[0..1] as 16-byte
-    // pairs: a pair at 8 mod 16 on the stack straddles two cache lines in one of four stack
-    // depths (a split store, then loads that cannot forward from it). Which depth a call gets
-    // depends on the OpenMP call chain above it: with hi at 8 mod 16, clang's Taskloop spent 40%
-    // more time in this function than Tasks at 2 threads, for the same calls.
-    struct BoxD {
-        alignas(16) double lo[3] = {INFINITY, INFINITY, INFINITY};
-        alignas(16) double hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-        void grow(double x, double y, double z) {
-            const double p[3] = {x, y, z};
-            for (int k = 0; k < 3; ++k) {
-                lo[k] = std::min(lo[k], p[k]);
-                hi[k] = std::max(hi[k], p[k]);
-            }
-        }
-        void grow(const Vec3& p) { grow(p.x, p.y, p.z); }
-        void grow(const BoxD& o) {
-            for (int k = 0; k < 3; ++k) {
-                lo[k] = std::min(lo[k], o.lo[k]);
-                hi[k] = std::max(hi[k], o.hi[k]);
-            }
-        }
-    };
-    double err[3];
-    for (int k = 0; k < 3; ++k)
-        err[k] = k == axis ? 0.0
-                           : std::max({std::fabs(a[k]), std::fabs(b[k]), std::fabs(c[k])}) * 0x1p-22 + 0x1p-149;
+    auto across = [](const Vec3& p) { return Pair(p[u], p[w]); };
+    const Pair pa = across(a), pb = across(b), ac = across(c) - pa, ab = pb - pa, bc = across(c) - pb;
+    auto largest = [&](int k) { return std::max({std::fabs(a[k]), std::fabs(b[k]), std::fabs(c[k])}); };
+    const Pair err = Pair(largest(u), largest(w)) * Pair(0x1p-22) + Pair(0x1p-149);
 
-    auto edge_point = [&](BoxD& out, const Vec3& p, const Vec3& q, double t) {
-        out.grow(p.x + (double(q.x) - p.x) * t, p.y + (double(q.y) - p.y) * t, p.z + (double(q.z) - p.z) * t);
-    };
-    auto cross_section = [&](float x, BoxD& out) {
-        const double xd = x;
-        edge_point(out, a, c, (xd - ax) * inv_ac);
-        if (xd < bx) edge_point(out, a, b, (xd - ax) * inv_ab);
-        else edge_point(out, b, c, (xd - bx) * inv_bc);
-        out.lo[axis] = out.hi[axis] = xd;
+    // Every part grows its slab's box by its bounds widened by err and clipped to `box`. These
+    // steps are monotone in each coordinate, so a slab's box grown by each of its bounding
+    // points in turn is the box grown by their union: the sections and the vertices can go in
+    // separately. Clipping in double before rounding gives the float clip of the rounded value.
+    const Pair box_lo(box.lo[u], box.lo[w]), box_hi(box.hi[u], box.hi[w]);
+    auto grow_slab = [&](int i, Pair lo, Pair hi, double x_lo, double x_hi) {
+        lo = max(lo - err, box_lo);
+        hi = min(hi + err, box_hi);
+        Bounds& out = slab_boxes[i];
+        out.lo[u] = std::min(out.lo[u], float(lo.u()));
+        out.lo[w] = std::min(out.lo[w], float(lo.w()));
+        out.lo[axis] = std::min(out.lo[axis], std::max(float(x_lo), box.lo[axis]));
+        out.hi[u] = std::max(out.hi[u], float(hi.u()));
+        out.hi[w] = std::max(out.hi[w], float(hi.w()));
+        out.hi[axis] = std::max(out.hi[axis], std::min(float(x_hi), box.hi[axis]));
     };
 
-    BoxD left_section;  // cross-section at the slab's left plane
-    for (int i = first; i <= last; ++i) {
-        BoxD piece = left_section;
-        if (i < last) {
-            BoxD right_section;
-            cross_section(planes[i + 1], right_section);
-            piece.grow(right_section);
-            left_section = right_section;
+    // The cross-sections at the planes inside [first, last]: slab i lies between the sections
+    // at planes i and i + 1, the first slab has none on its left, the last none on its right.
+    // Each section is computed once, for both slabs it bounds.
+    auto section = [&](double x, Pair& lo, Pair& hi) {
+        const Pair p1 = pa + ac * Pair((x - ax) * inv_ac);
+        const Pair p2 = x < bx ? pa + ab * Pair((x - ax) * inv_ab) : pb + bc * Pair((x - bx) * inv_bc);
+        lo = min(p1, p2);
+        hi = max(p1, p2);
+    };
+    if (first < last) {
+        Pair left_lo, left_hi;  // the section at slab i's left plane
+        section(planes[first + 1], left_lo, left_hi);
+        grow_slab(first, left_lo, left_hi, planes[first + 1], planes[first + 1]);
+        for (int i = first + 1; i < last; ++i) {
+            Pair right_lo, right_hi;
+            section(planes[i + 1], right_lo, right_hi);
+            grow_slab(i, min(left_lo, right_lo), max(left_hi, right_hi), planes[i], planes[i + 1]);
+            left_lo = right_lo;
+            left_hi = right_hi;
         }
-        const float lo = planes[i], hi = planes[i + 1];
-        for (const Vec3* p : v)
-            if ((i == first || (*p)[axis] >= lo) && (i == last || (*p)[axis] <= hi)) piece.grow(*p);
-        Bounds rounded;
-        for (int k = 0; k < 3; ++k) {
-            rounded.lo[k] = float(piece.lo[k] - err[k]);
-            rounded.hi[k] = float(piece.hi[k] + err[k]);
-        }
-        slab_boxes[i].grow(intersect(rounded, box));
+        grow_slab(last, left_lo, left_hi, planes[last], planes[last]);
+    }
+    // Each vertex grows the slabs that hold it: one, or two where it lies on a plane. The
+    // lowest is found from the first slab, the highest from the last.
+    for (int n = 0; n < 3; ++n) {
+        const Vec3& p = *v[n];
+        int lo, hi;
+        slabs_holding(p[axis], planes, first, last, n == 0 ? From::First : n == 2 ? From::Last : From::Middle, lo, hi);
+        for (int i = lo; i <= hi; ++i) grow_slab(i, across(p), across(p), p[axis], p[axis]);
     }
 }
 
