@@ -176,10 +176,25 @@ void chop_along(const Triangle& triangle, const Bounds& box, const float* planes
         lo = min(p1, p2);
         hi = max(p1, p2);
     };
+    // The slabs that hold each vertex: one, or two where it lies on a plane. The lowest is
+    // found from the first slab, the highest from the last.
+    int held_lo[3], held_hi[3];
+    for (int n = 0; n < 3; ++n)
+        slabs_holding((*v[n])[axis], planes, first, last, n == 0 ? From::First : n == 2 ? From::Last : From::Middle,
+                      held_lo[n], held_hi[n]);
+    // The lowest vertex held by the first slab alone and the highest by the last alone (most
+    // chops) join those slabs' sections; any other vertex grows its slabs on its own.
+    bool joined[3] = {false, false, false};
     if (first < last) {
+        joined[0] = held_lo[0] == first && held_hi[0] == first;
+        joined[2] = held_lo[2] == last && held_hi[2] == last;
+        const float x_first = planes[first + 1];
         Pair left_lo, left_hi;  // the section at slab i's left plane
-        section(planes[first + 1], left_lo, left_hi);
-        grow_slab(first, left_lo, left_hi, planes[first + 1], planes[first + 1]);
+        section(x_first, left_lo, left_hi);
+        if (joined[0])
+            grow_slab(first, min(left_lo, pa), max(left_hi, pa), std::min(double(x_first), ax), x_first);
+        else
+            grow_slab(first, left_lo, left_hi, x_first, x_first);
         for (int i = first + 1; i < last; ++i) {
             Pair right_lo, right_hi;
             section(planes[i + 1], right_lo, right_hi);
@@ -187,15 +202,18 @@ void chop_along(const Triangle& triangle, const Bounds& box, const float* planes
             left_lo = right_lo;
             left_hi = right_hi;
         }
-        grow_slab(last, left_lo, left_hi, planes[last], planes[last]);
+        const float x_last = planes[last];
+        if (joined[2]) {
+            const Pair pc = across(c);
+            grow_slab(last, min(left_lo, pc), max(left_hi, pc), x_last, std::max(double(x_last), cx));
+        } else {
+            grow_slab(last, left_lo, left_hi, x_last, x_last);
+        }
     }
-    // Each vertex grows the slabs that hold it: one, or two where it lies on a plane. The
-    // lowest is found from the first slab, the highest from the last.
     for (int n = 0; n < 3; ++n) {
+        if (joined[n]) continue;
         const Vec3& p = *v[n];
-        int lo, hi;
-        slabs_holding(p[axis], planes, first, last, n == 0 ? From::First : n == 2 ? From::Last : From::Middle, lo, hi);
-        for (int i = lo; i <= hi; ++i) grow_slab(i, across(p), across(p), p[axis], p[axis]);
+        for (int i = held_lo[n]; i <= held_hi[n]; ++i) grow_slab(i, across(p), across(p), p[axis], p[axis]);
     }
 }
 
