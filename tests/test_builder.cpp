@@ -110,15 +110,18 @@ TEST(SplitReference, ConservativeOnRandomTriangles) {
 // Two clusters of two triangles: the root must split between the clusters, each cluster
 // becomes a leaf (leaf cost 2*A < 1*A + 2*(A/2)... computed below), and the SAH matches
 // the formula evaluated by hand.
-// find_object_split sorts a node's references by centroid with a comparison sort below 512
-// references and a radix sort from 512 up. Both must give the same order as an independent
-// stable sort by centroid (ties in index order, -0 before +0), so that the tree never depends
-// on which side of the switch a node falls. The centroids mix many exact ties, both zeros,
+// find_object_split sorts a node's references by centroid with a comparison sort below 48
+// references, a radix sort of 8-bit digits from 48 and one of 11-bit digits from 512 up. All
+// must give the same order as an independent stable sort by centroid (ties in index order, -0
+// before +0), so that the tree never depends on which side of a switch a node falls. The centroids mix many exact ties, both zeros,
 // negatives, subnormals and values near FLT_MAX, i.e. every part of the radix key.
 TEST(ObjectSplit, ComparisonAndRadixSortAgreeAroundTheSwitch) {
     std::mt19937 rng(7);
     const float pool[] = {-0.0f, 0.0f, 1.0f, -1.0f, 1e-40f, -1e-40f, 3e38f, -3e38f, 0.5f, 2.0f, 1024.0f};
-    for (uint32_t n = 500; n <= 530; ++n) {
+    std::vector<uint32_t> sizes;
+    for (uint32_t n = 40; n <= 56; ++n) sizes.push_back(n);
+    for (uint32_t n = 500; n <= 530; ++n) sizes.push_back(n);
+    for (uint32_t n : sizes) {
         for (int axis = 0; axis < 3; ++axis) {
             std::vector<Reference> refs(n);
             std::vector<float> centroid(n);
@@ -139,12 +142,13 @@ TEST(ObjectSplit, ComparisonAndRadixSortAgreeAroundTheSwitch) {
                 return x < y || (x == y && std::signbit(x) && !std::signbit(y));
             });
             std::vector<SortKey> keys(n), tmp(n);
-            std::vector<Bounds> suffix(n);
-            const ObjectSplit split = find_object_split(refs.data(), n, axis, keys.data(), tmp.data(), suffix.data());
+            std::vector<Bounds> sorted(n);
+            const ObjectSplit split = find_object_split(refs.data(), n, axis, keys.data(), tmp.data(), sorted.data());
             ASSERT_TRUE(split.valid()) << n;
             std::vector<uint32_t> got(n);
             for (uint32_t i = 0; i < n; ++i) got[i] = split.order[i].index;
-            ASSERT_EQ(got, expected) << "n = " << n << ", axis " << axis << (n < 512 ? " (comparison sort)" : " (radix sort)");
+            ASSERT_EQ(got, expected) << "n = " << n << ", axis " << axis
+                                     << (n < 48 ? " (comparison sort)" : n < 512 ? " (8-bit radix sort)" : " (radix sort)");
         }
     }
 }

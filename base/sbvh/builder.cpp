@@ -217,7 +217,7 @@ void Builder::build(NodeTask task) {
     ObjectSplit object[3];
     for (int axis = 0; axis < 3; ++axis) {
         object[axis] = find_object_split(refs, n, axis, &scratch_[axis].keys[b],
-                                         &scratch_[axis].keys_tmp[b], &scratch_[axis].suffix[b]);
+                                         &scratch_[axis].keys_tmp[b], &scratch_[axis].sorted[b]);
     }
     ObjectSplit best_object = object[0];
     for (int axis = 1; axis < 3; ++axis)

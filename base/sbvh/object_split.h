@@ -19,12 +19,13 @@ struct SortKey {
 // share no mutable state; a node uses only the slots of its own reference range.
 // Left uninitialised, like the pool: a search writes every slot it reads.
 struct AxisScratch {
-    util::UninitializedArray<SortKey> keys, keys_tmp;  // sort buffers (the radix sort ping-pongs)
-    util::UninitializedArray<Bounds> suffix;           // boxes of references [i, n) in sorted order
+    util::UninitializedArray<SortKey> keys, keys_tmp;  // sort buffers (the radix sort ping-pongs); the
+                                                       // sweep keeps its suffix areas in the spare one
+    util::UninitializedArray<Bounds> sorted;           // the references' boxes in sorted order
     void resize(size_t capacity) {
         keys.reset(capacity);
         keys_tmp.reset(capacity);
-        suffix.reset(capacity);
+        sorted.reset(capacity);
     }
 };
 
@@ -41,6 +42,6 @@ struct ObjectSplit {
 // pointers given) and sweeps every split position. Equal costs prefer the more balanced split,
 // so that piles of identical references still halve.
 ObjectSplit find_object_split(const Reference* refs, uint32_t n, int axis,
-                              SortKey* keys, SortKey* keys_tmp, Bounds* suffix);
+                              SortKey* keys, SortKey* keys_tmp, Bounds* sorted);
 
 }  // namespace sbvh

@@ -49,9 +49,9 @@ ObjectResult object_split(const std::vector<Reference>& refs, int axis, uint32_t
     const uint32_t n = uint32_t(refs.size());
     // Scratch filled with garbage: no chunk may rely on what it held before.
     std::vector<SortKey> keys(n, SortKey{0xdeadbeefu, 0xdeadbeefu}), tmp(keys);
-    std::vector<Bounds> suffix(n, Bounds{Vec3(-7.0f), Vec3(7.0f)});
+    std::vector<Bounds> sorted(n, Bounds{Vec3(-7.0f), Vec3(7.0f)});
     ObjectResult r;
-    r.split = find_object_split(refs.data(), n, axis, keys.data(), tmp.data(), suffix.data(), chunks);
+    r.split = find_object_split(refs.data(), n, axis, keys.data(), tmp.data(), sorted.data(), chunks);
     if (r.split.valid()) r.order.assign(r.split.order, r.split.order + n);
     return r;
 }
