@@ -21,11 +21,11 @@ struct BinArray {
     T* data() { return v; }
 };
 
-// The bin of `bins` over [lo, lo + bins / scale) that holds x (ends clamped). Truncation is
-// the floor from 1 up, and below 1 the bin is 0: no call to floor (which clang makes).
+// The bin of `bins` over [lo, lo + bins / scale) that holds x (ends clamped). Truncation of
+// the clamped value is its floor: no call to floor (which clang makes), and no branch.
 int bin_of(float x, float lo, double scale, int bins) {
     const double t = (double(x) - double(lo)) * scale;
-    return t < 1.0 ? 0 : int(std::min(t, double(bins - 1)));
+    return int(std::clamp(t, 0.0, double(bins - 1)));
 }
 
 // Chops the n references into the bins between the planes plane[0..bins]: grows box[i] by
