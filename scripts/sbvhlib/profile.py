@@ -38,7 +38,7 @@ from . import callgrind, paths, runner
 PHASES: dict[str, str] = {
     "keys": "key computation (centroid sort keys)",
     "sort": "sorts (radix and comparison)",
-    "object_sweep": "object split sweep (suffix boxes, SAH scan)",
+    "object_sweep": "object split sweep (gather, suffix areas, SAH scan)",
     "spatial": "spatial binning and clipping",
     "partition": "partitioning and unsplitting",
     "recursion": "node decisions, leaves, node allocation",
@@ -59,12 +59,12 @@ OTHER_ROWS: dict[str, str] = {
 # (FIND_OBJECT_SPLIT_SORT_CALL): the key loop before it, the sweep after.
 PHASE_RULES: list[tuple[str, str, str]] = [
     ("object_split.cpp", r"(order_key)$", "keys"),
-    ("object_split.cpp", r"(radix_sort|sort_keys|digit)$", "sort"),
+    ("object_split.cpp", r"(radix_sort|radix_sort_bytes|sort_keys|digit)$", "sort"),
     ("object_split.cpp", r"(imbalance|better)$", "object_sweep"),
     ("object_split.cpp", r"find_object_split$", "find_object_split"),
     ("spatial_split.cpp", r".", "spatial"),
-    ("reference.cpp", r"(chop_reference|chop_along(<\d>)?)$", "spatial"),
-    ("reference.cpp", r"split_reference$", "partition"),
+    ("reference.cpp", r"(chop_reference|chop_along(<\d>)?|slabs_holding)$", "spatial"),
+    ("reference.cpp", r"(split_reference|grow_by_edge_point)$", "partition"),
     ("builder.cpp", r"(object_partition|spatial_partition|place_children)$", "partition"),
     ("builder.cpp", r"(Builder::build|make_leaf|may_become_leaf|allocate_nodes)$", "recursion"),
     ("builder.cpp", r"(Builder::Builder|Builder::run|capacity_for|sbvh::build|Builder::~Builder)$", "setup"),
