@@ -100,7 +100,7 @@ def compare(cells: list[Cell], a: dict[str, Path], b: dict[str, Path], threads: 
                 problems += [f"{c.label}: arm {arm} failed: {r.error(500)}" for arm, r in (("a", ra), ("b", rb)) if not r.ok]
                 continue
             problems += [f"{c.label}: {d}" for d in differences(ra.report, rb.report)]
-        label = f"{scene} ({pair}): {len(group)} parameter sets"
+        label = f"{scene} ({pair}): {len(group)} parameter set{'s' if len(group) != 1 else ''}"
         if not problems:
             first = results[(group[0], "a")].report
             tally.ok(label, f"the same trees (defaults: {first['tree_hash']}, order {first['tree_order_hash']})")
