@@ -99,21 +99,20 @@ struct Pair {
 // The planes are non-decreasing, so these slabs are one run, [lo, hi] (never empty). The
 // search starts from the end given (the lowest vertex is near the first slab, the highest
 // near the last), or is binary.
+// The search is a template argument, so that each call is its own inlined loop (gcc kept a
+// run-time choice out of line: 4% of its instructions on bunny).
 enum class From { First, Last, Middle };
-void slabs_holding(float x, const float* planes, int first, int last, From from, int& lo, int& hi) {
-    switch (from) {
-    case From::First:
+template <From from>
+void slabs_holding(float x, const float* planes, int first, int last, int& lo, int& hi) {
+    if constexpr (from == From::First) {
         for (lo = first; lo < last && planes[lo + 1] < x;) ++lo;
         for (hi = lo; hi < last && planes[hi + 1] <= x;) ++hi;
-        return;
-    case From::Last:
+    } else if constexpr (from == From::Last) {
         for (hi = last; hi > first && planes[hi] > x;) --hi;
         for (lo = hi; lo > first && planes[lo] >= x;) --lo;
-        return;
-    case From::Middle:
+    } else {
         lo = int(std::lower_bound(planes + first + 1, planes + last + 1, x) - planes) - 1;
         hi = int(std::upper_bound(planes + lo + 1, planes + last + 1, x) - planes) - 1;
-        return;
     }
 }
 
@@ -179,9 +178,9 @@ void chop_along(const Triangle& triangle, const Bounds& box, const float* planes
     // The slabs that hold each vertex: one, or two where it lies on a plane. The lowest is
     // found from the first slab, the highest from the last.
     int held_lo[3], held_hi[3];
-    for (int n = 0; n < 3; ++n)
-        slabs_holding((*v[n])[axis], planes, first, last, n == 0 ? From::First : n == 2 ? From::Last : From::Middle,
-                      held_lo[n], held_hi[n]);
+    slabs_holding<From::First>(a[axis], planes, first, last, held_lo[0], held_hi[0]);
+    slabs_holding<From::Middle>(b[axis], planes, first, last, held_lo[1], held_hi[1]);
+    slabs_holding<From::Last>(c[axis], planes, first, last, held_lo[2], held_hi[2]);
     // The lowest vertex held by the first slab alone and the highest by the last alone (most
     // chops) join those slabs' sections; any other vertex grows its slabs on its own.
     bool joined[3] = {false, false, false};
