@@ -207,15 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         sys.exit(f"check_variants.py: unknown variants {unknown}; known: {', '.join(known)}")
     catalog = scenes.catalog()
-    if args.scenes:
-        scene_list, skipped = scenes.resolve(args.scenes, catalog)
-        for n, why in skipped:
-            print(f"skip scene {n}: {why}")
-    else:
-        generated, shared, note = scenes.check_scenes(catalog)
-        if note:
-            print(f"note: {note}")
-        scene_list = generated + shared
+    scene_list = scenes.named_or_check_scenes(args.scenes, catalog)
     missing = [s.name for s in scene_list if not s.available]
     if missing:
         sys.exit("check_variants.py: missing scenes (run `make scenes`): " + ", ".join(missing))

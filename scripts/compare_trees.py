@@ -128,16 +128,7 @@ def main(argv: list[str] | None = None) -> int:
 
     if bool(args.a) != bool(args.b):
         sys.exit("compare_trees.py: give both arms as binaries or both as commits")
-    catalog = scenes.catalog()
-    if args.scenes:
-        scene_list, skipped = scenes.resolve(args.scenes, catalog)
-        for n, why in skipped:
-            print(f"skip scene {n}: {why}")
-    else:
-        generated, shared, note = scenes.check_scenes(catalog)
-        if note:
-            print(f"note: {note}")
-        scene_list = generated + shared
+    scene_list = scenes.named_or_check_scenes(args.scenes)
     missing = [s.name for s in scene_list if not s.available]
     if missing or not scene_list:
         print("compare_trees.py: missing scenes (run `make scenes`): " + ", ".join(missing), file=sys.stderr)

@@ -97,10 +97,9 @@ struct Pair {
 // The slabs of [first, last] that hold a vertex at x along the axis: slab i holds it when x
 // lies in [planes[i], planes[i + 1]], the first slab reaching out to -inf and the last to +inf.
 // The planes are non-decreasing, so these slabs are one run, [lo, hi] (never empty). The
-// search starts from the end given (the lowest vertex is near the first slab, the highest
-// near the last), or is binary.
-// The search is a template argument, so that each call is its own inlined loop (gcc kept a
-// run-time choice out of line: 4% of its instructions on bunny).
+// search starts from the end `from` names (the lowest vertex is near the first slab, the
+// highest near the last), or is binary; a template argument, so that gcc inlines each call
+// (a run-time choice it kept out of line: 4% of its instructions on bunny).
 enum class From { First, Last, Middle };
 template <From from>
 void slabs_holding(float x, const float* planes, int first, int last, int& lo, int& hi) {

@@ -18,6 +18,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
 _NAME = re.compile(r"^\((\d+)\)(?: (.*))?$")
 
@@ -39,6 +40,14 @@ def _resolve(table: dict[str, str], value: str, path: Path, n: int) -> str:
     return table[ident]
 
 
+def _open(path: Path) -> TextIO:
+    """One callgrind output file to read, or CallgrindError naming it."""
+    try:
+        return open(path, encoding="utf-8", errors="replace")
+    except OSError as e:
+        raise CallgrindError(f"{path}: cannot open ({e.strerror})")
+
+
 def exclusive_costs(path: Path | str, event: str = "Ir") -> collections.Counter:
     """(object, function) -> exclusive count of `event` in one callgrind output file."""
     path = Path(path)
@@ -49,11 +58,7 @@ def exclusive_costs(path: Path | str, event: str = "Ir") -> collections.Counter:
     ob = fn = "???"
     after_calls = False
     totals = None                     # the file's own total, checked against the sum below
-    try:
-        f = open(path, encoding="utf-8", errors="replace")
-    except OSError as e:
-        raise CallgrindError(f"{path}: cannot open ({e.strerror})")
-    with f:
+    with _open(path) as f:
         for n, line in enumerate(f, 1):
             line = line.rstrip("\n")
             if not line or line.startswith("#"):
@@ -143,11 +148,7 @@ def address_costs(path: Path | str, binary: Path | str) -> AddressCosts:
     in_call = False
     total = None
     names = {str(binary), os.path.realpath(binary)}
-    try:
-        f = open(path, encoding="utf-8", errors="replace")
-    except OSError as e:
-        raise CallgrindError(f"{path}: cannot open ({e.strerror})")
-    with f:
+    with _open(path) as f:
         for n, line in enumerate(f, 1):
             key, _, value = line.rstrip("\n").partition("=")
             if key == "ob":

@@ -105,3 +105,18 @@ def check_scenes(known: dict[str, Scene] | None = None) -> tuple[list[Scene], li
     if not paths.SHARED_SCENES.is_dir():
         return generated, [], f"{paths.SHARED_SCENES} absent: skipping the real scenes, checking generated ones only"
     return generated, [s for s in shared if s.available], None
+
+
+def named_or_check_scenes(names: list[str] | None, known: dict[str, Scene] | None = None) -> list[Scene]:
+    """The scenes `names` gives, else the check scenes (check_scenes): what the checks that take
+    --scenes run on. Prints each name it skips and the note of absent shared scenes."""
+    known = known if known is not None else catalog()
+    if names:
+        found, skipped = resolve(names, known)
+        for n, why in skipped:
+            print(f"skip scene {n}: {why}")
+        return found
+    generated, shared, note = check_scenes(known)
+    if note:
+        print(f"note: {note}")
+    return generated + shared
