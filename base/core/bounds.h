@@ -24,10 +24,11 @@ struct Bounds {
     // Surface area in double: extents up to 2 * FLT_MAX and their products stay finite,
     // and areas of boxes around 1e-30 do not underflow to zero. An empty box has area 0.
     double area() const {
-        if (is_empty()) return 0.0;
         const double dx = double(hi.x) - double(lo.x);
         const double dy = double(hi.y) - double(lo.y);
         const double dz = double(hi.z) - double(lo.z);
+        // is_empty(), from the extents: a difference of two floats rounds to a double of its sign.
+        if ((dx < 0.0) | (dy < 0.0) | (dz < 0.0)) return 0.0;
         return 2.0 * (dx * dy + dy * dz + dz * dx);
     }
 
