@@ -26,7 +26,7 @@ from matplotlib.figure import Figure
 # Each variant's colour follows its place in the registry (black for the base), and its line
 # style its group: dashed for the axis-only variants, dotted for those beyond the paper.
 PALETTE = ["#1f77b4", "#d62728", "#ff7f0e", "#9467bd", "#2ca02c", "#8c564b", "#e377c2", "#bcbd22", "#17becf",
-           "#aec7e8", "#ff9896", "#98df8a", "#393b79", "#637939"]
+           "#aec7e8", "#ff9896", "#98df8a", "#393b79", "#637939", "#843c39", "#7b4173"]
 GROUP_STYLES = {"axis-only": "--", "future": ":"}
 _VARIANTS = registry.load()
 COLORS = {v.name: ("#000000" if v.is_base else PALETTE[(i - 1) % len(PALETTE)]) for i, v in enumerate(_VARIANTS)}
