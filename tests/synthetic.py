@@ -31,6 +31,7 @@ class Model:
     scenes: tuple = (("big", 500000, 4000.0), ("small", 50000, 400.0))
     compilers: tuple = ("gcc", "clang")
     timed_out: list = field(default_factory=list)  # (compiler, variant, threads) stored as time-outs
+    timeouts: int = 3                   # ... each with this many timed-out samples
 
 
 def speedup(m: Model, v: str, c: str, t: int) -> float:
@@ -82,7 +83,7 @@ def write(root: str, name: str, cpus: int, threads: list[int], m: Model, with_re
         rec = {"schema": 2, "key": key, "kind": kind, "preset": "default", "scene": scene, "scene_path": scene,
                "compiler": c, "variant": v, "threads": t, "arm": arm, "spec": {}, "status": "ok", "samples": samples,
                "machine": meta, "git": meta["git"], "precision": {"target": 0.03, "reached": True},
-               "report": samples[-1]["report"] if samples else None, **extra}
+               "report": next((s["report"] for s in reversed(samples) if "report" in s), None), **extra}
         files.write_json_atomic(os.path.join(pdir, "cells", key + ".json"), rec)
 
     def build_samples(scene, tris, base_ms, c, v, t):
@@ -103,9 +104,11 @@ def write(root: str, name: str, cpus: int, threads: list[int], m: Model, with_re
         for c in m.compilers:
             for v in VARIANTS:
                 for t in ([1] if v == BASE else threads):
-                    if (c, v, t) in m.timed_out:
-                        record("build", scene, c, v, t, [], status="timed_out", timeout_s=60.0,
-                               build_ms_mean_lower_bound=base_ms * 6, partial_build_ms=[base_ms * 6])
+                    if (c, v, t) in m.timed_out:  # m.timeouts samples, each timed out at 6x the base
+                        bound = {"status": "timed_out", "timeout_s": 60.0, "build_ms_mean_lower_bound": base_ms * 6}
+                        record("build", scene, c, v, t, [dict(bound, round=r) for r in range(m.timeouts)],
+                               status="timed_out", timeout_s=60.0, build_ms_mean_lower_bound=base_ms * 6,
+                               partial_build_ms=[base_ms * 6])
                         continue
                     record("build", scene, c, v, t, build_samples(scene, tris, base_ms, c, v, t))
     for arm in range(2):

@@ -113,6 +113,23 @@ def test_holm():
     assert math.isnan(stats.holm([0.01, float("nan")])[1])
 
 
+def test_a_controls_power_is_its_tests_rejection_rate():
+    import numpy as np
+    rng = np.random.default_rng(3)
+    x, y = np.exp(rng.normal(0, 0.03, 40)), np.exp(rng.normal(0, 0.03, 40))
+    # No effect: the test rejects at about its level, never far above it.
+    assert stats.power_of_shift(x, y, 0.0, 0.05) < 0.09
+    # 3% with 3% noise and 40 a side is found nearly always; with 5 a side and 10% noise rarely.
+    assert stats.power_of_shift(x, y, 0.03, 0.05) > 0.9
+    wide = np.exp(rng.normal(0, 0.10, 5))
+    assert stats.power_of_shift(wide, wide[::-1], 0.03, 0.05) < 0.2
+    # The samples a 3% effect needs grow with the square of the spread: about 4x for 2x.
+    n1 = stats.samples_for_power(x, y, 0.03, 0.05)
+    n2 = stats.samples_for_power(x ** 2, y ** 2, 0.03, 0.05)
+    assert 10 <= n1 <= 26 and 3.0 <= n2 / n1 <= 5.0, (n1, n2)  # about 2 (2.8 x 3% / 3%)^2 / 0.955 = 17
+    assert stats.power_of_shift([1.0], y, 0.03, 0.05) != stats.power_of_shift([1.0], y, 0.03, 0.05)  # nan
+
+
 def test_hierarchical_ratio():
     slow = [list(10.5 + 0.05 * np.arange(5)) for _ in range(4)]
     fast = [list(10.0 + 0.05 * np.arange(5)) for _ in range(4)]

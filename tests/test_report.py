@@ -81,7 +81,52 @@ def test_a_timed_out_regression_counts_as_a_lower_bound(tmp_path):
     model = synthetic.Model(holds=True, timed_out=[("gcc", "ParallelFor", 2)])
     v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], model)])
     assert v["7a"] == report.HOLDS, v["7a"]
-    assert "a lower bound" in text
+    assert "a lower bound, the smallest of 3 samples" in text
+
+
+def test_one_timed_out_sample_does_not_decide_a_regression(tmp_path):
+    # A single time-out could be a stall of the host: 7a wants 3 samples of a cell.
+    model = synthetic.Model(holds=True, timed_out=[("gcc", "ParallelFor", 2)], timeouts=1)
+    v, text = verdicts(tmp_path, [("synth-2c", 2, [1, 2], model)])
+    assert v["7a"] == report.INCONCLUSIVE, v["7a"]
+    assert "fewer than 3 samples" in text
+
+
+def _one_variant_set(tmp_path, variant_of=lambda i: "NoOpenMP"):
+    from sbvhlib import results as resultslib
+    cells = [{"kind": "build", "scene": "s", "compiler": "gcc", "variant": variant_of(i), "threads": 1 + i,
+              "samples": [{"status": "ok", "value": 10.0, "report": {"sah": 20.0, "tree_hash": "cafe"}}] * 3}
+             for i in range(2)]
+    return resultslib.MachineResults("m", str(tmp_path / "m" / "bench"), "bench", {}, cells)
+
+
+def test_claim_9_needs_a_scene_built_by_more_than_one_variant(tmp_path):
+    from sbvhlib.report.claims import claim9
+    from sbvhlib.report.controls import Context
+    alone = claim9(Context(_one_variant_set(tmp_path)))[0]
+    assert alone.verdict == report.UNTESTABLE and "not compared (only NoOpenMP)" in "\n".join(alone.lines)
+    two = claim9(Context(_one_variant_set(tmp_path, lambda i: ["NoOpenMP", "Tasks"][i])))[0]
+    assert two.verdict == report.HOLDS, two.why
+
+
+def test_locality_judges_tasks_against_taskingonly_as_well(tmp_path):
+    # Tasks' extra misses over the base's order that TaskingOnly's order has as well are not
+    # what the claim singles out: the comparison against TaskingOnly contradicts it.
+    from sbvhlib import results as resultslib
+    from sbvhlib.report.claims import locality_part
+
+    def cell(v, misses):
+        loc = {"node_fetches_per_ray": 30.0, "layout": {}, "misses_per_ray": {"gpu": {"l1": misses}}}
+        return {"kind": "render", "scene": "s", "compiler": "clang", "variant": v, "threads": 1 if v == "NoOpenMP" else 2,
+                "samples": [{"status": "ok", "value": 1.0, "report": {"kernel_ms": [1.0], "locality": loc}}] * 3}
+
+    mr = resultslib.MachineResults("m", str(tmp_path), "default", {},
+                                   [cell("NoOpenMP", 3.0), cell("TaskingOnly", 3.3), cell("Tasks", 3.3),
+                                    cell("Taskloop", 3.3)])
+    part = locality_part(mr)
+    text = "\n".join(part.lines)
+    assert "Tasks / NoOpenMP" in text and "Tasks / TaskingOnly" in text
+    assert part.verdict == report.FAILS, part.why
 
 
 def test_a_machine_with_only_the_beyond_presets_gives_no_paper_verdict(tmp_path):
@@ -226,3 +271,19 @@ def test_the_noise_floor_is_the_identical_arms_bias_only_where_one_shows(tmp_pat
     at0 = {r.split("|")[1].strip(): r.split("|")[3].strip() for r in rows}
     at5 = {r.split("|")[1].strip(): r.split("|")[-2].strip() for r in rows}
     assert at0["8"] == report.HOLDS and at5["8"] == f"**{report.INCONCLUSIVE}**", (at0["8"], at5["8"])
+
+
+def test_two_cells_are_compared_only_over_the_rounds_both_were_sampled_in(tmp_path):
+    # A cell that reached its precision after 6 rounds is compared with its partner's first 6,
+    # not with the 10 that met later host spells too.
+    from sbvhlib import results as resultslib
+
+    def cell(v, t, rounds, ms):
+        return {"kind": "build", "scene": "s", "compiler": "gcc", "variant": v, "threads": t,
+                "samples": [{"status": "ok", "round": r, "value": ms + r, "report": {}} for r in rounds]}
+
+    mr = resultslib.MachineResults("m", str(tmp_path), "default", {},
+                                   [cell("NoOpenMP", 1, range(10), 100.0), cell("Tasks", 2, [0, 1, 2, 3, 5, 7], 50.0)])
+    base, tasks = mr.pair_ms("s", "gcc", ("NoOpenMP", 1), ("Tasks", 2))
+    assert base == [100.0, 101.0, 102.0, 103.0, 105.0, 107.0] and tasks == [50.0, 51.0, 52.0, 53.0, 55.0, 57.0]
+    assert len(mr.build_ms("s", "gcc", "NoOpenMP", 1)) == 10

@@ -189,8 +189,11 @@ def test_timeout_is_recorded_as_a_lower_bound_and_kept(fake_env, monkeypatch):
     assert rec["status"] == "timed_out"
     assert rec["partial_build_ms"] == [500.0], f"the completed warm-up build is kept: {rec['partial_build_ms']}"
     assert rec["build_ms_mean_lower_bound"] > 0
+    timed_out = [s for s in rec["samples"] if s["status"] == "timed_out"]
+    assert len(timed_out) == presets.Sampling(1, 1).timeouts == 3, "sampled until 3 samples timed out (claim 7a)"
+    assert all(s["build_ms_mean_lower_bound"] > 0 for s in timed_out), "each sample keeps its own bound"
     n = len(fx.calls())
-    assert run_sweep(argv) == 0 and len(fx.calls()) == n, "a timed-out cell is not measured again"
+    assert run_sweep(argv) == 0 and len(fx.calls()) == n, "a cell with its time-outs is not measured again"
     assert run_sweep(argv + ["--retry-timeouts"]) == 0 and len(fx.calls()) == n + 1, "--retry-timeouts does"
 
 
@@ -275,9 +278,10 @@ def test_manycore_preset_cells(fake_env):
     want = sorted([("build", c, "NoOpenMP", 1) for c in ("gcc", "clang")] +
                   [("build", c, v, t) for c in ("gcc", "clang") for v in MANYCORE_TASKING for t in (2, 4, 8, 12, 16)] +
                   [("build", c, v, t) for c in ("gcc", "clang") for v in MANYCORE_AXIS_ONLY for t in (3, 16)] +
-                  [("build", c, "ParallelFor", t) for c in ("gcc", "clang") for t in (2, 8, 16)])
+                  [("build", c, "ParallelFor", t) for c in ("gcc", "clang") for t in (2, 8, 16)] +
+                  [("noise", "clang", "NoOpenMP", 1)] * 2)  # its two identical arms
     assert got == want
-    assert cfg.warmup == 0 and cfg.reps == 1 and cfg.render is None and cfg.noise is None
+    assert cfg.warmup == 0 and cfg.reps == 1 and cfg.render is None and cfg.noise == presets.PRESETS["manycore"].noise
     # --threads replaces every variant's thread counts, as it does elsewhere.
     cfg, scenes, _ = sweeplib.configure(sweep.parse_args(["--preset", "manycore", "--build", fx.build, "--scenes",
                                                        fx.scenes[0], "--threads", "1", "4"]))
@@ -295,7 +299,18 @@ def test_target_preset_cells(fake_env):
     if cfg.embree:
         want.append((cfg.embree, "Embree", 2))
     assert got == sorted(want)
-    assert cfg.render is None and cfg.noise is None and cfg.sampling.precision == 0.02
+    assert cfg.render is None and cfg.noise == presets.PRESETS["target"].noise and cfg.sampling.precision == 0.02
+
+
+def test_every_preset_that_compares_has_noise_arms_sampled_for_power():
+    # Issue 42: identical arms in every preset, 40 an arm where the budget allows (3% at 80%
+    # power with the 3-4% spread of a sample here); `large` compares nothing, `smoke` is a test.
+    for name, p in presets.PRESETS.items():
+        if name == "large":
+            assert p.noise is None
+        elif name != "smoke":
+            assert p.noise is not None and p.noise.arms == 2, name
+            assert p.noise.sampling.min_samples >= 40 and p.noise.sampling == presets.NOISE_SAMPLES, name
 
 
 def test_large_preset_cells_verify_their_builds(fake_env):

@@ -24,10 +24,13 @@ def pixels(size: str) -> int:
 @dataclass(frozen=True)
 class Sampling:
     """How many samples (processes) a cell gets: at least min_samples, then more while its
-    median's 95% interval is wider than +/- precision, up to max_samples."""
+    median's 95% interval is wider than +/- precision, up to max_samples. A cell that timed out
+    is sampled until `timeouts` of its samples have (each a lower bound on its time; claim 7a
+    reads no fewer than 3), then no more."""
     min_samples: int
     max_samples: int
     precision: float = 0.03
+    timeouts: int = 3
 
 
 # The variants whose recursion is parallel, so whose node order changes from build to build,
@@ -67,8 +70,11 @@ class ConvergencePreset:
 @dataclass(frozen=True)
 class NoisePreset:
     """The noise floor: one binary on one scene as `arms` identical cells, interleaved like
-    any other; their ratio would be 1 on a quiet machine, and its spread is the smallest
-    effect the machine can show."""
+    any other; their ratio would be 1 on a quiet machine, and an interval of it that excludes 1
+    is a bias of the machine or the schedule (the report's floor). Every preset that compares
+    cells has one, sampled to NOISE_SAMPLES an arm where its budget allows (once the other
+    cells have their samples, rounds of the two arms alone go on): with the 3-4% spread of one
+    sample here, 40 give a 3% difference 80% power (the report prints the power reached)."""
     scene: str
     compiler: str
     variant: str
@@ -103,6 +109,13 @@ class Preset:
     verify: bool = False                # build samples also verify their tree (sbvh build --verify)
 
 
+NOISE_SAMPLES = Sampling(40, 40, 0.0)
+
+
+def noise_arms(scene: str, compiler: str) -> NoisePreset:
+    return NoisePreset(scene, compiler, BASE, 2, NOISE_SAMPLES)
+
+
 PRESETS = {
     "smoke": Preset(
         scenes=("interior-10k", "hairball-10k", "spanning"), threads=(1, 2), warmup=1, reps=2,
@@ -120,23 +133,21 @@ PRESETS = {
         sampling=Sampling(6, 10), budget_s=56 * 60,
         render=RenderPreset(None, ("clang",), "256x256", 16, 5, Sampling(3, 3)),
         convergence=ConvergencePreset(None, (BASE,), ("clang",), "512x512", 512, 2),
-        noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(6, 10)), timeout_min=20.0,
-        parallel_only_from=500_000),
+        noise=noise_arms("interior-100k", "gcc"), timeout_min=20.0, parallel_only_from=500_000),
     "paper": Preset(
         scenes=tuple(PAPER_SCENES), threads=None, warmup=1, reps=1, sampling=Sampling(6, 12), budget_s=12 * 3600,
         render=RenderPreset(None, ("gcc", "clang"), "512x512", 32, 5, Sampling(5, 5)),
         convergence=ConvergencePreset(None, (BASE, "Tasks"), ("clang",), "512x512", 2048, 3),
-        noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(6, 12)),
-        timeout_factor=6.0, timeout_min=120.0, timeout_max=3600.0),
+        noise=noise_arms("interior-100k", "gcc"), timeout_factor=6.0, timeout_min=120.0, timeout_max=3600.0),
     "bench": Preset(
         scenes=("bunny", "dragon"), threads=(1,), warmup=1, reps=1, sampling=Sampling(6, 10), budget_s=20 * 60,
-        variants=(BASE,)),
+        variants=(BASE,), noise=noise_arms("bunny", "gcc")),
     "bench-variants": Preset(
         scenes=("dragon", "hairball-200k"), threads=(1, 2), warmup=1, reps=1, sampling=Sampling(6, 8),
-        budget_s=60 * 60, embree=True),
+        budget_s=60 * 60, embree=True, noise=noise_arms("hairball-200k", "gcc")),
     "noise": Preset(
         scenes=("interior-100k",), threads=(1,), warmup=1, reps=1, sampling=Sampling(0, 0), budget_s=15 * 60,
-        variants=(BASE,), noise=NoisePreset("interior-100k", "gcc", BASE, 2, Sampling(12, 30, 0.01))),
+        variants=(BASE,), noise=noise_arms("interior-100k", "gcc")),
     # A 16-core machine in 9 minutes, all included (README "Carrying the binaries"): the claims
     # that need more than 2 threads (1: 8 threads; 2: Tasks/Taskloop over TaskingOnly at 8; 4:
     # the scaling of the largest scene; 6: the axis-only variants at 3 threads and past them;
@@ -152,6 +163,8 @@ PRESETS = {
     # build each) and ParallelFor at few thread counts. Verdicts need about 5 samples a side
     # (a one-sided Mann-Whitney of 3 against 3 cannot go below p = 0.05, before Holm's
     # correction): run the same command again to resume and add rounds.
+    # Its noise arms are two more dragon cells at 1 thread (clang): two serial builds a round
+    # out of the budget, so that the floor of these verdicts is this machine's own.
     # The worst case stays within 9 minutes: no sample starts after budget_s, and none runs
     # longer than timeout_max (a time-out of 2.5x the base is also claim 7a's 2x bound).
     "manycore": Preset(
@@ -160,6 +173,7 @@ PRESETS = {
                                    "NoTaskingFor", "ParallelFor"),
         variant_threads=(("NoTaskingTasks", (3, 16)), ("NoTaskingTaskloop", (3, 16)), ("NoTaskingFor", (3, 16)),
                          ("ParallelFor", (2, 8, 16))),
+        noise=noise_arms("dragon", "clang"),
         timeout_factor=2.5, timeout_min=5.0, timeout_max=40.0, parallel_only_from=0),
     # The variants beyond the paper (issue 12) against the best paper variants at 2 threads
     # (TaskingOnly with clang, Tasks with gcc: bench_variants) and the base, clang only (the
@@ -170,7 +184,8 @@ PRESETS = {
     "beyond": Preset(
         scenes=("dragon", "hairball-300k", "hairball-200k", "interior-100k"), threads=(1, 2), warmup=1, reps=1,
         sampling=Sampling(6, 8), budget_s=30 * 60, compilers=("clang",),
-        variants=(BASE, "TaskingOnly", "Tasks") + tuple(registry.group("future")), embree=True),
+        variants=(BASE, "TaskingOnly", "Tasks") + tuple(registry.group("future")), embree=True,
+        noise=noise_arms("interior-100k", "clang")),
     # Issue 12's two targets on dragon, measured to the precision they need: the beyond preset's
     # 6-8 samples a cell left both "not resolved" (intervals of +/-5-10% around 1.78x against
     # 1.9x, and around 1.04 for Embree against ours). Only what the targets compare: NoOpenMP
@@ -186,7 +201,7 @@ PRESETS = {
         sampling=Sampling(12, 24, 0.02), budget_s=32 * 60, compilers=("clang",),
         variants=(BASE, "TaskingOnly", "FutureLeafFirst", "FutureTaskCutoff", "FutureLeafFirstParallelTop",
                   "FutureParallelTopSerialBottom", "FutureNodeChunks"),
-        parallel_only_from=0, embree=True),
+        parallel_only_from=0, embree=True, noise=noise_arms("interior-100k", "clang")),
     # The two cut-offs swept over 2^8 .. 2^16 references at 2 threads (the paper's section 7:
     # "finding an appropriate metric that can be used for tuning the task creation"):
     # FutureTaskCutoff's if/final/mergeable and FutureParallelTopSerialBottom's plain recursion.
@@ -195,13 +210,15 @@ PRESETS = {
         scenes=("dragon", "hairball-200k", "interior-100k"), threads=(2,), warmup=1, reps=1,
         sampling=Sampling(6, 6), budget_s=28 * 60, compilers=("clang",),
         variants=(BASE,) + tuple(f"{v}@{2 ** k}" for v in ("FutureTaskCutoff", "FutureParallelTopSerialBottom")
-                                 for k in range(8, 17))),
+                                 for k in range(8, 17)),
+        noise=noise_arms("interior-100k", "clang")),
     # The paper's largest scene size (Powerplant, 12,759,246 triangles) as interior-12.8m,
     # generated on demand (issue 43): it builds, verifies and renders with the base, the fastest
     # paper variant (TaskingOnly) and the fastest beyond it (FutureNodeChunks) at 1 and 2
     # threads, with both compilers. Each build sample also verifies its tree, after the clock;
     # each report records the process's peak memory and the pool's slack. One sample a cell,
-    # no warm-up build: what it takes and that it works, not a comparison. Not in make test.
+    # no warm-up build: what it takes and that it works, not a comparison (so no noise arms: a
+    # floor would have nothing to bound). Not in make test.
     "large": Preset(
         scenes=("interior-12.8m",), threads=(1, 2), warmup=0, reps=1, sampling=Sampling(1, 1), budget_s=60 * 60,
         variants=(BASE, "TaskingOnly", "FutureNodeChunks"),

@@ -147,6 +147,16 @@ class MachineResults:
         c = self.build_cell(scene, compiler, variant, threads)
         return [(s.get("round"), s["value"]) for s in valid_samples(c)] if c else []
 
+    def pair_ms(self, scene: str, compiler: str, a: tuple[str, int], b: tuple[str, int]) -> tuple[list[float], list[float]]:
+        """Two cells' samples, (variant, threads) each, from the rounds both were sampled in: a
+        cell that stopped early covers fewer rounds than its partner, whose later rounds met
+        other host spells. Records without rounds (none here now) are taken whole."""
+        ra, rb = self.build_rounds(scene, compiler, *a), self.build_rounds(scene, compiler, *b)
+        if any(r is None for r, _ in ra + rb):
+            return [v for _, v in ra], [v for _, v in rb]
+        common = {r for r, _ in ra} & {r for r, _ in rb}
+        return [v for r, v in ra if r in common], [v for r, v in rb if r in common]
+
     def timed_out(self, scene: str, compiler: str, variant: str, threads: int) -> dict | None:
         c = self.build_cell(scene, compiler, variant, threads)
         return c if c is not None and c.get("status") == "timed_out" else None
@@ -221,16 +231,34 @@ def load(root: str | Path, preset: str = "auto", skipped: list[Skipped] | None =
             chosen = [preset] if preset in available else []
         if not chosen:
             continue
-        pdir = os.path.join(folder, chosen[0])
-        cells = []
-        for dirpath, _, files in os.walk(os.path.join(pdir, "cells")):
-            for f in sorted(files):
-                if f.endswith(".json") and not f.startswith("."):
-                    d = read_json(os.path.join(dirpath, f))
-                    if d and d.get("schema") == 2 and "kind" in d and "scene" in d:
-                        cells.append(d)
-        meta = read_json(os.path.join(pdir, "machine.json"))
-        if meta is None and cells:
-            meta = cells[0].get("machine")
-        out[name] = MachineResults(name, pdir, chosen[0], meta, cells, read_json(os.path.join(pdir, "rounds.json")))
+        out[name] = load_set(name, os.path.join(folder, chosen[0]))
+    return out
+
+
+def load_set(name: str, pdir: str | Path) -> MachineResults:
+    """One result set, RESULTS/<machine>/<preset>, of the machine `name`."""
+    pdir = str(pdir)
+    cells = []
+    for dirpath, _, files in os.walk(os.path.join(pdir, "cells")):
+        for f in sorted(files):
+            if f.endswith(".json") and not f.startswith("."):
+                d = read_json(os.path.join(dirpath, f))
+                if d and d.get("schema") == 2 and "kind" in d and "scene" in d:
+                    cells.append(d)
+    meta = read_json(os.path.join(pdir, "machine.json"))
+    if meta is None and cells:
+        meta = cells[0].get("machine")
+    return MachineResults(name, pdir, os.path.basename(pdir), meta, cells, read_json(os.path.join(pdir, "rounds.json")))
+
+
+def every_set(mr: MachineResults) -> list[MachineResults]:
+    """Every result set of mr's machine (mr itself among them), the study's and those apart
+    from it alike, in PRESET_ORDER: for the checks that any set can make (claim 9's trees)."""
+    folder = os.path.dirname(mr.folder)
+    out = []
+    for p in PRESET_ORDER:
+        if p == mr.preset:
+            out.append(mr)
+        elif os.path.isdir(os.path.join(folder, p, "cells")):
+            out.append(load_set(mr.name, os.path.join(folder, p)))
     return out

@@ -193,6 +193,68 @@ def min_p_two_sided(n1: int, n2: int) -> float:
     return min(1.0, 2.0 / math.comb(n1 + n2, n1))
 
 
+POWER_B = 2000  # resamples of a power estimate: +/-1 point of power at 80%
+POWER_LIMIT = 200  # samples_for_power looks no further than this many an arm
+
+
+def _log_residuals(x: Sequence[float], y: Sequence[float]) -> np.ndarray:
+    lx, ly = np.log(np.asarray(x, dtype=float)), np.log(np.asarray(y, dtype=float))
+    return np.concatenate([lx - np.median(lx), ly - np.median(ly)])
+
+
+def _resampled_power(res: np.ndarray, m: int, n: int, effect: float, alpha: float, b: int, seed: int) -> float:
+    """The share of b draws of m and n values from the residuals `res`, the first shifted by
+    log(1 + effect), that the exact two-sided Mann-Whitney test at alpha rejects (its rejection
+    region from the U distribution)."""
+    rng = np.random.default_rng(seed)
+    xs = rng.choice(res, size=(b, m)) + math.log1p(effect)
+    ys = rng.choice(res, size=(b, n))
+    gt = (xs[:, :, None] > ys[:, None, :]).sum(axis=(1, 2))
+    u = gt + 0.5 * (xs[:, :, None] == ys[:, None, :]).sum(axis=(1, 2))
+    k = _rank_k(m, n, alpha / 2.0)  # reject where U < k or U > m n - k
+    return float(np.mean((u < k) | (u > m * n - k))) if k > 0 else 0.0
+
+
+def power_of_shift(x: Sequence[float], y: Sequence[float], effect: float, alpha: float,
+                   b: int = POWER_B, seed: int = SEED) -> float:
+    """The power of a two-sided Mann-Whitney test at `alpha`, with these two samples' sizes and
+    spread, to find a ratio of 1 + effect: the samples' log residuals (each about its own
+    median) drawn again with replacement, one arm shifted by log(1 + effect), and the share of
+    the resamples the exact test rejects. nan where either sample has fewer than 2 values."""
+    if len(x) < 2 or len(y) < 2:
+        return NAN
+    return _resampled_power(_log_residuals(x, y), len(x), len(y), effect, alpha, b, seed)
+
+
+def samples_for_power(x: Sequence[float], y: Sequence[float], effect: float, alpha: float,
+                      power: float = 0.8, b: int = 400, seed: int = SEED) -> int | None:
+    return _samples_for_power(tuple(map(float, x)), tuple(map(float, y)), effect, alpha, power, b, seed)
+
+
+@lru_cache(maxsize=1024)  # the report judges every claim again at other floors, on the same controls
+def _samples_for_power(x: tuple, y: tuple, effect: float, alpha: float, power: float, b: int,
+                       seed: int) -> int | None:
+    """The fewest samples per arm at which the same resampling (power_of_shift, from these
+    samples' residuals) reaches `power`: found by doubling, then bisection. None where the
+    spread is unknown (fewer than 2 samples an arm) or more than POWER_LIMIT would be needed."""
+    if len(x) < 2 or len(y) < 2:
+        return None
+    res = _log_residuals(x, y)
+
+    def enough(n: int) -> bool:
+        return _resampled_power(res, n, n, effect, alpha, b, seed) >= power
+
+    lo, hi = 2, 3
+    while not enough(hi):
+        if hi >= POWER_LIMIT:
+            return None
+        lo, hi = hi, min(2 * hi, POWER_LIMIT)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if enough(mid) else (mid, hi)
+    return hi
+
+
 # ---------------------------------------------------------------- grouped samples (renders)
 
 def hierarchical_ratio(x_groups: Sequence[Sequence[float]], y_groups: Sequence[Sequence[float]],

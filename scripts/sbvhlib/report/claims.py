@@ -23,9 +23,11 @@ from .rules import (
     LOCALITY_CACHE,
     LOCALITY_LEVEL,
     LOCALITY_MARGIN,
+    LOCALITY_REFS,
     NOTASKING,
     NOTEWORTHY,
     REGRESSION,
+    REGRESSION_SAMPLES,
     RENDER_MARGIN,
     SAH_MARGIN,
     SMALL_COST,
@@ -75,11 +77,12 @@ def claim1(ctx: Context) -> list[Part]:
                     best = (v, b)
             if not best:
                 continue
+            base, b = mr.pair_ms(scene, c, (BASE, 1), (best[0], t))
             if t >= 8:
-                cases.append(greater_than(base, best[1], max(SPEEDUP_8, 1 + ctx.margin(0)), SPEEDUP_8,
+                cases.append(greater_than(base, b, max(SPEEDUP_8, 1 + ctx.margin(0)), SPEEDUP_8,
                                           f"{scene} {c} {best[0]} at 8 threads", (scene, c), f"speedup >= {SPEEDUP_8:g}x"))
             else:
-                r, ci = stats.ratio(base, best[1])
+                r, ci = stats.ratio(base, b)
                 context.append([scene, c, t, best[0], fmt_ratio(r, ci)])
     if t < 8:
         return [Part(UNTESTABLE, f"needs 8 threads; the data go to {t}",
@@ -97,9 +100,8 @@ def claim2(ctx: Context) -> list[Part]:
     m = ctx.margin(GAIN_MARGIN)
     for scene in mr.scenes():
         for c in mr.compilers():
-            ref = mr.build_ms(scene, c, "TaskingOnly", t)
             for v in ("Tasks", "Taskloop"):
-                b = mr.build_ms(scene, c, v, t)
+                ref, b = mr.pair_ms(scene, c, ("TaskingOnly", t), (v, t))
                 if ref and b:
                     case = greater_than(ref, b, 1 + m, 1 + GAIN_MARGIN, f"{scene} {c} {v} vs TaskingOnly, {t} thr.",
                                         (scene, c), f"TaskingOnly / {v} > {1 + GAIN_MARGIN:.3f}")
@@ -125,7 +127,7 @@ def claim3(ctx: Context) -> list[Part]:
                 if t < 2:
                     continue
                 for a, b in (("Tasks", "Taskloop"), ("NoTaskingTasks", "NoTaskingTaskloop")):
-                    xa, xb = mr.build_ms(scene, c, a, t), mr.build_ms(scene, c, b, t)
+                    xa, xb = mr.pair_ms(scene, c, (a, t), (b, t))
                     if xa and xb:
                         cases.append(between(xa, xb, 1 - TIME_MARGIN, 1 + TIME_MARGIN, 1 - m, 1 + m,
                                              f"{scene} {c} {a} / {b}, {t} thr.", (scene, c),
@@ -270,15 +272,19 @@ def misses_per_ray(loc: dict) -> float | None:
 def locality_part(mr: resultslib.MachineResults) -> Part:
     """Claim 5d, deterministic: the cache-model replay of every fresh build's rays (sbvh
     render --locality). Each build's count is exact for its node order, so the fresh builds'
-    range is the whole uncertainty; no test is needed or done."""
+    range is the whole uncertainty; no test is needed or done. Tasks and Taskloop are judged
+    against the base and against TaskingOnly, whose recursion is tasks too but whose axis
+    searches are not: what the claim singles out in them is the second."""
     cases, rows = [], []
     for scene in mr.scenes("render"):
         for c in mr.render_compilers(scene):
-            base = [misses_per_ray(x) for x in mr.render_locality(scene, c, BASE)]
-            base = [x for x in base if x is not None]
-            if not base:
+            refs = {}   # the median misses per ray of each reference variant's fresh builds
+            for ref in LOCALITY_REFS:
+                got = [x for x in map(misses_per_ray, mr.render_locality(scene, c, ref)) if x is not None]
+                if got:
+                    refs[ref] = stats.median(got)
+            if BASE not in refs:
                 continue
-            b = stats.median(base)
             for v in [BASE] + tasking_variants(mr):
                 locs = mr.render_locality(scene, c, v)
                 if not locs:
@@ -295,19 +301,20 @@ def locality_part(mr: resultslib.MachineResults) -> Part:
                              f"{stats.median([y.get('next_is_child_share', float('nan')) for y in lay]):.3f}"] +
                             [f"{min(caches.get(k, [float('nan')])):.3f}-{max(caches.get(k, [float('nan')])):.3f}"
                              for k in ("gpu l1", "gpu l2", "cpu l1", "cpu l2")])
-                if v not in ("Tasks", "Taskloop") or not b:
+                if v not in ("Tasks", "Taskloop"):
                     continue
-                ratios = sorted(x / b for x in per if x is not None)
-                if not ratios:
-                    continue
-                case = Case(f"{scene}, trees by {c}: {v} / {BASE}", (scene, c), stats.median(ratios),
-                            (ratios[0], ratios[-1]), threshold=f"{LOCALITY_CACHE} {LOCALITY_LEVEL} misses ratio > "
-                                                               f"{1 + LOCALITY_MARGIN:.2f}")
-                case.fixed = (SUPPORT if ratios[0] > 1 + LOCALITY_MARGIN else
-                              CONTRA if ratios[-1] <= 1 + LOCALITY_MARGIN else UNDECIDED)
-                if case.fixed == UNDECIDED:
-                    case.note = "some fresh builds above the margin, some not"
-                cases.append(case)
+                for ref, b in refs.items():
+                    ratios = sorted(x / b for x in per if x is not None)
+                    if not ratios or not b:
+                        continue
+                    case = Case(f"{scene}, trees by {c}: {v} / {ref}", (scene, c), stats.median(ratios),
+                                (ratios[0], ratios[-1]), threshold=f"{LOCALITY_CACHE} {LOCALITY_LEVEL} misses ratio > "
+                                                                   f"{1 + LOCALITY_MARGIN:.2f}")
+                    case.fixed = (SUPPORT if ratios[0] > 1 + LOCALITY_MARGIN else
+                                  CONTRA if ratios[-1] <= 1 + LOCALITY_MARGIN else UNDECIDED)
+                    if case.fixed == UNDECIDED:
+                        case.note = "some fresh builds above the margin, some not"
+                    cases.append(case)
     decide(cases, set())  # deterministic: no test, no null control
     lines = ["Cache-model replay of each fresh build's rays (`sbvh render --locality`, locality/replay.h): misses "
              "per ray, min-max over the fresh builds (exact counts, so the range is all the uncertainty there is); "
@@ -315,8 +322,9 @@ def locality_part(mr: resultslib.MachineResults) -> Part:
              "next node is a child, 1 for depth-first) as medians:", "",
              *table(["scene, compiler", "variant", "fresh builds", "node fetches / ray", "child distance",
                      "next is child", "gpu L1 misses / ray", "gpu L2", "cpu L1", "cpu L2"], rows), "",
-             f"Judged: {LOCALITY_CACHE} {LOCALITY_LEVEL} misses per ray of Tasks and Taskloop against {BASE}'s; "
-             f"the interval column is the fresh builds' range:", "",
+             f"Judged: {LOCALITY_CACHE} {LOCALITY_LEVEL} misses per ray of Tasks and Taskloop against the median "
+             f"of {' and of '.join(LOCALITY_REFS)}'s (every comparison must support the claim); the interval column is "
+             f"the fresh builds' range:", "",
              *table(["comparison", "claim", "ratio [min, max]", "result"], case_rows(cases))]
     if not cases:
         return Part(INCONCLUSIVE, "no locality data: the render cells were measured without --locality (rerun the "
@@ -383,15 +391,13 @@ def claim6(ctx: Context) -> list[Part]:
     gain, best = [], []
     for scene in mr.scenes():
         for c in mr.compilers():
-            base = mr.build_ms(scene, c, BASE, 1)
             for v in NOTASKING:
-                b = mr.build_ms(scene, c, v, tq)
+                base, b = mr.pair_ms(scene, c, (BASE, 1), (v, tq))
                 if base and b:
                     gain.append(greater_than(base, b, 1 + m, 1 + GAIN_MARGIN, f"{scene} {c} {v}, {tq} thr.",
                                              (scene, c), f"NoOpenMP / {v} > {1 + GAIN_MARGIN:.3f}"))
-            f = mr.build_ms(scene, c, "NoTaskingFor", tq)
             for v in NOTASKING:
-                b = mr.build_ms(scene, c, v, tq)
+                b, f = mr.pair_ms(scene, c, (v, tq), ("NoTaskingFor", tq))
                 if v != "NoTaskingFor" and f and b:
                     best.append(greater_than(b, f, 1 + ctx.margin(NOTEWORTHY), 1 + NOTEWORTHY,
                                              f"{scene} {c} {v} / NoTaskingFor, {tq} thr.", (scene, c),
@@ -410,7 +416,7 @@ def claim6(ctx: Context) -> list[Part]:
         for scene in mr.scenes():
             for c in mr.compilers():
                 for v in NOTASKING:
-                    b3, bm = mr.build_ms(scene, c, v, 3), mr.build_ms(scene, c, v, mr.max_threads)
+                    b3, bm = mr.pair_ms(scene, c, (v, 3), (v, mr.max_threads))
                     if b3 and bm:  # no faster with more threads: bm / b3 above 1 - margin
                         stop.append(greater_than(bm, b3, 1 - TIME_MARGIN, 1 - mm,
                                                  f"{scene} {c} {v}, {mr.max_threads} vs 3 thr.", (scene, c),
@@ -420,6 +426,29 @@ def claim6(ctx: Context) -> list[Part]:
         parts.append(Part(vc, whyc, table(["comparison", "claim", interval_column("time ratio", stop), "result"],
                                           case_rows(stop))))
     return parts
+
+
+def timed_out_case(cell: dict, base: Sequence[float], label: str, group: tuple) -> Case:
+    """Claim 7a where a cell timed out: each of its samples bounds the cell's time from below
+    (a finished one by its time, a timed-out one by its time-out over its builds). The
+    smallest bound against the top of the base median's interval supports the regression where
+    it is REGRESSION times or more, from REGRESSION_SAMPLES samples at least (one sample
+    alone could be a stall of the host); no test, no contradiction."""
+    bounds = [s["value"] if s.get("status") == "ok" else s.get("build_ms_mean_lower_bound") or 0.0
+              for s in cell.get("samples", []) if s.get("status") in ("ok", "timed_out")]
+    if not bounds:  # a record of the first time-out rule: its bound is on the record alone
+        bounds = [cell.get("build_ms_mean_lower_bound") or 0.0]
+    bound = min(bounds)
+    lo, hi = stats.median_ci(base)
+    top = hi if hi == hi else max(base)
+    case = Case(label + " / NoOpenMP (timed out)", group, bound / stats.median(base), (bound / top, math.inf),
+                threshold=f">= {REGRESSION:g}x slower")
+    case.fixed = SUPPORT if bound / top >= REGRESSION and len(bounds) >= REGRESSION_SAMPLES else UNDECIDED
+    case.note = (f"a lower bound, the smallest of {len(bounds)} sample{'s' * (len(bounds) != 1)}: timed out after "
+                 f"{cell.get('timeout_s', 0):.0f} s")
+    if len(bounds) < REGRESSION_SAMPLES:
+        case.note += f"; fewer than {REGRESSION_SAMPLES} samples"
+    return case
 
 
 def claim7(ctx: Context) -> list[Part]:
@@ -433,24 +462,22 @@ def claim7(ctx: Context) -> list[Part]:
             for t in mr.threads(scene, c):
                 if t < 2 or not base:
                     continue
-                b = mr.build_ms(scene, c, "ParallelFor", t)
-                tasks = mr.build_ms(scene, c, "Tasks", t)
+                b, base_t = mr.pair_ms(scene, c, ("ParallelFor", t), (BASE, 1))
                 to = mr.timed_out(scene, c, "ParallelFor", t)
                 label = f"{scene} {c} ParallelFor, {t} thr."
                 if c == "gcc":
                     if b and not to:
-                        gcc.append(greater_than(b, base, max(REGRESSION, 1 + ctx.margin(0)), REGRESSION,
-                                                label + " / NoOpenMP", (scene, c), f">= {REGRESSION:g}x slower"))
-                    elif to:  # timed out, perhaps after finished samples: the bound decides
-                        bound = to.get("build_ms_mean_lower_bound") or 0
-                        lo, hi = stats.median_ci(base)
-                        top = hi if hi == hi else max(base)
-                        case = Case(label + " / NoOpenMP (timed out)", (scene, c), bound / stats.median(base),
-                                    (bound / top, math.inf), threshold=f">= {REGRESSION:g}x slower")
-                        case.fixed = SUPPORT if bound / top >= REGRESSION else UNDECIDED
-                        case.note = f"a lower bound: timed out after {to.get('timeout_s', 0):.0f} s"
+                        case = greater_than(b, base_t, max(REGRESSION, 1 + ctx.margin(0)), REGRESSION,
+                                            label + " / NoOpenMP", (scene, c), f">= {REGRESSION:g}x slower")
+                        if len(b) < REGRESSION_SAMPLES:
+                            case.fixed, case.note = UNDECIDED, f"{len(b)} samples, fewer than {REGRESSION_SAMPLES}"
                         gcc.append(case)
-                elif c == "clang" and b and tasks:
+                    elif to:  # timed out, perhaps after finished samples: the samples' bounds decide
+                        gcc.append(timed_out_case(to, base, label, (scene, c)))
+                elif c == "clang":
+                    b, tasks = mr.pair_ms(scene, c, ("ParallelFor", t), ("Tasks", t))
+                    if not (b and tasks):
+                        continue
                     wide = ctx.margin(IN_LINE)
                     clang.append(between(b, tasks, 1 - IN_LINE, 1 + IN_LINE, 1 - wide, 1 + wide, label + " / Tasks",
                                          (scene, c), f"within +/-{100 * IN_LINE:g}% of Tasks"))
@@ -468,10 +495,11 @@ def claim8(ctx: Context) -> list[Part]:
     cases = []
     for scene in mr.scenes():
         for c in mr.compilers():
-            base = mr.build_ms(scene, c, BASE, 1)
             for v in mr.variants():
-                b = mr.build_ms(scene, c, v, 1)
-                if v == BASE or not base or not b:
+                if v == BASE:
+                    continue
+                b, base = mr.pair_ms(scene, c, (v, 1), (BASE, 1))
+                if not base or not b:
                     continue
                 case = between(b, base, 1 + m, 1 + SMALL_COST, 1 + NOTEWORTHY, 1 + max(SMALL_COST, m),
                                f"{scene} {c} {v}, 1 thr.", (scene, c),
@@ -483,33 +511,57 @@ def claim8(ctx: Context) -> list[Part]:
     return [Part(v, why, table(["comparison", "claim", interval_column("time ratio", cases), "result"], case_rows(cases)))]
 
 
-def claim9(ctx: Context) -> list[Part]:
-    mr = ctx.mr
-    rows, bad = [], 0
-    for scene in sorted(set(mr.scenes()) | set(mr.scenes("render")), key=lambda s: -(mr.triangles(s) or 0)):
-        hashes, sahs = set(), []
-        for cell in list(mr.builds.values()) + list(mr.renders.values()):
-            if cell["scene"] != scene:
-                continue
-            for smp in resultslib.valid_samples(cell):
-                rep = smp["report"]
-                sah = rep.get("sah", (rep.get("build") or {}).get("sah"))
-                if sah is not None:
-                    sahs.append(sah)
-                if rep.get("tree_hash"):
-                    hashes.add(rep["tree_hash"])
-        if not sahs:
+def trees_of(mr: resultslib.MachineResults, scene: str) -> tuple[set, set, list]:
+    """(variants, tree hashes, SAHs) over every valid build and render sample of one scene."""
+    variants, hashes, sahs = set(), set(), []
+    for cell in list(mr.builds.values()) + list(mr.renders.values()):
+        if cell["scene"] != scene:
             continue
-        spread = (max(sahs) - min(sahs)) / max(abs(min(sahs)), 1e-300)
-        ok = len(hashes) <= 1 and spread <= SAH_MARGIN
-        bad += not ok
-        rows.append([scene, len(sahs), len(hashes), f"{min(sahs):.6f}", f"{spread:.1e}", "equal" if ok else "DIFFER"])
-    lines = table(["scene", "trees (samples)", "distinct tree_hash", "SAH", "relative SAH spread", "result"], rows)
+        for smp in resultslib.valid_samples(cell):
+            rep = smp["report"]
+            sah = rep.get("sah", (rep.get("build") or {}).get("sah"))
+            if sah is not None:
+                sahs.append(sah)
+                variants.add(cell["variant"])
+            if rep.get("tree_hash"):
+                hashes.add(rep["tree_hash"])
+    return variants, hashes, sahs
+
+
+def claim9(ctx: Context) -> list[Part]:
+    """Deterministic, so any result set can test it: every set of the machine (the study's and
+    those beyond the paper) whose scene was built by more than one variant. A scene built by
+    one variant alone compares nothing and is listed, not counted."""
+    rows, bad, tested, sets = [], 0, 0, []
+    for rs in resultslib.every_set(ctx.mr):
+        scenes = sorted(set(rs.scenes()) | set(rs.scenes("render")), key=lambda s: -(rs.triangles(s) or 0))
+        for scene in scenes:
+            variants, hashes, sahs = trees_of(rs, scene)
+            if not sahs:
+                continue
+            spread = (max(sahs) - min(sahs)) / max(abs(min(sahs)), 1e-300)
+            if len(variants) < 2:
+                result = f"not compared (only {', '.join(sorted(variants))})"
+            else:
+                ok = len(hashes) <= 1 and spread <= SAH_MARGIN
+                tested += 1
+                bad += not ok
+                result = "equal" if ok else "DIFFER"
+                if rs.preset not in sets:
+                    sets.append(rs.preset)
+            rows.append([rs.preset, scene, len(variants), len(sahs), len(hashes), f"{min(sahs):.6f}", f"{spread:.1e}",
+                         result])
+    lines = table(["result set", "scene", "variants", "trees (samples)", "distinct tree_hash", "SAH",
+                   "relative SAH spread", "result"], rows)
     if not rows:
         return [Part(INCONCLUSIVE, "no finished samples", lines)]
+    if not tested:
+        return [Part(UNTESTABLE, "needs a scene built by more than one variant; every result set of this machine "
+                                 "built each scene with one variant only", lines)]
     return [Part(HOLDS if bad == 0 else FAILS,
-                 f"{len(rows) - bad} of {len(rows)} scenes: one tree and an SAH within {100 * SAH_MARGIN:g}% over every "
-                 f"variant, compiler, thread count and sample (deterministic: tree hashes)", lines)]
+                 f"{tested - bad} of {tested} scenes of the result sets {', '.join(sets)}: one tree and an SAH within "
+                 f"{100 * SAH_MARGIN:g}% over every variant, compiler, thread count and sample (deterministic: tree "
+                 f"hashes)", lines)]
 
 
 CLAIMS = [

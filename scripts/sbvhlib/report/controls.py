@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from .. import results as resultslib
 from .. import stats
 from ..markdown import table
-from .rules import ALPHA, BASE, NOTASKING, Case, fmt_p, fmt_ratio
+from .rules import ALPHA, BASE, CONTROL_EFFECT, CONTROL_POWER, NOTASKING, Case, fmt_p, fmt_ratio
 
 
 @dataclass
@@ -51,10 +51,33 @@ def measure_noise(ctx: Context) -> list[str]:
             ctx.floor = abs(r - 1) if biased else 0.0
             ctx.floor_text = (f"{100 * ctx.floor:.1f}%, the bias of {arms_of}, whose interval excludes 1" if biased else
                               f"0 ({arms_of}: no bias shows, the interval includes 1)")
+            ctx.floor_text += "; " + power_text(arms[0], arms[1], ALPHA)
         lines.append(f"Noise floor: {ctx.floor_text}. No effect smaller than it is called a difference.")
     else:
         lines.append("Noise floor: not measured (no noise arms in this result set); no floor is applied.")
     return lines
+
+
+def power_text(x: list[float], y: list[float], alpha: float) -> str:
+    """What a control could find: its power for a CONTROL_EFFECT difference at its level, and
+    about how many samples per arm CONTROL_POWER would take at its spread."""
+    pw = stats.power_of_shift(x, y, CONTROL_EFFECT, alpha)
+    need = stats.samples_for_power(x, y, CONTROL_EFFECT, alpha, CONTROL_POWER)
+    if pw != pw:
+        return f"its power for a {100 * CONTROL_EFFECT:g}% difference is unknown (fewer than 2 samples an arm)"
+    return (f"power {100 * pw:.0f}% to find a {100 * CONTROL_EFFECT:g}% difference at {fmt_p(alpha)} "
+            f"({'as wanted' if pw >= CONTROL_POWER else 'below the ' + f'{100 * CONTROL_POWER:g}% wanted'}; "
+            f"{needed(need)} an arm would give {100 * CONTROL_POWER:g}% at this spread)")
+
+
+def needed(n: int | None) -> str:
+    return f"more than {stats.POWER_LIMIT}" if n is None else f"about {n}"
+
+
+def power_cell(x: list[float], y: list[float], alpha: float) -> str:
+    pw = stats.power_of_shift(x, y, CONTROL_EFFECT, alpha)
+    need = stats.samples_for_power(x, y, CONTROL_EFFECT, alpha, CONTROL_POWER)
+    return "n/a" if pw != pw else f"{100 * pw:.0f}% ({100 * CONTROL_POWER:g}%: {needed(need)} an arm)"
 
 
 def null_controls(ctx: Context) -> None:
@@ -71,14 +94,15 @@ def null_controls(ctx: Context) -> None:
             case = Case(f"{BASE} {scene} {c}: odd / even rounds", (scene, c), r, ci)
             # A control fails when the halves differ: a two-sided test, Holm-corrected below.
             p_diff = min(1.0, 2 * min(stats.shifted_p(odd, even, 1.0, "greater"), stats.shifted_p(odd, even, 1.0, "less")))
-            cases.append((case, p_diff, len(odd), len(even)))
+            cases.append((case, p_diff, odd, even))
     adj = stats.holm([p for _, p, _, _ in cases])
-    for (case, p, n1, n2), pa in zip(cases, adj):
+    first_step = ALPHA / max(1, len(cases))  # Holm's smallest threshold: where one control alone differs
+    for (case, p, odd, even), pa in zip(cases, adj):
         failed = pa == pa and pa < ALPHA
         if failed:
             ctx.failed_controls.add(case.group)
-        rows.append([case.label, f"{n1} / {n2}", fmt_ratio(case.estimate, case.ci), fmt_p(pa),
-                     "FAILED" if failed else "passed"])
+        rows.append([case.label, f"{len(odd)} / {len(even)}", fmt_ratio(case.estimate, case.ci), fmt_p(pa),
+                     power_cell(odd, even, first_step), "FAILED" if failed else "passed"])
     # renders of trees identical to the base's
     rrows, rcases = [], []
     for scene in mr.scenes("render"):
@@ -97,18 +121,23 @@ def null_controls(ctx: Context) -> None:
         if failed:
             biases.append(abs(r - 1))
             ctx.failed_render_controls.add(group)
+        # its power, from the fresh builds' medians (the unit the bootstrap resamples first)
+        pw = power_cell([stats.median(x) for x in g], [stats.median(x) for x in base], 1 - level)
         rrows.append([f"{v} / {BASE} renders, {group[0]} {group[1]}", f"{n1} / {n2} fresh builds",
-                      fmt_ratio(r, ci), "FAILED" if failed else "passed"])
+                      fmt_ratio(r, ci), pw, "FAILED" if failed else "passed"])
     ctx.render_floor = max(biases) if biases else 0.0
     lines = []
     if rows:
         lines += [f"{BASE} split by round parity (the same cell, so the halves must not differ; two-sided "
                   f"Mann-Whitney, Holm over the scenes x compilers):", ""]
-        lines += table(["control", "samples", "ratio [95% interval]", "p (Holm)", "result"], rows) + [""]
+        lines += table(["control", "samples", "ratio [95% interval]", "p (Holm)",
+                        f"power for {100 * CONTROL_EFFECT:g}% at {fmt_p(first_step)}", "result"], rows) + [""]
     if rrows:
         lines += [f"Renders of the axis-only variants' trees, which are {BASE}'s bit for bit (hierarchical "
                   f"bootstrap, {100 * (1 - ALPHA)}% family-wise intervals): the ratio must include 1.", ""]
-        lines += table(["control", "samples", "time ratio [interval]", "result"], rrows) + [""]
+        lines += table(["control", "samples", "time ratio [interval]",
+                        f"power for {100 * CONTROL_EFFECT:g}% (fresh builds' medians, at {fmt_p(1 - level)})",
+                        "result"], rrows) + [""]
         lines += [f"Render noise floor: {100 * ctx.render_floor:.1f}% (the largest bias of a control whose interval "
                   f"excludes 1, else 0); no render-time effect smaller than it is called a difference.", ""]
     if not rows and not rrows:

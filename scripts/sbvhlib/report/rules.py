@@ -19,12 +19,18 @@ SMALL_COST = 0.25         # claim 8: "a small penalty" is below +25%
 NOTEWORTHY = 0.01         # ... and "noteworthy" above +1% (claim 6b: a "minor lead" too)
 IN_LINE = 0.25            # claim 7: clang's ParallelFor "in line with" Tasks: within +-25%
 REGRESSION = 2.0          # claim 7: gcc's "dramatic regressions by several times": at least 2x
+REGRESSION_SAMPLES = 3    # ... shown by 3 samples of the cell at least (each may be a time-out's bound)
 SPEEDUP_8 = 3.0           # claim 1: at least 3x at 8 threads
 SAH_MARGIN = 0.001        # claim 9: SAH within 0.1%
 LOCALITY_MARGIN = 0.01    # claim 5d: a node order "costs misses" when they rise by more than 1%
 LOCALITY_CACHE = "gpu"    # claim 5d judges the GPU-like cache model (the paper rendered on a GPU) ...
 LOCALITY_LEVEL = "l1"     # ... at its first level; every level and model is in the table
+# ... against the base's order and against TaskingOnly's (tasks for the recursion, none for the
+# axes): the claim is about what Tasks and Taskloop add, so both must show it
+LOCALITY_REFS = (BASE, "TaskingOnly")
 SUPERLINEAR = 1.10        # plausibility: a speedup above 1.1 x threads
+CONTROL_EFFECT = 0.03     # a control (identical arms, round parity) should find a 3% difference ...
+CONTROL_POWER = 0.80      # ... with 80% power; each prints the power its samples gave
 FIT_PRECISION = 0.10      # claim 4 fits medians known to +/-10% or better
 
 HOLDS, FAILS, INCONCLUSIVE, UNTESTABLE = "holds", "does not hold", "inconclusive", "cannot be tested on this machine"
@@ -141,7 +147,7 @@ def verdict_of(cases: list[Case], claim_text: str) -> tuple[str, str]:
               if c.estimate == c.estimate and not math.isinf(c.ci[1]) and c.estimate > 0]
     levels = " or ".join(f"{100 * lv:g}%" for lv in sorted({c.level for c in und}, reverse=True))
     need = f"; their {levels} intervals are up to +/-{100 * max(widths):.1f}% wide" if widths else \
-        "; too few samples for an interval (at least 6 per cell)"
+        "; too few samples to decide (a median's interval needs 6 per cell, a time-out's bound 3; the table says how many)"
     return INCONCLUSIVE, f"{len(sup)} of {len(cases)} comparisons support it, {len(und)} undecided{need}"
 
 

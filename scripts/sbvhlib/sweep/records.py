@@ -64,12 +64,19 @@ def precision_of(record: dict, target: float) -> dict:
             "disturbed_samples": sum(1 for s in record["samples"] if s.get("disturbed"))}
 
 
+def timed_out_samples(record: dict) -> int:
+    return sum(1 for s in record["samples"] if s.get("status") == "timed_out")
+
+
 def needs_sample(record: dict, cell: Cell) -> bool:
     """More samples while fewer than min_samples are undisturbed, or while the interval is
     wider than the target and fewer than max_samples are; never more than max_samples x
-    (1 + RETRIES) samples in all, so a machine that disturbs everything cannot hold a sweep."""
-    if record["status"] in ("timed_out", "failed"):
+    (1 + RETRIES) samples in all, so a machine that disturbs everything cannot hold a sweep.
+    A cell that timed out takes samples until Sampling.timeouts of them have timed out."""
+    if record["status"] == "failed":
         return False
+    if record["status"] == "timed_out":
+        return timed_out_samples(record) < cell.sampling.timeouts
     ok = [s for s in record["samples"] if s.get("status") == "ok" and s.get("value") is not None]
     clean = [s for s in ok if not s.get("disturbed")]
     if len(ok) >= cell.sampling.max_samples * (1 + RETRIES):

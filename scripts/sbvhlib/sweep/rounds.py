@@ -177,7 +177,7 @@ class _Sweep:
                     self.stopped = why
                     break
                 record = self.records[cell.key]
-                if record["status"] in ("timed_out", "failed"):
+                if record["status"] in ("timed_out", "failed") and not needs_sample(record, cell):
                     continue
                 self.take_samples(cell, record, rnd["index"], pos)
                 if self.slowed:

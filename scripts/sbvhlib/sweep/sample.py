@@ -167,6 +167,8 @@ def finish_record(record: dict, cell: Cell, sample: dict, machine_meta: dict) ->
         for k in ("partial_build_ms", "build_ms_mean_lower_bound", "timeout_s", "error", "stderr_tail"):
             if k in sample:
                 record[k] = sample[k]
+    elif record["status"] == "timed_out":  # a finished sample after a time-out: the cell stays timed out
+        record["report"] = sample["report"]
     else:
         record["status"] = "ok"
         record["report"] = sample["report"]  # the latest process's report, for its tree and settings
