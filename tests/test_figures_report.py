@@ -130,6 +130,19 @@ def test_a_controls_power_is_its_tests_rejection_rate():
     assert stats.power_of_shift([1.0], y, 0.03, 0.05) != stats.power_of_shift([1.0], y, 0.03, 0.05)  # nan
 
 
+def test_the_smallest_detectable_effect_shrinks_with_samples_and_needs_enough_of_them():
+    import numpy as np
+    rng = np.random.default_rng(5)
+    few = [np.exp(rng.normal(0, 0.03, 3)) for _ in range(2)]
+    six = [np.exp(rng.normal(0, 0.03, 6)) for _ in range(2)]
+    many = [np.exp(rng.normal(0, 0.03, 40)) for _ in range(2)]
+    assert stats.detectable_effect(*few, 0.05) is None  # 3 against 3 never reach p < 0.05 two-sided
+    e6, e40 = stats.detectable_effect(*six, 0.05), stats.detectable_effect(*many, 0.05)
+    assert e6 is not None and e40 is not None and e40 < e6, (e6, e40)
+    assert 0.01 < e40 < 0.04, e40  # about 2.8 x 3% x sqrt(2 / 40 / 0.955) = 1.9%
+    assert stats.power_of_shift(*many, e40, 0.05, b=400) >= 0.8
+
+
 def test_hierarchical_ratio():
     slow = [list(10.5 + 0.05 * np.arange(5)) for _ in range(4)]
     fast = [list(10.0 + 0.05 * np.arange(5)) for _ in range(4)]

@@ -37,6 +37,10 @@ def test_two_threads_cannot_test_the_scaling_claims(tmp_path):
     for k in set(ALL) - set(NEED_MANY):
         assert v[k] == report.HOLDS, (k, v[k])
     assert "Context" in text  # the 2-thread numbers are shown for what cannot be judged
+    # Every render comparison says what it could find (5 fresh builds a side here), every
+    # control its power.
+    assert "80% power for" in text.split("### 5b.")[1].split("### 5c.")[0]
+    assert "power for 3% at" in text and "power" in text.split("- noise floor:")[1].split("\n")[0]
 
 
 def test_the_machine_with_the_most_threads_decides(tmp_path):

@@ -744,3 +744,14 @@ def test_a_record_of_a_clean_commit_is_judged_by_that_commits_sources(tmp_path, 
     assert "other builder sources" in provenance.measured_from_other_sources({"commit": one, "dirty": False}, now)
     assert provenance.measured_from_other_sources({"commit": two, "dirty": False}, now) is None
     assert machine.same_builder({"commit": one, "dirty": True}, now) is None, "a dirty old tree: nothing to hash"
+
+
+def test_renders_give_pocl_a_fixed_thread_count():
+    scene = scenelib.Scene("dragon", None, "shared", 871414)
+    render = sweeplib.Cell("render", scene, "clang", "Tasks", 2, presets.Sampling(6, 6))
+    build = sweeplib.Cell("build", scene, "clang", "Tasks", 2, presets.Sampling(6, 6))
+    env = sweep_sample.render_env(render)
+    n = str(machinelib.cpu_count())
+    assert env["POCL_MAX_PTHREAD_COUNT"] == env["POCL_CPU_MAX_CU_COUNT"] == n and "PATH" in env
+    assert sweep_sample.render_env(build) is None  # builds run in the sweep's own environment
+

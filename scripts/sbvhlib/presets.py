@@ -126,17 +126,19 @@ PRESETS = {
         timeout_min=20.0, timeout_max=120.0),
     # One NoOpenMP build on the 2-core VM: 3.0 s (hairball-200k), 0.8 s (interior-100k),
     # 4.5 s (dragon), gcc; gcc's ParallelFor takes 20-160 s at 2 threads and times out.
+    # Its render cells take 6 fresh builds (one a round): with 3 against 3, as before, no
+    # two-sided test of the fresh builds can reach 5% (Mann-Whitney's smallest p is 0.1).
     # A round of its build cells takes about 8 minutes here, so 6 rounds (the fewest that give
     # a 95% interval of a median), the renders and the convergence ladders fill the budget.
     "default": Preset(
         scenes=("hairball-200k", "interior-100k", "dragon"), threads=None, warmup=1, reps=1,
         sampling=Sampling(6, 10), budget_s=56 * 60,
-        render=RenderPreset(None, ("clang",), "256x256", 16, 5, Sampling(3, 3)),
+        render=RenderPreset(None, ("clang",), "256x256", 16, 5, Sampling(6, 6)),
         convergence=ConvergencePreset(None, (BASE,), ("clang",), "512x512", 512, 2),
         noise=noise_arms("interior-100k", "gcc"), timeout_min=20.0, parallel_only_from=500_000),
     "paper": Preset(
         scenes=tuple(PAPER_SCENES), threads=None, warmup=1, reps=1, sampling=Sampling(6, 12), budget_s=12 * 3600,
-        render=RenderPreset(None, ("gcc", "clang"), "512x512", 32, 5, Sampling(5, 5)),
+        render=RenderPreset(None, ("gcc", "clang"), "512x512", 32, 5, Sampling(6, 6)),
         convergence=ConvergencePreset(None, (BASE, "Tasks"), ("clang",), "512x512", 2048, 3),
         noise=noise_arms("interior-100k", "gcc"), timeout_factor=6.0, timeout_min=120.0, timeout_max=3600.0),
     "bench": Preset(

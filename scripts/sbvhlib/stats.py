@@ -255,6 +255,25 @@ def _samples_for_power(x: tuple, y: tuple, effect: float, alpha: float, power: f
     return hi
 
 
+def detectable_effect(x: Sequence[float], y: Sequence[float], alpha: float, power: float = 0.8,
+                      b: int = 400, seed: int = SEED) -> float | None:
+    """The smallest ratio - 1 that a two-sided Mann-Whitney test at alpha would find with
+    `power`, at these two samples' sizes and spread (power_of_shift's resampling), to 0.1%;
+    None where no effect up to 100% would be (too few samples for the level ever to be
+    reached) or either sample has fewer than 2 values."""
+    if len(x) < 2 or len(y) < 2:
+        return None
+    res = _log_residuals(x, y)
+    m, n = len(x), len(y)
+    if _resampled_power(res, m, n, 1.0, alpha, b, seed) < power:
+        return None
+    lo, hi = 0.0, 1.0
+    while hi - lo > 0.001:
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if _resampled_power(res, m, n, mid, alpha, b, seed) >= power else (mid, hi)
+    return hi
+
+
 # ---------------------------------------------------------------- grouped samples (renders)
 
 def hierarchical_ratio(x_groups: Sequence[Sequence[float]], y_groups: Sequence[Sequence[float]],

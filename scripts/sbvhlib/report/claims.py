@@ -199,6 +199,15 @@ def order_summary(mr: resultslib.MachineResults) -> dict[str, tuple[int, int]]:
     return out
 
 
+def detectable_note(x: Sequence[float], y: Sequence[float]) -> str:
+    """The smallest effect a render comparison could find with 80% power, from its fresh builds'
+    values (one per build: its median, or its CV), two-sided at 5%."""
+    x, y = [v for v in x if v > 0], [v for v in y if v > 0]
+    e = stats.detectable_effect(x, y, ALPHA)
+    return (f"80% power for {100 * e:.1f}% or more ({len(x)} / {len(y)} fresh builds)" if e is not None else
+            f"no effect up to 100% has 80% power with {len(x)} / {len(y)} fresh builds")
+
+
 def claim5(ctx: Context) -> list[Part]:
     mr = ctx.mr
     parts = []
@@ -242,6 +251,8 @@ def claim5(ctx: Context) -> list[Part]:
         rv, (civ, widev) = stats.hierarchical_intervals(g, gref, levels, stat="cv")
         var = Case(label, (scene, c), rv, civ, threshold="CV ratio > 1", note=f"family-wise {fmt_interval(widev)}")
         var.fixed = SUPPORT if civ[0] > 1 else (CONTRA if widev[1] < 1 else UNDECIDED)
+        slow.note += "; " + detectable_note([stats.median(x) for x in g], [stats.median(x) for x in gref])
+        var.note += "; " + detectable_note([stats.cv(x) for x in g], [stats.cv(x) for x in gref])
         if len(g) < 2 or len(gref) < 2:
             slow.fixed = var.fixed = UNDECIDED
             slow.note = var.note = "fewer than 2 fresh builds"
@@ -357,7 +368,8 @@ def relayout_part(ctx: Context, m: float, levels: Sequence[float]) -> Part:
                 case = Case(f"{scene}, trees by {c}: {v} / {BASE}, relaid out", (scene, c), r, ci,
                             threshold=f"own order > {1 + m:.3f}, relaid out within +/-{100 * same:.0f}%")
                 slower_own = ci_own[0] > 1 + m
-                case.note = f"own order {fmt_ratio(r_own, ci_own)}; relaid out, family-wise {fmt_interval(wide)}"
+                case.note = (f"own order {fmt_ratio(r_own, ci_own)}; relaid out, family-wise {fmt_interval(wide)}; "
+                             + detectable_note([stats.median(x) for x in dfs], [stats.median(x) for x in dfs_b]))
                 if wide[0] > 1 + m:
                     case.fixed = CONTRA  # the difference survives the relayout: not the node order
                 elif slower_own and 1 - same <= ci[0] and ci[1] <= 1 + same:

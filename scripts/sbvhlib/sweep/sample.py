@@ -108,6 +108,17 @@ def image_relpath(cell: Cell) -> str:
     return os.path.join("renders", cell.scene.name, name)
 
 
+def render_env(cell: Cell) -> dict[str, str] | None:
+    """A render's OpenCL environment: PoCL's CPU device gets a fixed number of threads, this
+    machine's usable CPUs (PoCL 3 reads POCL_MAX_PTHREAD_COUNT, PoCL 4 and later
+    POCL_CPU_MAX_CU_COUNT), so that its kernel times do not depend on what its own default
+    makes of the machine. Other drivers ignore both. None for other cells."""
+    if cell.kind not in RENDER_KINDS + ("convergence",):
+        return None
+    n = str(machinelib.cpu_count())
+    return dict(os.environ, POCL_MAX_PTHREAD_COUNT=n, POCL_CPU_MAX_CU_COUNT=n)
+
+
 def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir: str, round_index: int, position: int,
                timeout: float, retry_of: int | None) -> dict:
     exe = binary(cfg, cell)
@@ -125,7 +136,10 @@ def run_sample(cfg: SweepConfig, cell: Cell, record: dict, pdir: str, round_inde
         sample["command"] = [shown.get(x) or (os.path.relpath(x, ROOT) if os.path.isabs(x) and x.startswith(ROOT)
                                               else x) for x in cmd]
         with probe.around() as sample["probe_ms"]:
-            done = runner.run(cmd, timeout=timeout, cwd=ROOT)
+            env = render_env(cell)
+            if env is not None:
+                sample["pocl_threads"] = int(env["POCL_CPU_MAX_CU_COUNT"])
+            done = runner.run(cmd, timeout=timeout, cwd=ROOT, env=env)
         sample["wall_s"] = round(done.seconds, 3)
         if done.timed_out:
             progress = [(m.group(1), float(m.group(4))) for m in PROGRESS_RE.finditer(done.output)]
