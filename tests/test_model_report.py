@@ -144,3 +144,33 @@ def test_graphs_of_p_threads_get_their_own_table_and_the_beyond_note(tmp_path):
     note = "\n".join(beyond.predicted_table({"m-16c": p}))
     assert "FutureParallelTop search in chunks whose number follows the thread count" in note
     assert "FutureLeafFirstParallelTop search in chunks only at 2 threads or more" in note
+
+
+def test_a_speedup_above_p_at_p_workers_is_left_out_of_the_predicted_verdicts(tmp_path):
+    # gcc's times replayed on clang's graphs can predict more than P times at P workers: such a
+    # point is no prediction, so it decides nothing and the verdict's why names it.
+    p = write(str(tmp_path), 4.0, 0.05)
+    gcc = p.scenes["dragon"]["variants"]["Tasks"]["by_compiler"]["gcc"]
+    gcc["predicted_ms"] = dict(gcc["predicted_ms"], **{"2": BASE_MS / 2.5, "8": BASE_MS / 9.0})
+    assert modellib.impossible(p.scenes["dragon"], "Tasks", "gcc", 2)
+    assert not modellib.impossible(p.scenes["dragon"], "Tasks", "clang", 2)
+    rows = {row[0]: row for row in reportlib.predicted_verdicts(p)}
+    assert "dragon gcc Tasks 9.00x at 8 thr." in rows["1"][3] and "left out" in rows["1"][3]
+    assert "dragon gcc Tasks: " not in rows["4a"][3] and "dragon gcc Tasks 2.50x at 2 thr." in rows["4a"][3]
+
+
+def test_no_committed_predicted_verdict_rests_on_an_impossible_speedup():
+    import re
+
+    from conftest import ROOT
+    for name, p in modellib.load(os.path.join(ROOT, "results")).items():
+        for row in reportlib.predicted_verdicts(p):
+            used = row[3].split(" (left out")[0]
+            for x, t in re.findall(r"(\d+\.\d+)x at (\d+) thr\.", used):
+                assert float(x) <= int(t) * (1 + modellib.IMPOSSIBLE_SLACK), (name, row[0], x, t)
+            if row[0] == "4a":  # every point of every fitted curve
+                for scene, c, v in re.findall(r"(\S+) (clang|gcc) (\w+): -?\d", used):
+                    d = p.scenes[scene]
+                    for t in d["variants"][v]["by_compiler"][c]["predicted_ms"]:
+                        x = modellib.speedup(d, v, c, int(t))
+                        assert x <= int(t) * (1 + modellib.IMPOSSIBLE_SLACK), (name, scene, c, v, t, x)

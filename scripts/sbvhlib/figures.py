@@ -320,11 +320,12 @@ def fig_model_scaling(p: modellib.Predictions, out_dir: str, written: list[str],
         ax.set_title(f"{c}: lines PREDICTED, open markers measured beside the traces (median, 95%)", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
-    err = modellib.validated_error(modellib.checks(p))
+    errs = {c: modellib.validated_error(modellib.checks(p), compilers=(c,)) for c in compilers}
+    said = ", ".join(f"{c} {100 * e:.0f}%" for c, e in errs.items() if e is not None)
     fig.suptitle(f"PREDICTION of the scaling model (scripts/predict.py), {scene}, calibrated on "
                  f"{d.get('calibration_scene')}; machine {p.machine}\n"
-                 + (f"largest error at the measured thread counts (TaskingOnly/Tasks/Taskloop, clang, other scenes): "
-                    f"{100 * err:.0f}%" if err is not None else "no measurement to validate against")
+                 + (f"largest error at the measured thread counts (TaskingOnly/Tasks/Taskloop, other scenes): {said}"
+                    if said else "no measurement to validate against")
                  + "; memory and cache effects are not modelled", fontsize=10)
     fig.tight_layout()
     save(fig, out_dir, f"fig8_model_{p.machine}_{scene}", written)

@@ -121,6 +121,19 @@ def base_ms(d: dict, compiler: str) -> dict | None:
     return (d.get("base_companion_ms") or {}).get(compiler) or (d.get("base_measured_ms") or {}).get(compiler)
 
 
+IMPOSSIBLE_SLACK = 0.05
+
+
+def impossible(d: dict, variant: str, compiler: str, threads: int) -> bool:
+    """A predicted speedup over NoOpenMP above `threads` at `threads` workers (by more than
+    IMPOSSIBLE_SLACK, room for the measured base median's own error): a paper variant does the
+    base's work and its own, so no schedule gives it. It shows costs that do not fit the
+    compiler (gcc's times replayed on clang's task graphs), not a prediction; the predicted
+    verdicts leave such points out and say so."""
+    x = speedup(d, variant, compiler, threads)
+    return x is not None and x > threads * (1 + IMPOSSIBLE_SLACK)
+
+
 def speedup(d: dict, variant: str, compiler: str, threads: int) -> float | None:
     """Predicted speedup over the measured NoOpenMP 1-thread median (None without it)."""
     base = base_ms(d, compiler)

@@ -44,17 +44,25 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
         return (HOLDS if lo >= threshold else FAILS if hi < threshold else INCONCLUSIVE), txt
 
     c1, c2, c6a, c6c, c4a, c4b = [], [], [], [], [], []
+    left_out = {}  # claim -> {(scene, compiler, variant, threads, speedup)} above P at P workers
+
+    def possible(d, s, v, c, t, claim):
+        if modellib.impossible(d, v, c, t):
+            left_out.setdefault(claim, set()).add((s, c, v, t, modellib.speedup(d, v, c, t)))
+            return None
+        return modellib.speedup(d, v, c, t)
+
     for s in scenes:
         d = p.scenes[s]
         for c in ("clang", "gcc"):
             tasking = [v for v in ("TaskingOnly", "Tasks", "Taskloop") if v in d["variants"]]
-            s8 = [(modellib.speedup(d, v, c, 8), v) for v in tasking]
+            s8 = [(possible(d, s, v, c, 8, "1"), v) for v in tasking]
             s8 = [x for x in s8 if x[0]]
             if s8:
                 best, v = max(s8)
                 c1.append(judged_ge(best, err[c], SPEEDUP_8, f"{s} {c} {v} at 8 thr."))
             for v in ("Tasks", "Taskloop"):
-                a, b = modellib.speedup(d, v, c, 8), modellib.speedup(d, "TaskingOnly", c, 8)
+                a, b = possible(d, s, v, c, 8, "2"), possible(d, s, "TaskingOnly", c, 8, "2")
                 if a and b:
                     e = err[c]
                     r = a / b
@@ -62,10 +70,10 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
                     c2.append((HOLDS if lo > 1 + GAIN_MARGIN else FAILS if hi <= 1 + GAIN_MARGIN else INCONCLUSIVE,
                                f"{s} {c} TaskingOnly/{v} at 8 thr. {r:.2f} (band {lo:.2f}-{hi:.2f})"))
             for v in NOTASKING:
-                x3 = modellib.speedup(d, v, c, 3)
+                x3 = possible(d, s, v, c, 3, "6a")
                 if x3:
                     c6a.append(judged_ge(x3, err_axis[c], 1 + GAIN_MARGIN, f"{s} {c} {v} at 3 thr."))
-                x16 = modellib.speedup(d, v, c, 16)
+                x16 = possible(d, s, v, c, 16, "6c")
                 if x3 and x16:  # no faster past 3 threads: speedup at 16 at most (1 + margin) x that at 3
                     ratio = x16 / x3
                     c6c.append((HOLDS if ratio <= 1 + TIME_MARGIN else FAILS,
@@ -74,7 +82,9 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
                 e = d["variants"][v]["by_compiler"].get(c)
                 if not e or not modellib.speedup(d, v, c, 1):
                     continue
-                pts = sorted((int(t), modellib.speedup(d, v, c, int(t))) for t in e["predicted_ms"])
+                pts = sorted((int(t), possible(d, s, v, c, int(t), "4")) for t in e["predicted_ms"])
+                if any(x is None for _, x in pts):  # a curve with an impossible point is no curve to fit
+                    continue
                 fit_pts = [(t, x) for t, x in pts if t <= 64]
                 a, b, r2 = stats.log_fit([t for t, _ in fit_pts], [x for _, x in fit_pts])
                 c4a.append((HOLDS if r2 >= 0.9 else FAILS, f"{s} {c} {v}: {a:.2f} + {b:.2f} ln t, R^2 {r2:.3f}"))
@@ -82,15 +92,28 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
                 t90 = min(t for t, x in pts if x >= 0.9 * top)
                 c4b.append((HOLDS if 8 <= t90 <= 24 else FAILS,
                             f"{s} {c} {v}: 90% of its top {top:.2f}x at {t90} thr."))
+
+    def gone(claim):
+        """What the claim's verdict left out as impossible, for its why."""
+        pts = sorted(left_out.get(claim, ()))
+        if not pts:
+            return ""
+        named = "; ".join(f"{s} {c} {v} {x:.2f}x at {t} thr." for s, c, v, t, x in pts[:4])
+        more = f" and {len(pts) - 4} more" if len(pts) > 4 else ""
+        return (f" (left out, a speedup over NoOpenMP more than {100 * modellib.IMPOSSIBLE_SLACK:g}% above P at P "
+                f"workers, which no schedule gives: {named}{more}"
+                f"{'; a curve with such a point is not fitted' if claim == '4' else ''})")
     note = lambda es: ", ".join(f"{c} {100 * e:.0f}%" for c, e in es.items() if e is not None) or "none"  # noqa: E731
     for key, title, cases, errs in (
             ("1", "Tasking speeds the build up 3-5x on 8 threads", c1, err),
             ("2", "Per-axis tasks add to TaskingOnly (8 threads)", c2, err),
-            ("4a", "Scaling is logarithmic (1-64 threads)", c4a, None),
-            ("4b", "Scaling stops near 10-20 threads", c4b, None),
+            ("4a", "The task graphs' parallelism alone gives a logarithmic curve (1-64 threads)", c4a, None),
+            ("4b", "... and that curve stops near 10-20 threads (the model has no memory-bandwidth term, so "
+                   "it cannot show a plateau that bandwidth makes)", c4b, None),
             ("6a", "NoTasking* give a moderate gain (3 threads)", c6a, err_axis),
             ("6c", "... and do not scale past 3 threads (16 vs 3)", c6c, None)):
         v, why = _decide_band(cases)
+        why += gone("4" if key in ("4a", "4b") else key)
         rows.append([key, title, f"**{v}** (predicted)", why,
                      note(errs) if errs is not None else "the curve's shape (no band)"])
     return rows
