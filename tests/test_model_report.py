@@ -174,3 +174,14 @@ def test_no_committed_predicted_verdict_rests_on_an_impossible_speedup():
                     for t in d["variants"][v]["by_compiler"][c]["predicted_ms"]:
                         x = modellib.speedup(d, v, c, int(t))
                         assert x <= int(t) * (1 + modellib.IMPOSSIBLE_SLACK), (name, scene, c, v, t, x)
+
+
+def test_the_band_widens_past_the_measured_thread_counts(tmp_path):
+    # Validated at 2 threads with a 5% error: 15% at 8 (one more error per doubling), so a
+    # predicted 3.4x at 8, inside 3/1.05 .. but not 3/1.15, no longer holds for sure.
+    assert reportlib.predictions.widened(0.05, 2, 2) == 0.05
+    assert reportlib.predictions.widened(0.05, 8, 2) == pytest.approx(0.15)
+    v = verdicts(write(str(tmp_path), 3.4, 0.05))
+    assert v["1"].startswith("**inconclusive"), v
+    rows = {row[0]: row for row in reportlib.predicted_verdicts(write(str(tmp_path / "b"), 3.4, 0.05))}
+    assert "5% at 2 thr., 15% at 8" in rows["1"][4]

@@ -200,7 +200,9 @@ def _predicted_verdict_lines(predictions: dict[str, modellib.Predictions]) -> li
              "thread, replayed on simulated workers with costs calibrated on another scene. These verdicts are "
              "predictions and never enter the measured ones above. Each predicted time is taken as off by up to "
              "the model's largest error against measurements on the scenes it was not calibrated on (for its "
-             "compiler); that error is known only at the thread counts measured, not at 8 or more. The section "
+             "compiler); that error is known only at the thread counts measured, so past them it is widened "
+             "by one more error per doubling of the threads (x3 at 8 threads from 2: an assumption, not a "
+             "validation; the last column gives both). The section "
              "\"Scaling model\" below has the tables, the validation and what the model leaves out.", ""]
     for name, p in predictions.items():
         lines += [f"On {name}:", ""] + table(["#", "claim", "predicted verdict", "why", "validated error used"],

@@ -17,6 +17,15 @@ def _band(x, e):
     return (x / (1 + e), x / (1 - e))
 
 
+def widened(e: float | None, threads: int, measured: int) -> float | None:
+    """The validated error e, known up to `measured` threads, taken at `threads`: one more e per
+    doubling past the measured (x3 at 8 threads from 2). An assumption, stated where it is used:
+    the error past the measured thread counts is not known, only that it need not stay put."""
+    if e is None or threads <= measured:
+        return e
+    return e * (1 + math.log2(threads / measured))
+
+
 def _decide_band(cases):
     """holds: every band on the claimed side; does not hold: one wholly on the other; else inconclusive."""
     if not cases:
@@ -37,6 +46,10 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
     rows = []
     err = {c: modellib.validated_error(cs, modellib.TARGET_VARIANTS, (c,)) for c in ("clang", "gcc")}
     err_axis = {c: modellib.validated_error(cs, NOTASKING, (c,)) for c in ("clang", "gcc")}
+    validated = [c.threads for c in cs if not c.calibration_scene and not c.matched]
+    measured = max(validated, default=1)  # the most threads any validated error was measured at
+    at = {t: {c: widened(e, t, measured) for c, e in err.items()} for t in (3, 8)}
+    at_axis = {t: {c: widened(e, t, measured) for c, e in err_axis.items()} for t in (3, 8)}
 
     def judged_ge(value, e, threshold, label):
         lo, hi = _band(value, e)
@@ -60,11 +73,11 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
             s8 = [x for x in s8 if x[0]]
             if s8:
                 best, v = max(s8)
-                c1.append(judged_ge(best, err[c], SPEEDUP_8, f"{s} {c} {v} at 8 thr."))
+                c1.append(judged_ge(best, at[8][c], SPEEDUP_8, f"{s} {c} {v} at 8 thr."))
             for v in ("Tasks", "Taskloop"):
                 a, b = possible(d, s, v, c, 8, "2"), possible(d, s, "TaskingOnly", c, 8, "2")
                 if a and b:
-                    e = err[c]
+                    e = at[8][c]
                     r = a / b
                     lo, hi = (r * (1 - e) / (1 + e), r * (1 + e) / (1 - e)) if e is not None and e < 1 else (0, math.inf)
                     c2.append((HOLDS if lo > 1 + GAIN_MARGIN else FAILS if hi <= 1 + GAIN_MARGIN else INCONCLUSIVE,
@@ -72,7 +85,7 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
             for v in NOTASKING:
                 x3 = possible(d, s, v, c, 3, "6a")
                 if x3:
-                    c6a.append(judged_ge(x3, err_axis[c], 1 + GAIN_MARGIN, f"{s} {c} {v} at 3 thr."))
+                    c6a.append(judged_ge(x3, at_axis[3][c], 1 + GAIN_MARGIN, f"{s} {c} {v} at 3 thr."))
                 x16 = possible(d, s, v, c, 16, "6c")
                 if x3 and x16:  # no faster past 3 threads: speedup at 16 at most (1 + margin) x that at 3
                     ratio = x16 / x3
@@ -103,7 +116,12 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
         return (f" (left out, a speedup over NoOpenMP more than {100 * modellib.IMPOSSIBLE_SLACK:g}% above P at P "
                 f"workers, which no schedule gives: {named}{more}"
                 f"{'; a curve with such a point is not fitted' if claim == '4' else ''})")
-    note = lambda es: ", ".join(f"{c} {100 * e:.0f}%" for c, e in es.items() if e is not None) or "none"  # noqa: E731
+    def note(es, t=None):
+        if t is None or t <= measured:
+            return ", ".join(f"{c} {100 * e:.0f}%" for c, e in es.items() if e is not None) or "none"
+        return ", ".join(f"{c} {100 * e:.0f}% at {measured} thr., {100 * widened(e, t, measured):.0f}% at {t}"
+                         for c, e in es.items() if e is not None) or "none"
+
     for key, title, cases, errs in (
             ("1", "Tasking speeds the build up 3-5x on 8 threads", c1, err),
             ("2", "Per-axis tasks add to TaskingOnly (8 threads)", c2, err),
@@ -114,8 +132,9 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
             ("6c", "... and do not scale past 3 threads (16 vs 3)", c6c, None)):
         v, why = _decide_band(cases)
         why += gone("4" if key in ("4a", "4b") else key)
+        t = {"1": 8, "2": 8, "6a": 3}.get(key)
         rows.append([key, title, f"**{v}** (predicted)", why,
-                     note(errs) if errs is not None else "the curve's shape (no band)"])
+                     note(errs, t) if errs is not None else "the curve's shape (no band)"])
     return rows
 
 
