@@ -127,13 +127,18 @@ PRESETS = {
     # One NoOpenMP build on the 2-core VM: 3.0 s (hairball-200k), 0.8 s (interior-100k),
     # 4.5 s (dragon), gcc; gcc's ParallelFor takes 20-160 s at 2 threads and times out.
     # Its render cells take 6 fresh builds (one a round): with 3 against 3, as before, no
-    # two-sided test of the fresh builds can reach 5% (Mann-Whitney's smallest p is 0.1).
+    # two-sided test of the fresh builds can reach 5% (Mann-Whitney's smallest p is 0.1). To
+    # stay within the budget they render two scenes instead of three: hairball-200k and
+    # interior-100k, whose render times varied least (dragon's intervals were +/-15-20%);
+    # `sweep.py --dry-run` puts the preset's minimum at 63 min against 58 min before (its
+    # rough per-sample estimate, which counts the noise arms' 40 samples, most of them after
+    # the other cells are done).
     # A round of its build cells takes about 8 minutes here, so 6 rounds (the fewest that give
     # a 95% interval of a median), the renders and the convergence ladders fill the budget.
     "default": Preset(
         scenes=("hairball-200k", "interior-100k", "dragon"), threads=None, warmup=1, reps=1,
         sampling=Sampling(6, 10), budget_s=56 * 60,
-        render=RenderPreset(None, ("clang",), "256x256", 16, 5, Sampling(6, 6)),
+        render=RenderPreset(("hairball-200k", "interior-100k"), ("clang",), "256x256", 16, 5, Sampling(6, 6)),
         convergence=ConvergencePreset(None, (BASE,), ("clang",), "512x512", 512, 2),
         noise=noise_arms("interior-100k", "gcc"), timeout_min=20.0, parallel_only_from=500_000),
     "paper": Preset(
