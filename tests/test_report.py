@@ -5,7 +5,7 @@ never the opposite one, and say "cannot be tested" where the threads are missing
 import pytest
 
 import synthetic
-from sbvhlib import report
+from sbvhlib import files, report
 
 THREADS_32 = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32]
 ALL = ["1", "2", "3", "4a", "4b", "5a", "5b", "5c", "5d", "5e", "6a", "6b", "6c", "7a", "7b", "8", "9"]
@@ -291,3 +291,33 @@ def test_two_cells_are_compared_only_over_the_rounds_both_were_sampled_in(tmp_pa
     base, tasks = mr.pair_ms("s", "gcc", ("NoOpenMP", 1), ("Tasks", 2))
     assert base == [100.0, 101.0, 102.0, 103.0, 105.0, 107.0] and tasks == [50.0, 51.0, 52.0, 53.0, 55.0, 57.0]
     assert len(mr.build_ms("s", "gcc", "NoOpenMP", 1)) == 10
+
+
+def test_the_noise_arms_of_a_machines_result_sets_pool(tmp_path):
+    # Two sets of one machine, each with a 3% bias between its arms at 1% noise, one of them
+    # measured 40% slower overall: both sets' arms pool, each over its own joint median, and the
+    # floor is the bias.
+    import numpy as np
+
+    from sbvhlib import results as resultslib
+    from sbvhlib.report.controls import pooled_arms
+    rng = np.random.default_rng(11)
+
+    def noise_set(preset, speed):
+        cells = [{"kind": "noise", "scene": "s", "compiler": "gcc", "variant": "NoOpenMP", "threads": 1, "arm": arm,
+                  "samples": [{"status": "ok", "round": r, "value": speed * (1.03 if arm else 1.0) *
+                               float(np.exp(rng.normal(0, 0.01))), "report": {}} for r in range(8)]}
+                 for arm in (0, 1)]
+        (tmp_path / "m" / preset / "cells").mkdir(parents=True)
+        for c in cells:
+            files.write_json_atomic(str(tmp_path / "m" / preset / "cells" / f"arm{c['arm']}.json"),
+                                    dict(c, schema=2, key=f"noise/s/gcc/NoOpenMP/t001/arm{c['arm']}"))
+        return resultslib.load_set("m", str(tmp_path / "m" / preset))
+
+    default = noise_set("default", 1.0)
+    noise_set("noise", 1.4)
+    (x0, x1, sets), = pooled_arms(default).values()
+    assert len(x0) == len(x1) == 16 and sets == ["default (8 and 8)", "noise (8 and 8)"]
+    ctx = report.Context(default)
+    report.measure_noise(ctx)
+    assert 0.02 < ctx.floor < 0.04, ctx.floor_text

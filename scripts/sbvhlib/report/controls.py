@@ -28,34 +28,60 @@ class Context:
         return max(m, self.floor if math.isfinite(self.floor) else 0.5)
 
 
+def pooled_arms(mr: resultslib.MachineResults) -> dict[tuple, tuple[list[float], list[float], list[str]]]:
+    """The identical-arm pairs of every result set of mr's machine, pooled by (scene, compiler,
+    threads): arm 0's values, arm 1's and the sets they came from. Each set's two arms are
+    divided by their joint median first, so that sets measured in other host spells pool
+    without their speed; what stays is the difference between the arms."""
+    out: dict[tuple, tuple[list[float], list[float], list[str]]] = {}
+    for rs in resultslib.every_set(mr):
+        arms = [a for a in rs.noise_arms() if a]
+        if len(arms) < 2:
+            continue
+        n0 = rs.noise[0]
+        mid = stats.median(arms[0] + arms[1])
+        x0, x1, sets = out.setdefault((n0["scene"], n0["compiler"], n0.get("threads", 1)), ([], [], []))
+        x0 += [v / mid for v in arms[0]]
+        x1 += [v / mid for v in arms[1]]
+        sets.append(f"{rs.preset} ({len(arms[0])} and {len(arms[1])})")
+    return out
+
+
 def measure_noise(ctx: Context) -> list[str]:
-    arms = [a for a in ctx.mr.noise_arms() if a]
-    lines = []
-    if len(arms) >= 2:
-        r, ci = stats.ratio(arms[0], arms[1])
-        n0 = ctx.mr.noise[0]
+    """The noise floor: the identical arms' bias, pooled over the machine's result sets per
+    scene x compiler x threads (pooled_arms), and taken only where its interval excludes 1. The
+    arms measure one binary, so their true ratio is 1: an interval that excludes it is a bias of
+    the machine or the schedule (what sampling error alone would not give), and every
+    comparison must exceed it. An interval that includes 1 shows no bias; its width is sampling
+    error, which each comparison's own interval carries. The floor is the largest such bias."""
+    groups = pooled_arms(ctx.mr)
+    if not groups:
+        ctx.floor_text = "not measured (no noise arms in this machine's result sets): no floor is applied"
+        return [f"Noise floor: {ctx.floor_text}."]
+    texts, biases, finite = [], [], 0
+    for (scene, compiler, threads), (x0, x1, sets) in groups.items():
+        r, ci = stats.ratio(x0, x1)
+        what = (f"two arms of {BASE} {compiler} on {scene} at {threads} thread{'s' * (threads != 1)}, "
+                f"{len(x0)} and {len(x1)} samples from the set{'s' * (len(sets) != 1)} {', '.join(sets)}")
         if math.isinf(ci[1]):
-            ctx.floor = float("inf")
-            ctx.failed_controls.add("*")
-            ctx.failed_render_controls.add("*")
-            ctx.floor_text = (f"too few samples for an interval ({len(arms[0])} and {len(arms[1])}); every difference "
-                              f"is inconclusive")
-        else:
-            # The arms measure one binary, so their true ratio is 1: a ratio whose interval excludes
-            # 1 is a bias of the machine or the schedule (what sampling error alone would not
-            # give), and every comparison must exceed it. An interval that includes 1 shows no
-            # bias; its width is sampling error, which each comparison's own interval carries.
-            arms_of = (f"two arms of {n0['variant']} {n0['compiler']} on {n0['scene']}, {len(arms[0])} and "
-                       f"{len(arms[1])} samples, interleaved: ratio {fmt_ratio(r, ci)}")
-            biased = ci[0] > 1 or ci[1] < 1
-            ctx.floor = abs(r - 1) if biased else 0.0
-            ctx.floor_text = (f"{100 * ctx.floor:.1f}%, the bias of {arms_of}, whose interval excludes 1" if biased else
-                              f"0 ({arms_of}: no bias shows, the interval includes 1)")
-            ctx.floor_text += "; " + power_text(arms[0], arms[1], ALPHA)
-        lines.append(f"Noise floor: {ctx.floor_text}. No effect smaller than it is called a difference.")
+            texts.append(f"{what}: too few samples for an interval")
+            continue
+        finite += 1
+        biased = ci[0] > 1 or ci[1] < 1
+        if biased:
+            biases.append(abs(r - 1))
+        texts.append(f"{what}, interleaved: ratio {fmt_ratio(r, ci)}, "
+                     + ("whose interval excludes 1: a bias" if biased else "no bias shows, the interval includes 1")
+                     + "; " + power_text(x0, x1, ALPHA))
+    if not finite:
+        ctx.floor = float("inf")
+        ctx.failed_controls.add("*")
+        ctx.failed_render_controls.add("*")
+        ctx.floor_text = "; ".join(texts) + "; every difference is inconclusive"
     else:
-        lines.append("Noise floor: not measured (no noise arms in this result set); no floor is applied.")
-    return lines
+        ctx.floor = max(biases, default=0.0)
+        ctx.floor_text = (f"{100 * ctx.floor:.1f}%, the largest bias" if biases else "0") + " (" + "; ".join(texts) + ")"
+    return [f"Noise floor: {ctx.floor_text}. No effect smaller than it is called a difference."]
 
 
 def power_text(x: list[float], y: list[float], alpha: float) -> str:
