@@ -44,15 +44,13 @@ from __future__ import annotations
 
 import argparse
 import collections
-import concurrent.futures
 import os
 import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from sbvhlib import paths, registry, runner, scenes
-from sbvhlib.progress import bar as progressbar
+from sbvhlib import paths, progress, registry, runner, scenes
 from sbvhlib.tally import Tally
 
 MEDIUM = 50_000   # triangles from which a scene is "medium"
@@ -85,17 +83,8 @@ def run_cell(cell: Cell, build: Path, tmp: str) -> runner.Report:
 
 
 def run_all(cells: list[Cell], build: Path, jobs: int, what: str) -> dict[Cell, runner.Report]:
-    results = {}
-    bar = progressbar(len(cells), what)
-    with tempfile.TemporaryDirectory() as tmp, concurrent.futures.ThreadPoolExecutor(jobs) as pool:
-        futures = {pool.submit(run_cell, c, build, tmp): c for c in cells}
-        for fut in concurrent.futures.as_completed(futures):
-            results[futures[fut]] = fut.result()
-            if bar is not None:
-                bar.update()
-    if bar is not None:
-        bar.close()
-    return results
+    with tempfile.TemporaryDirectory() as tmp:
+        return progress.map_with_bar(lambda c: run_cell(c, build, tmp), cells, jobs, what)
 
 
 def judge_builds(tally: Tally, sc: scenes.Scene, results: dict[Cell, runner.Report],

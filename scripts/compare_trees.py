@@ -17,14 +17,12 @@ parameters only. Prints one line per scene and compiler; exits 0 when every pair
 from __future__ import annotations
 
 import argparse
-import concurrent.futures
 import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from sbvhlib import commit_build, paths, runner, scenes
-from sbvhlib.progress import bar as progressbar
+from sbvhlib import commit_build, paths, progress, runner, scenes
 from sbvhlib.tally import Tally
 
 LARGE = 500_000  # triangles from which a scene gets the default parameters only
@@ -76,17 +74,10 @@ def compare(cells: list[Cell], a: dict[str, Path], b: dict[str, Path], threads: 
             tally: Tally) -> int:
     """Runs both arms of every cell and records one tally line per scene and pair; returns 2 when
     a build failed, else 0."""
-    results: dict[tuple[Cell, str], runner.Report] = {}
-    bar = progressbar(2 * len(cells), "builds")
-    with concurrent.futures.ThreadPoolExecutor(jobs) as pool:
-        futures = {pool.submit(build_report, arms[c.arm_pair], c, threads): (c, arm)
-                   for c in cells for arm, arms in (("a", a), ("b", b))}
-        for fut in concurrent.futures.as_completed(futures):
-            results[futures[fut]] = fut.result()
-            if bar is not None:
-                bar.update()
-    if bar is not None:
-        bar.close()
+    binaries = {"a": a, "b": b}
+    results: dict[tuple[Cell, str], runner.Report] = progress.map_with_bar(
+        lambda job: build_report(binaries[job[1]][job[0].arm_pair], job[0], threads),
+        [(c, arm) for c in cells for arm in binaries], jobs, "builds")
     failed = 0
     groups: dict[tuple[str, str], list[Cell]] = {}
     for c in cells:

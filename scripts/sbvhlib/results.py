@@ -67,6 +67,7 @@ class MachineResults:
         cells = [c for c in cells if c.get("variant") not in BASELINES]
         self.cells = cells
         self.rounds = rounds or {}
+        self.machine_sets: list[MachineResults] | None = None  # every_set's, once read
         self.builds = {}       # (scene, compiler, variant, threads) -> record
         self.renders = {}      # (scene, compiler, variant, threads) -> record
         self.relayouts = {}    # the same for renders of the tree renumbered depth-first
@@ -253,7 +254,10 @@ def load_set(name: str, pdir: str | Path) -> MachineResults:
 
 def every_set(mr: MachineResults) -> list[MachineResults]:
     """Every result set of mr's machine (mr itself among them), the study's and those apart
-    from it alike, in PRESET_ORDER: for the checks that any set can make (claim 9's trees)."""
+    from it alike, in PRESET_ORDER: for the checks that any set can make (claim 9's trees, the
+    pooled noise arms). Read once per mr: the report judges every claim again at other floors."""
+    if mr.machine_sets is not None:
+        return mr.machine_sets
     folder = os.path.dirname(mr.folder)
     out = []
     for p in PRESET_ORDER:
@@ -261,4 +265,5 @@ def every_set(mr: MachineResults) -> list[MachineResults]:
             out.append(mr)
         elif os.path.isdir(os.path.join(folder, p, "cells")):
             out.append(load_set(mr.name, os.path.join(folder, p)))
+    mr.machine_sets = out
     return out

@@ -448,8 +448,6 @@ def timed_out_case(cell: dict, base: Sequence[float], label: str, group: tuple) 
     alone could be a stall of the host); no test, no contradiction."""
     bounds = [s["value"] if s.get("status") == "ok" else s.get("build_ms_mean_lower_bound") or 0.0
               for s in cell.get("samples", []) if s.get("status") in ("ok", "timed_out")]
-    if not bounds:  # a record of the first time-out rule: its bound is on the record alone
-        bounds = [cell.get("build_ms_mean_lower_bound") or 0.0]
     bound = min(bounds)
     lo, hi = stats.median_ci(base)
     top = hi if hi == hi else max(base)

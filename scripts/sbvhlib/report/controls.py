@@ -84,26 +84,26 @@ def measure_noise(ctx: Context) -> list[str]:
     return [f"Noise floor: {ctx.floor_text}. No effect smaller than it is called a difference."]
 
 
-def power_text(x: list[float], y: list[float], alpha: float) -> str:
+def control_power(x: list[float], y: list[float], alpha: float) -> tuple[float, str]:
     """What a control could find: its power for a CONTROL_EFFECT difference at its level, and
-    about how many samples per arm CONTROL_POWER would take at its spread."""
-    pw = stats.power_of_shift(x, y, CONTROL_EFFECT, alpha)
+    about how many samples per arm CONTROL_POWER would take at its spread (as words)."""
     need = stats.samples_for_power(x, y, CONTROL_EFFECT, alpha, CONTROL_POWER)
+    return (stats.power_of_shift(x, y, CONTROL_EFFECT, alpha),
+            f"more than {stats.POWER_LIMIT}" if need is None else f"about {need}")
+
+
+def power_text(x: list[float], y: list[float], alpha: float) -> str:
+    pw, need = control_power(x, y, alpha)
     if pw != pw:
         return f"its power for a {100 * CONTROL_EFFECT:g}% difference is unknown (fewer than 2 samples an arm)"
     return (f"power {100 * pw:.0f}% to find a {100 * CONTROL_EFFECT:g}% difference at {fmt_p(alpha)} "
             f"({'as wanted' if pw >= CONTROL_POWER else 'below the ' + f'{100 * CONTROL_POWER:g}% wanted'}; "
-            f"{needed(need)} an arm would give {100 * CONTROL_POWER:g}% at this spread)")
-
-
-def needed(n: int | None) -> str:
-    return f"more than {stats.POWER_LIMIT}" if n is None else f"about {n}"
+            f"{need} an arm would give {100 * CONTROL_POWER:g}% at this spread)")
 
 
 def power_cell(x: list[float], y: list[float], alpha: float) -> str:
-    pw = stats.power_of_shift(x, y, CONTROL_EFFECT, alpha)
-    need = stats.samples_for_power(x, y, CONTROL_EFFECT, alpha, CONTROL_POWER)
-    return "n/a" if pw != pw else f"{100 * pw:.0f}% ({100 * CONTROL_POWER:g}%: {needed(need)} an arm)"
+    pw, need = control_power(x, y, alpha)
+    return "n/a" if pw != pw else f"{100 * pw:.0f}% ({100 * CONTROL_POWER:g}%: {need} an arm)"
 
 
 def null_controls(ctx: Context) -> None:

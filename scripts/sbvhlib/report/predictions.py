@@ -48,8 +48,8 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
     err_axis = {c: modellib.validated_error(cs, NOTASKING, (c,)) for c in ("clang", "gcc")}
     validated = [c.threads for c in cs if not c.calibration_scene and not c.matched]
     measured = max(validated, default=1)  # the most threads any validated error was measured at
-    at = {t: {c: widened(e, t, measured) for c, e in err.items()} for t in (3, 8)}
-    at_axis = {t: {c: widened(e, t, measured) for c, e in err_axis.items()} for t in (3, 8)}
+    err8 = {c: widened(e, 8, measured) for c, e in err.items()}          # claims 1 and 2 at 8 threads
+    err_axis3 = {c: widened(e, 3, measured) for c, e in err_axis.items()}  # claim 6a at 3
 
     def judged_ge(value, e, threshold, label):
         lo, hi = _band(value, e)
@@ -73,11 +73,11 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
             s8 = [x for x in s8 if x[0]]
             if s8:
                 best, v = max(s8)
-                c1.append(judged_ge(best, at[8][c], SPEEDUP_8, f"{s} {c} {v} at 8 thr."))
+                c1.append(judged_ge(best, err8[c], SPEEDUP_8, f"{s} {c} {v} at 8 thr."))
             for v in ("Tasks", "Taskloop"):
                 a, b = possible(d, s, v, c, 8, "2"), possible(d, s, "TaskingOnly", c, 8, "2")
                 if a and b:
-                    e = at[8][c]
+                    e = err8[c]
                     r = a / b
                     lo, hi = (r * (1 - e) / (1 + e), r * (1 + e) / (1 - e)) if e is not None and e < 1 else (0, math.inf)
                     c2.append((HOLDS if lo > 1 + GAIN_MARGIN else FAILS if hi <= 1 + GAIN_MARGIN else INCONCLUSIVE,
@@ -85,7 +85,7 @@ def predicted_verdicts(p: modellib.Predictions) -> list[list[str]]:
             for v in NOTASKING:
                 x3 = possible(d, s, v, c, 3, "6a")
                 if x3:
-                    c6a.append(judged_ge(x3, at_axis[3][c], 1 + GAIN_MARGIN, f"{s} {c} {v} at 3 thr."))
+                    c6a.append(judged_ge(x3, err_axis3[c], 1 + GAIN_MARGIN, f"{s} {c} {v} at 3 thr."))
                 x16 = possible(d, s, v, c, 16, "6c")
                 if x3 and x16:  # no faster past 3 threads: speedup at 16 at most (1 + margin) x that at 3
                     ratio = x16 / x3
